@@ -1,0 +1,78 @@
+//! Criterion benchmarks of the per-step core: one obstacle assessment
+//! (criticality plus aiming point) and one planning step with 1, 10 and 1000
+//! obstacles.
+#![allow(missing_docs)]
+
+use std::hint::black_box;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use nalgebra::{Point3, Vector3};
+use wellclear_core::OwnshipState;
+use wellclear_core::assessment::{AssessmentOptions, Obstacle, assess_obstacle};
+use wellclear_core::ellipsoid::SafetyEllipsoid;
+use wellclear_core::planner::{PlannerOptions, SequentialPlanner};
+
+fn ownship() -> OwnshipState {
+    OwnshipState::new(Point3::new(1000.0, 0.0, 0.0), Vector3::new(32.0, 0.5, 0.5))
+}
+
+/// Scenario S's first obstacle, critical from the ownship state above.
+fn critical_obstacle() -> Obstacle {
+    Obstacle {
+        position_ned_m: Point3::new(2500.0, 100.0, -100.0),
+        velocity_ned_mps: Vector3::zeros(),
+        safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
+    }
+}
+
+/// Obstacles spread over the route, a few of them critical.
+fn obstacles(count: usize) -> Vec<Obstacle> {
+    (0..count)
+        .map(|i| {
+            let f = i as f64;
+            Obstacle {
+                position_ned_m: Point3::new(
+                    1500.0 + 6000.0 * ((f * 0.618_034) % 1.0),
+                    -2000.0 + 4000.0 * ((f * 0.414_214) % 1.0),
+                    -300.0 + 600.0 * ((f * 0.732_051) % 1.0),
+                ),
+                velocity_ned_mps: Vector3::new(-10.0 * ((f * 0.1) % 1.0), 0.0, 0.0),
+                safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 100.0)).unwrap(),
+            }
+        })
+        .collect()
+}
+
+fn bench_assessment(c: &mut Criterion) {
+    let own = ownship();
+    let obstacle = critical_obstacle();
+    let options = AssessmentOptions::default();
+    assert!(assess_obstacle(&own, &obstacle, 218.75, &options).unwrap().is_some());
+    c.bench_function("assess_obstacle/critical", |b| {
+        b.iter(|| assess_obstacle(black_box(&own), black_box(&obstacle), black_box(218.75), &options))
+    });
+    let clear = Obstacle {
+        position_ned_m: Point3::new(2500.0, 3000.0, 0.0),
+        ..obstacle
+    };
+    c.bench_function("assess_obstacle/not_critical", |b| {
+        b.iter(|| assess_obstacle(black_box(&own), black_box(&clear), black_box(218.75), &options))
+    });
+}
+
+fn bench_plan(c: &mut Criterion) {
+    let own = ownship();
+    let destination = Point3::new(8000.0, 250.0, -10.0);
+    let mut group = c.benchmark_group("plan_step");
+    for count in [1usize, 10, 1000] {
+        let obstacles = if count == 1 { vec![critical_obstacle()] } else { obstacles(count) };
+        let mut planner = SequentialPlanner::new(PlannerOptions::default());
+        group.bench_with_input(BenchmarkId::from_parameter(count), &obstacles, |b, obstacles| {
+            b.iter(|| planner.plan(black_box(&own), black_box(&destination), black_box(obstacles)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_assessment, bench_plan);
+criterion_main!(benches);

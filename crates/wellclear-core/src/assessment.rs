@@ -1,0 +1,514 @@
+//! Obstacle criticality and aiming-point selection (paper §3.1–3.2).
+//!
+//! An obstacle is *critical* when all three conditions of §3.1 hold:
+//! 1. `v_rel` points inside the collision cone of its (inflated) safety
+//!    ellipsoid;
+//! 2. its time to go is below `t_safe`;
+//! 3. its time to go is below the time to go to the destination.
+//!
+//! The time to go to an obstacle is the time of closest approach of the
+//! straight relative path in the ellipsoid metric, `C₁₂/C₂₂` (Eq. 26), with the
+//! relative velocity `v_own − v_obs`: for a head-on intruder this is the
+//! closing-speed time, not the ownship-speed time of Eq. 23 (see
+//! [`MovingObstacleModel`]).
+
+use nalgebra::{Point3, Vector3};
+
+use crate::ellipsoid::{
+    AimingPoints, GeometryError, SafetyEllipsoid, aiming_points_in_plane, encounter_matrix,
+};
+use crate::{OwnshipState, Waypoint, all_finite};
+
+/// Shape of the avoidance volume built from an obstacle's safe distances.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AvoidanceShape {
+    /// The safety ellipsoid of §3.2 (`d_x`, `d_y`, `d_z` as given).
+    #[default]
+    Ellipsoid,
+    /// The collision cone's sphere of §3.1, radius = the largest safe distance.
+    Sphere,
+}
+
+/// How a moving obstacle enters the assessment.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MovingObstacleModel {
+    /// Relative motion: `v_rel = v_own − v_obs`, time to go from the closing
+    /// speed, and the aiming point moves with the obstacle.
+    #[default]
+    Relative,
+    /// The paper's literal simplification (end of §3.2): at each step the
+    /// obstacle is frozen where it is, so `v_rel = v_own`, the time to go uses
+    /// the ownship's own speed and the aiming point is fixed in space.
+    Frozen,
+}
+
+/// Errors of the assessment.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum AssessmentError {
+    /// `t_safe` must be finite and > 0.
+    #[error("t_safe {0} s must be finite and > 0")]
+    InvalidSafeTime(f64),
+    /// The inflation fraction must be in [0, 1).
+    #[error("inflation {0} must be in [0, 1)")]
+    InvalidInflation(f64),
+    /// The escape lead time must be finite and > 0.
+    #[error("escape lead time {0} s must be finite and > 0")]
+    InvalidEscapeLeadTime(f64),
+    /// The ownship or obstacle state holds a NaN or an infinity.
+    #[error("non-finite ownship or obstacle state")]
+    NonFinite,
+    /// A geometric step could not be answered.
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+}
+
+/// Options of the criticality test.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AssessmentOptions {
+    /// `t_safe`, s: an obstacle further away in time is not critical
+    /// (condition 2 of §3.1). Finite and > 0.
+    pub t_safe_s: f64,
+    /// Fraction by which `d_safe` is overestimated (§3.2 recommends 1–2 %),
+    /// in [0, 1).
+    pub inflation: f64,
+    /// Ellipsoid or sphere.
+    pub shape: AvoidanceShape,
+    /// How moving obstacles enter the test.
+    pub moving_obstacles: MovingObstacleModel,
+    /// Lead time of the escape waypoint used when the ownship is already
+    /// inside the inflated volume ([`ThreatKind::Escape`]), s. Finite and > 0.
+    pub escape_lead_time_s: f64,
+}
+
+impl AssessmentOptions {
+    /// Checks every field's domain.
+    pub fn validate(&self) -> Result<(), AssessmentError> {
+        if !(self.t_safe_s.is_finite() && self.t_safe_s > 0.0) {
+            return Err(AssessmentError::InvalidSafeTime(self.t_safe_s));
+        }
+        if !(0.0..1.0).contains(&self.inflation) {
+            return Err(AssessmentError::InvalidInflation(self.inflation));
+        }
+        if !(self.escape_lead_time_s.is_finite() && self.escape_lead_time_s > 0.0) {
+            return Err(AssessmentError::InvalidEscapeLeadTime(self.escape_lead_time_s));
+        }
+        Ok(())
+    }
+
+    /// The volume actually avoided for `safety`: the ellipsoid or its bounding
+    /// sphere, inflated.
+    pub fn avoidance_volume(&self, safety: &SafetyEllipsoid) -> Result<SafetyEllipsoid, GeometryError> {
+        let base = match self.shape {
+            AvoidanceShape::Ellipsoid => *safety,
+            AvoidanceShape::Sphere => safety.bounding_sphere(),
+        };
+        base.inflated(self.inflation)
+    }
+
+    /// Diagonal of the metric of [`Self::avoidance_volume`].
+    #[inline]
+    fn metric(&self, safety: &SafetyEllipsoid) -> Vector3<f64> {
+        let scale = 1.0 / ((1.0 + self.inflation) * (1.0 + self.inflation));
+        let d = safety.metric_diagonal_per_m2();
+        match self.shape {
+            AvoidanceShape::Ellipsoid => d * scale,
+            AvoidanceShape::Sphere => Vector3::repeat(d.min() * scale),
+        }
+    }
+}
+
+impl Default for AssessmentOptions {
+    /// The paper's settings: `t_safe = 60 s` (§4.1), 1 % inflation (§3.2),
+    /// ellipsoid, relative motion; escape lead 1 s.
+    fn default() -> Self {
+        Self {
+            t_safe_s: 60.0,
+            inflation: 0.01,
+            shape: AvoidanceShape::Ellipsoid,
+            moving_obstacles: MovingObstacleModel::Relative,
+            escape_lead_time_s: 1.0,
+        }
+    }
+}
+
+/// What the guidance knows of one obstacle: an estimate of its state and its
+/// safe distances.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Obstacle {
+    /// Estimated position, NED, m.
+    pub position_ned_m: Point3<f64>,
+    /// Estimated velocity, NED, m/s (zero for static obstacles).
+    pub velocity_ned_mps: Vector3<f64>,
+    /// Safe distances `d_safe` (uninflated).
+    pub safety: SafetyEllipsoid,
+}
+
+/// How the waypoint of a critical obstacle was built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ThreatKind {
+    /// A tangent point of Eq. 28; `index` 0 or 1 as in [`AimingPoints`].
+    AimingPoint {
+        /// Which of the two points of Eq. 28.
+        index: usize,
+    },
+    /// `v_rel` was parallel to `p_rel` (exactly head-on): the tangent plane
+    /// was chosen as the one of least deflection, ties going right (+y, as
+    /// the right-of-way rules ask head-on) and then up (−z).
+    HeadOn,
+    /// The ownship is already inside the inflated volume, where no tangent
+    /// exists. The waypoint is on the volume's surface at the x-offset the
+    /// relative motion reaches in [`AssessmentOptions::escape_lead_time_s`],
+    /// in the direction (in y and z) of the ownship's current offset from the
+    /// centre; so the guidance steers straight out. Dead centre leaves through
+    /// the nearer side, up on a tie.
+    Escape,
+}
+
+/// A critical obstacle and the waypoint that avoids it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Threat {
+    /// Time to go to the obstacle (closest approach in the metric), s.
+    pub time_to_go_s: f64,
+    /// The aiming point `p_ap` (Eq. 29) as a waypoint; it moves with the
+    /// obstacle under [`MovingObstacleModel::Relative`].
+    pub waypoint: Waypoint,
+    /// How the waypoint was built.
+    pub kind: ThreatKind,
+}
+
+/// The assessment of one obstacle: `Ok(None)` when it is not critical,
+/// `Ok(Some(threat))` with its aiming point when it is, and an error when the
+/// question cannot be answered (non-finite input).
+///
+/// `time_to_go_destination_s` is Eq. 23 for the destination (condition 3).
+///
+/// ```
+/// use nalgebra::{Point3, Vector3};
+/// use wellclear_core::{OwnshipState, assessment::*, ellipsoid::SafetyEllipsoid};
+/// let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.5, 0.5));
+/// let obstacle = Obstacle {
+///     position_ned_m: Point3::new(2500.0, 100.0, -100.0),
+///     velocity_ned_mps: Vector3::zeros(),
+///     safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
+/// };
+/// let options = AssessmentOptions::default();
+/// // 78 s away at the start (> t_safe = 60 s): not yet critical.
+/// assert!(assess_obstacle(&own, &obstacle, 250.0, &options).unwrap().is_none());
+/// // 1000 m later it is: closest approach in 1500 m / 32 m/s ≈ 46.84 s.
+/// let own = OwnshipState::new(Point3::new(1000.0, 0.0, 0.0), own.velocity_ned_mps);
+/// let threat = assess_obstacle(&own, &obstacle, 218.75, &options).unwrap().unwrap();
+/// assert!((threat.time_to_go_s - 46.842).abs() < 1e-3);
+/// ```
+pub fn assess_obstacle(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    time_to_go_destination_s: f64,
+    options: &AssessmentOptions,
+) -> Result<Option<Threat>, AssessmentError> {
+    let p = obstacle.position_ned_m - ownship.position_ned_m;
+    let obstacle_velocity = match options.moving_obstacles {
+        MovingObstacleModel::Relative => obstacle.velocity_ned_mps,
+        MovingObstacleModel::Frozen => Vector3::zeros(),
+    };
+    let v = ownship.velocity_ned_mps - obstacle_velocity;
+    if !(all_finite(&p) && all_finite(&v)) || time_to_go_destination_s.is_nan() {
+        return Err(AssessmentError::NonFinite);
+    }
+    let metric = options.metric(&obstacle.safety);
+    let c = encounter_matrix(&metric, &p, &v);
+    if !(c.c11.is_finite() && c.c12.is_finite() && c.c22.is_finite()) {
+        return Err(GeometryError::Overflow.into());
+    }
+    let waypoint_at = |relative_m: Vector3<f64>| Waypoint {
+        position_ned_m: ownship.position_ned_m + relative_m,
+        velocity_ned_mps: obstacle_velocity,
+    };
+    if c.c11 <= 1.0 {
+        // Inside: critical whether closing or not, unless the encounter lies
+        // beyond t_safe or after the destination.
+        let time_to_go_s = if c.c22 > 0.0 { (c.c12 / c.c22).max(0.0) } else { 0.0 };
+        if !(time_to_go_s < options.t_safe_s && time_to_go_s < time_to_go_destination_s) {
+            return Ok(None);
+        }
+        let ahead_x = v.x * options.escape_lead_time_s - p.x;
+        return Ok(Some(Threat {
+            time_to_go_s,
+            waypoint: waypoint_at(p + escape_offset(&metric, &(-p), ahead_x)),
+            kind: ThreatKind::Escape,
+        }));
+    }
+    // Receding (or no relative motion): not critical.
+    if !(c.c12 > 0.0) {
+        return Ok(None);
+    }
+    let time_to_go_s = c.c12 / c.c22;
+    if !(time_to_go_s < options.t_safe_s && time_to_go_s < time_to_go_destination_s) {
+        return Ok(None);
+    }
+    if c.c12 * c.c12 < c.c22 * (c.c11 - 1.0) {
+        return Ok(None);
+    }
+    let (relative_m, kind) = match aiming_points_in_plane(&metric, &p, &v) {
+        Ok(points) => {
+            let index = points.select_index(&v);
+            (points.relative_m[index], ThreatKind::AimingPoint { index })
+        }
+        Err(GeometryError::ParallelMotion) => (head_on_aiming_point(&metric, &p, &v)?, ThreatKind::HeadOn),
+        Err(e) => return Err(e.into()),
+    };
+    Ok(Some(Threat {
+        time_to_go_s,
+        waypoint: waypoint_at(relative_m),
+        kind,
+    }))
+}
+
+/// Candidate tangent planes for an exactly head-on geometry, in order of
+/// preference on ties: right (+y), up (−z), then forward (+x, only used when
+/// the line of sight is along y or z).
+const HEAD_ON_DIRECTIONS: [Vector3<f64>; 3] = [
+    Vector3::new(0.0, 1.0, 0.0),
+    Vector3::new(0.0, 0.0, -1.0),
+    Vector3::new(1.0, 0.0, 0.0),
+];
+
+/// The tangent point of least deflection from `v` over the candidate planes.
+fn head_on_aiming_point(
+    metric: &Vector3<f64>,
+    p: &Vector3<f64>,
+    v: &Vector3<f64>,
+) -> Result<Vector3<f64>, GeometryError> {
+    let mut best: Option<(f64, Vector3<f64>)> = None;
+    for direction in &HEAD_ON_DIRECTIONS {
+        let points: AimingPoints = match aiming_points_in_plane(metric, p, direction) {
+            Ok(points) => points,
+            Err(GeometryError::ParallelMotion) => continue,
+            Err(e) => return Err(e),
+        };
+        // Index 1 lies on the side of `direction`: try it first.
+        for r in [points.relative_m[1], points.relative_m[0]] {
+            let cos = r.dot(v) / r.norm();
+            if best.is_none_or(|(best_cos, _)| cos > best_cos) {
+                best = Some((cos, r));
+            }
+        }
+    }
+    best.map(|(_, r)| r).ok_or(GeometryError::ParallelMotion)
+}
+
+/// Offset from the obstacle centre to the escape point of
+/// [`ThreatKind::Escape`]: at the x-offset the relative motion reaches in the
+/// lead time (`ahead_x`), on the surface, in the direction of the ownship's
+/// current lateral/vertical offset `now` (the predicted one could cross the
+/// centre line and flip the escape through the volume).
+fn escape_offset(metric: &Vector3<f64>, now: &Vector3<f64>, ahead_x: f64) -> Vector3<f64> {
+    let across = 1.0 - metric.x * ahead_x * ahead_x;
+    if !(across > 0.0) {
+        // The relative motion leaves the volume's x-extent within the lead time.
+        return Vector3::new(ahead_x, now.y, now.z);
+    }
+    let (y, z) = (now.y, now.z);
+    let lateral = metric.y * y * y + metric.z * z * z;
+    if lateral > 0.0 && lateral.is_finite() {
+        let scale = (across / lateral).sqrt();
+        Vector3::new(ahead_x, y * scale, z * scale)
+    } else if metric.z > metric.y {
+        Vector3::new(ahead_x, 0.0, -(across / metric.z).sqrt())
+    } else {
+        Vector3::new(ahead_x, (across / metric.y).sqrt(), 0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    fn obstacle(position: [f64; 3], velocity: [f64; 3], safe: [f64; 3]) -> Obstacle {
+        Obstacle {
+            position_ned_m: Point3::from(position),
+            velocity_ned_mps: Vector3::from(velocity),
+            safety: SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),
+        }
+    }
+
+    fn own(position: [f64; 3], velocity: [f64; 3]) -> OwnshipState {
+        OwnshipState::new(Point3::from(position), Vector3::from(velocity))
+    }
+
+    #[test]
+    fn each_condition_is_needed() {
+        let options = AssessmentOptions::default();
+        let o = obstacle([1000.0, 10.0, 0.0], [0.0; 3], [300.0, 250.0, 250.0]);
+        let s = own([0.0; 3], [32.0, 0.0, 0.0]);
+        assert!(assess_obstacle(&s, &o, 100.0, &options).unwrap().is_some());
+        // 1: outside the cone.
+        let wide = obstacle([1000.0, 400.0, 0.0], [0.0; 3], [300.0, 250.0, 250.0]);
+        assert!(assess_obstacle(&s, &wide, 100.0, &options).unwrap().is_none());
+        // 2: beyond t_safe.
+        let far = obstacle([3000.0, 10.0, 0.0], [0.0; 3], [300.0, 250.0, 250.0]);
+        assert!(assess_obstacle(&s, &far, 200.0, &options).unwrap().is_none());
+        // 3: after the destination.
+        assert!(assess_obstacle(&s, &o, 20.0, &options).unwrap().is_none());
+        // Receding.
+        let behind = obstacle([-1000.0, 10.0, 0.0], [0.0; 3], [300.0, 250.0, 250.0]);
+        assert!(assess_obstacle(&s, &behind, 100.0, &options).unwrap().is_none());
+    }
+
+    #[test]
+    fn head_on_time_to_go_uses_the_closing_speed() {
+        let o = obstacle([4000.0, 0.0, 0.0], [-41.0, 0.0, 0.0], [600.0, 600.0, 250.0]);
+        let s = own([0.0; 3], [32.0, 0.5, 0.5]);
+        let relative = assess_obstacle(&s, &o, 250.0, &AssessmentOptions::default())
+            .unwrap()
+            .unwrap();
+        assert_relative_eq!(relative.time_to_go_s, 4000.0 / 73.0, max_relative = 1e-3);
+        assert_eq!(relative.waypoint.velocity_ned_mps, Vector3::new(-41.0, 0.0, 0.0));
+        let frozen_options = AssessmentOptions {
+            moving_obstacles: MovingObstacleModel::Frozen,
+            ..AssessmentOptions::default()
+        };
+        // Frozen: 4000/32 = 125 s > t_safe, so not critical yet.
+        assert!(assess_obstacle(&s, &o, 250.0, &frozen_options).unwrap().is_none());
+    }
+
+    #[test]
+    fn exact_head_on_picks_the_least_deflection_then_right_then_up() {
+        let s = own([0.0; 3], [10.0, 0.0, 0.0]);
+        let options = AssessmentOptions::default();
+        // Thin vertically: go up.
+        let thin = obstacle([300.0, 0.0, 0.0], [0.0; 3], [150.0, 150.0, 20.0]);
+        let t = assess_obstacle(&s, &thin, 50.0, &options).unwrap().unwrap();
+        assert_eq!(t.kind, ThreatKind::HeadOn);
+        assert!(t.waypoint.position_ned_m.z < 0.0 && t.waypoint.position_ned_m.y == 0.0);
+        // Sphere: a tie, go right.
+        let round = obstacle([300.0, 0.0, 0.0], [0.0; 3], [100.0, 100.0, 100.0]);
+        let t = assess_obstacle(&s, &round, 50.0, &options).unwrap().unwrap();
+        assert!(t.waypoint.position_ned_m.y > 0.0 && t.waypoint.position_ned_m.z == 0.0);
+        let vol = options.avoidance_volume(&round.safety).unwrap();
+        let q = t.waypoint.position_ned_m - round.position_ned_m;
+        assert_relative_eq!(vol.normalized_distance(&q), 1.0, max_relative = 1e-12);
+    }
+
+    #[test]
+    fn inside_escapes_straight_out_one_lead_time_ahead() {
+        let options = AssessmentOptions::default();
+        let s = own([0.0, 30.0, 0.0], [10.0, 0.0, 0.0]);
+        let o = obstacle([100.0, 0.0, 0.0], [0.0; 3], [150.0, 150.0, 20.0]);
+        let t = assess_obstacle(&s, &o, 50.0, &options).unwrap().unwrap();
+        assert_eq!(t.kind, ThreatKind::Escape);
+        // 1 s ahead the ownship is 90 m short of the centre; the surface of the
+        // inflated volume there is at y = 151.5·√(1 − (90/151.5)²).
+        let wp = t.waypoint.position_ned_m;
+        assert_relative_eq!(wp.x, 10.0, max_relative = 1e-12);
+        assert_relative_eq!(wp.y, 151.5 * (1.0 - (90.0f64 / 151.5).powi(2)).sqrt(), max_relative = 1e-12);
+        assert_eq!(wp.z, 0.0);
+        // Inside and receding is still an escape.
+        let receding = obstacle([-20.0, 0.0, 0.0], [0.0; 3], [150.0, 150.0, 20.0]);
+        let t = assess_obstacle(&s, &receding, 50.0, &options).unwrap().unwrap();
+        assert_eq!(t.kind, ThreatKind::Escape);
+        assert!(t.waypoint.position_ned_m.y > 30.0);
+        // Dead centre: through the thinner side, up.
+        let centre = own([0.0, 0.0, 0.0], [10.0, 0.0, 0.0]);
+        let t = assess_obstacle(&centre, &o, 50.0, &options).unwrap().unwrap();
+        assert!(t.waypoint.position_ned_m.z < 0.0 && t.waypoint.position_ned_m.y == 0.0);
+    }
+
+    #[test]
+    fn sphere_shape_uses_the_largest_safe_distance() {
+        let options = AssessmentOptions {
+            inflation: 0.0,
+            shape: AvoidanceShape::Sphere,
+            ..AssessmentOptions::default()
+        };
+        let safety = SafetyEllipsoid::try_new(Vector3::new(609.6, 609.6, 76.2)).unwrap();
+        assert_eq!(
+            options.avoidance_volume(&safety).unwrap().semi_axes_m(),
+            Vector3::repeat(609.6)
+        );
+        // 200 m below the line of flight: clear of the ellipsoid, inside the sphere's cone.
+        let s = own([0.0; 3], [32.0, 0.0, 0.0]);
+        let o = obstacle([1000.0, 0.0, 200.0], [0.0; 3], [609.6, 609.6, 76.2]);
+        assert!(assess_obstacle(&s, &o, 100.0, &options).unwrap().is_some());
+        assert!(assess_obstacle(&s, &o, 100.0, &AssessmentOptions::default()).unwrap().is_none());
+    }
+
+    #[test]
+    fn invalid_options_and_inputs() {
+        let e = |t_safe_s, inflation, escape_lead_time_s| {
+            AssessmentOptions { t_safe_s, inflation, escape_lead_time_s, ..AssessmentOptions::default() }
+                .validate()
+        };
+        assert!(e(60.0, 0.01, 1.0).is_ok());
+        assert!(e(0.0, 0.01, 1.0).is_err());
+        assert!(e(f64::INFINITY, 0.01, 1.0).is_err());
+        assert!(e(60.0, 1.0, 1.0).is_err());
+        assert!(e(60.0, f64::NAN, 1.0).is_err());
+        assert!(e(60.0, 0.01, 0.0).is_err());
+        let o = obstacle([f64::NAN, 0.0, 0.0], [0.0; 3], [1.0; 3]);
+        let s = own([0.0; 3], [1.0, 0.0, 0.0]);
+        assert_eq!(
+            assess_obstacle(&s, &o, 10.0, &AssessmentOptions::default()),
+            Err(AssessmentError::NonFinite)
+        );
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        #[test]
+        fn assessment_is_invariant_under_a_common_translation(
+            own_p in prop::array::uniform3(-5e3f64..5e3),
+            own_v in prop::array::uniform3(-50f64..50.0),
+            obs_p in prop::array::uniform3(-5e3f64..5e3),
+            obs_v in prop::array::uniform3(-50f64..50.0),
+            safe in prop::array::uniform3(10f64..1000.0),
+            shift in prop::array::uniform3(-1e4f64..1e4),
+        ) {
+            let o = obstacle(obs_p, obs_v, safe);
+            let s = own(own_p, own_v);
+            let shift = Vector3::from(shift);
+            let moved_o = Obstacle { position_ned_m: o.position_ned_m + shift, ..o };
+            let moved_s = OwnshipState::new(s.position_ned_m + shift, s.velocity_ned_mps);
+            let options = AssessmentOptions::default();
+            let a = assess_obstacle(&s, &o, 1e3, &options).unwrap();
+            let b = assess_obstacle(&moved_s, &moved_o, 1e3, &options).unwrap();
+            // Translation changes p_rel only by rounding; allow the rare flip
+            // when the geometry sits on a decision boundary.
+            if let (Some(a), Some(b)) = (a, b) {
+                let scale = (o.position_ned_m - s.position_ned_m).norm().max(1.0);
+                let moved_back = b.waypoint.position_ned_m - shift;
+                prop_assert!((a.waypoint.position_ned_m - moved_back).norm() <= 1e-6 * scale);
+                prop_assert!((a.time_to_go_s - b.time_to_go_s).abs() <= 1e-9 * a.time_to_go_s.max(1.0));
+            }
+        }
+
+        #[test]
+        fn chosen_aiming_point_is_on_the_inflated_volume(
+            own_v in prop::array::uniform3(-50f64..50.0),
+            obs_p in prop::array::uniform3(-5e3f64..5e3),
+            obs_v in prop::array::uniform3(-50f64..50.0),
+            safe in prop::array::uniform3(10f64..1000.0),
+            sphere in any::<bool>(),
+        ) {
+            let o = obstacle(obs_p, obs_v, safe);
+            let s = own([0.0; 3], own_v);
+            let shape = if sphere { AvoidanceShape::Sphere } else { AvoidanceShape::Ellipsoid };
+            let options = AssessmentOptions { t_safe_s: 1e6, inflation: 0.02, shape, ..AssessmentOptions::default() };
+            if let Some(t) = assess_obstacle(&s, &o, 1e6, &options).unwrap() {
+                let volume = options.avoidance_volume(&o.safety).unwrap();
+                let q = t.waypoint.position_ned_m - o.position_ned_m;
+                prop_assert!(t.time_to_go_s.is_finite() && t.time_to_go_s >= 0.0);
+                if t.kind == ThreatKind::Escape {
+                    // Escape points lie on the surface or, when the relative
+                    // motion leaves the x-extent within the lead time, beyond it.
+                    prop_assert!(volume.normalized_distance(&q) >= 1.0 - 1e-9);
+                } else {
+                    prop_assert!((volume.normalized_distance(&q) - 1.0).abs() <= 1e-9);
+                    prop_assert!(t.time_to_go_s > 0.0);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,390 @@
+//! Sequential guidance, SPN and SOR (paper §3.1).
+//!
+//! Each guidance step:
+//! 1. assesses every obstacle ([`assess_obstacle`]);
+//! 2. takes the critical one with the least time to go (ties: lowest index);
+//! 3. steers to its aiming point, or to the destination when none is critical,
+//!    with the configured law ([`compute_command`], Eq. 24).
+//!
+//! With [`GuidanceLaw::ProportionalNavigation`] this is SPN, with
+//! [`GuidanceLaw::OptimalRendezvous`] SOR.
+
+use nalgebra::{Point3, Vector3};
+
+use crate::assessment::{AssessmentError, AssessmentOptions, Obstacle, ThreatKind, assess_obstacle};
+use crate::guidance::{GuidanceError, GuidanceLaw, GuidanceOptions, compute_command, time_to_go_s};
+use crate::{OwnshipState, Waypoint};
+
+/// When the planner goes back from an aiming point to the destination.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Switching {
+    /// Re-assess at every step and steer to the current best aiming point, or
+    /// to the destination as soon as no obstacle is critical.
+    #[default]
+    EveryStep,
+    /// Hold an obstacle's aiming point (fixed relative to the obstacle) from
+    /// the step it is chosen until the ownship reaches it (time to go below
+    /// the floor), unless another obstacle becomes critical sooner.
+    Latched,
+}
+
+/// Options of the sequential planner.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlannerOptions {
+    /// The guidance law used towards every waypoint (SPN: PN, SOR: OR).
+    pub law: GuidanceLaw,
+    /// Guidance options (time-to-go floor).
+    pub guidance: GuidanceOptions,
+    /// Criticality options.
+    pub assessment: AssessmentOptions,
+    /// Switching policy.
+    pub switching: Switching,
+}
+
+impl PlannerOptions {
+    /// Checks the guidance and assessment options.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        self.guidance.validate()?;
+        self.assessment
+            .validate()
+            .map_err(|source| PlanError::Options { source })
+    }
+}
+
+impl Default for PlannerOptions {
+    /// SPN with the paper's settings.
+    fn default() -> Self {
+        Self {
+            law: GuidanceLaw::ProportionalNavigation,
+            guidance: GuidanceOptions::default(),
+            assessment: AssessmentOptions::default(),
+            switching: Switching::default(),
+        }
+    }
+}
+
+/// What the ownship steers to in a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Target {
+    /// The destination.
+    Destination,
+    /// The aiming point of obstacle `index` (into the slice given to
+    /// [`SequentialPlanner::plan`]).
+    Obstacle {
+        /// Index of the obstacle.
+        index: usize,
+        /// How its waypoint was built.
+        kind: ThreatKind,
+    },
+}
+
+/// The output of one guidance step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plan {
+    /// Commanded acceleration, NED, m/s²; always finite, x component 0.
+    pub acceleration_ned_mps2: Vector3<f64>,
+    /// What is being steered to.
+    pub target: Target,
+    /// The waypoint steered to.
+    pub waypoint: Waypoint,
+    /// Time to go to the waypoint (Eq. 23, before the floor), s; ≤ 0 once the
+    /// destination is passed (the command is then zero).
+    pub time_to_go_s: f64,
+}
+
+/// Errors of a planning step.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// The ownship state or destination holds a NaN or an infinity.
+    #[error("non-finite ownship state or destination")]
+    NonFinite,
+    /// The forward speed must be positive: the method flies forward (§2.3).
+    #[error("forward speed {0} m/s must be > 0")]
+    ForwardSpeedNotPositive(f64),
+    /// An obstacle could not be assessed.
+    #[error("obstacle {index}: {source}")]
+    Assessment {
+        /// Index of the obstacle.
+        index: usize,
+        /// Why.
+        source: AssessmentError,
+    },
+    /// The assessment options are out of their domain.
+    #[error("invalid avoidance options: {source}")]
+    Options {
+        /// Why.
+        source: AssessmentError,
+    },
+    /// The guidance law failed (should not happen for validated inputs).
+    #[error(transparent)]
+    Guidance(#[from] GuidanceError),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Latch {
+    index: usize,
+    kind: ThreatKind,
+    offset_from_obstacle_m: Vector3<f64>,
+}
+
+/// The sequential (SPN/SOR) planner. Holds only the latch of
+/// [`Switching::Latched`]; with [`Switching::EveryStep`] it is stateless.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SequentialPlanner {
+    options: PlannerOptions,
+    latch: Option<Latch>,
+}
+
+impl SequentialPlanner {
+    /// A planner with `options`.
+    pub fn new(options: PlannerOptions) -> Self {
+        Self {
+            options,
+            latch: None,
+        }
+    }
+
+    /// The options.
+    pub fn options(&self) -> &PlannerOptions {
+        &self.options
+    }
+
+    /// Forgets any latched aiming point.
+    pub fn reset(&mut self) {
+        self.latch = None;
+    }
+
+    /// One guidance step for `ownship` flying to `destination_ned_m` among
+    /// `obstacles` (current estimates). Does not allocate.
+    ///
+    /// ```
+    /// use nalgebra::{Point3, Vector3};
+    /// use wellclear_core::{OwnshipState, assessment::Obstacle, ellipsoid::SafetyEllipsoid,
+    ///     planner::{PlannerOptions, SequentialPlanner, Target}};
+    /// let mut planner = SequentialPlanner::new(PlannerOptions::default());
+    /// let own = OwnshipState::new(Point3::new(1000.0, 0.0, 0.0), Vector3::new(32.0, 0.5, 0.5));
+    /// let obstacle = Obstacle {
+    ///     position_ned_m: Point3::new(2500.0, 100.0, -100.0),
+    ///     velocity_ned_mps: Vector3::zeros(),
+    ///     safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
+    /// };
+    /// let plan = planner.plan(&own, &Point3::new(8000.0, 250.0, -10.0), &[obstacle]).unwrap();
+    /// assert!(matches!(plan.target, Target::Obstacle { index: 0, .. }));
+    /// assert!(plan.acceleration_ned_mps2.iter().all(|a| a.is_finite()));
+    /// ```
+    pub fn plan(
+        &mut self,
+        ownship: &OwnshipState,
+        destination_ned_m: &Point3<f64>,
+        obstacles: &[Obstacle],
+    ) -> Result<Plan, PlanError> {
+        if !(ownship.is_finite() && destination_ned_m.iter().all(|c| c.is_finite())) {
+            return Err(PlanError::NonFinite);
+        }
+        let forward_speed = ownship.velocity_ned_mps.x;
+        if !(forward_speed > 0.0) {
+            return Err(PlanError::ForwardSpeedNotPositive(forward_speed));
+        }
+        let destination = Waypoint::fixed(*destination_ned_m);
+        let to_destination_s =
+            time_to_go_s(destination_ned_m.x - ownship.position_ned_m.x, forward_speed)
+                .unwrap_or(f64::NEG_INFINITY);
+        if to_destination_s <= 0.0 {
+            self.latch = None;
+            return Ok(Plan {
+                acceleration_ned_mps2: Vector3::zeros(),
+                target: Target::Destination,
+                waypoint: destination,
+                time_to_go_s: to_destination_s,
+            });
+        }
+
+        let options = self.options;
+        let mut best: Option<(usize, crate::assessment::Threat)> = None;
+        for (index, obstacle) in obstacles.iter().enumerate() {
+            let threat = assess_obstacle(ownship, obstacle, to_destination_s, &options.assessment)
+                .map_err(|source| PlanError::Assessment { index, source })?;
+            if let Some(threat) = threat
+                && best.is_none_or(|(_, b)| threat.time_to_go_s < b.time_to_go_s)
+            {
+                best = Some((index, threat));
+            }
+        }
+
+        let mut chosen = best.map(|(index, threat)| (index, threat.kind, threat.waypoint));
+        if options.switching == Switching::Latched {
+            chosen = self.apply_latch(ownship, obstacles, best);
+        }
+
+        if let Some((index, kind, waypoint)) = chosen {
+            match compute_command(&options.law, ownship, &waypoint, &options.guidance) {
+                Ok(command) => {
+                    return Ok(Plan {
+                        acceleration_ned_mps2: command.acceleration_ned_mps2,
+                        target: Target::Obstacle { index, kind },
+                        waypoint,
+                        time_to_go_s: command.time_to_go_s,
+                    });
+                }
+                // An aiming point that cannot be flown to by forward motion
+                // (behind, or no closing speed): fly to the destination.
+                Err(GuidanceError::NotAhead { .. }) => self.latch = None,
+                Err(e) => return Err(e.into()),
+            }
+        }
+        let command = compute_command(&options.law, ownship, &destination, &options.guidance)?;
+        Ok(Plan {
+            acceleration_ned_mps2: command.acceleration_ned_mps2,
+            target: Target::Destination,
+            waypoint: destination,
+            time_to_go_s: command.time_to_go_s,
+        })
+    }
+
+    /// [`Switching::Latched`]: keep, release or replace the latched point.
+    fn apply_latch(
+        &mut self,
+        ownship: &OwnshipState,
+        obstacles: &[Obstacle],
+        best: Option<(usize, crate::assessment::Threat)>,
+    ) -> Option<(usize, ThreatKind, Waypoint)> {
+        let floor = self.options.guidance.min_time_to_go_s;
+        let moving = self.options.assessment.moving_obstacles;
+        let held = self.latch.and_then(|latch| {
+            let obstacle = obstacles.get(latch.index)?;
+            let velocity = match moving {
+                crate::assessment::MovingObstacleModel::Relative => obstacle.velocity_ned_mps,
+                crate::assessment::MovingObstacleModel::Frozen => Vector3::zeros(),
+            };
+            let waypoint = Waypoint {
+                position_ned_m: obstacle.position_ned_m + latch.offset_from_obstacle_m,
+                velocity_ned_mps: velocity,
+            };
+            let offset = waypoint.position_ned_m - ownship.position_ned_m;
+            let to_go = time_to_go_s(offset.x, ownship.velocity_ned_mps.x - velocity.x)?;
+            (to_go > floor).then_some((latch, waypoint, to_go))
+        });
+        match (held, best) {
+            (Some((latch, waypoint, to_go)), best) => {
+                match best {
+                    Some((index, threat)) if index != latch.index && threat.time_to_go_s < to_go => {
+                        self.latch_threat(index, &threat, obstacles);
+                        Some((index, threat.kind, threat.waypoint))
+                    }
+                    _ => Some((latch.index, latch.kind, waypoint)),
+                }
+            }
+            (None, Some((index, threat))) => {
+                self.latch_threat(index, &threat, obstacles);
+                Some((index, threat.kind, threat.waypoint))
+            }
+            (None, None) => {
+                self.latch = None;
+                None
+            }
+        }
+    }
+
+    fn latch_threat(&mut self, index: usize, threat: &crate::assessment::Threat, obstacles: &[Obstacle]) {
+        self.latch = obstacles.get(index).map(|obstacle| Latch {
+            index,
+            kind: threat.kind,
+            offset_from_obstacle_m: threat.waypoint.position_ned_m - obstacle.position_ned_m,
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ellipsoid::SafetyEllipsoid;
+
+    fn obstacle(position: [f64; 3], safe: [f64; 3]) -> Obstacle {
+        Obstacle {
+            position_ned_m: Point3::from(position),
+            velocity_ned_mps: Vector3::zeros(),
+            safety: SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),
+        }
+    }
+
+    #[test]
+    fn no_critical_obstacle_steers_to_the_destination() {
+        let mut planner = SequentialPlanner::new(PlannerOptions::default());
+        let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.5, 0.5));
+        let destination = Point3::new(8000.0, 250.0, -10.0);
+        let far = obstacle([2500.0, 5000.0, 0.0], [300.0, 250.0, 250.0]);
+        let with = planner.plan(&own, &destination, &[far]).unwrap();
+        let without = planner.plan(&own, &destination, &[]).unwrap();
+        assert_eq!(with, without);
+        assert_eq!(with.target, Target::Destination);
+    }
+
+    #[test]
+    fn the_critical_obstacle_with_least_time_to_go_wins() {
+        let mut planner = SequentialPlanner::new(PlannerOptions::default());
+        let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0));
+        let destination = Point3::new(8000.0, 0.0, 0.0);
+        let near = obstacle([1200.0, 20.0, 0.0], [300.0, 250.0, 250.0]);
+        let nearer = obstacle([900.0, -20.0, 0.0], [200.0, 100.0, 100.0]);
+        let plan = planner.plan(&own, &destination, &[near, nearer]).unwrap();
+        assert!(matches!(plan.target, Target::Obstacle { index: 1, .. }));
+    }
+
+    #[test]
+    fn passed_destination_coasts() {
+        let mut planner = SequentialPlanner::new(PlannerOptions::default());
+        let own = OwnshipState::new(Point3::new(10.0, 3.0, 0.0), Vector3::new(5.0, 0.0, 0.0));
+        let plan = planner.plan(&own, &Point3::new(10.0, 0.0, 0.0), &[]).unwrap();
+        assert_eq!(plan.acceleration_ned_mps2, Vector3::zeros());
+        assert!(plan.time_to_go_s <= 0.0);
+    }
+
+    #[test]
+    fn bad_states_are_errors() {
+        let mut planner = SequentialPlanner::new(PlannerOptions::default());
+        let destination = Point3::new(100.0, 0.0, 0.0);
+        let backwards = OwnshipState::new(Point3::origin(), Vector3::new(-1.0, 0.0, 0.0));
+        assert_eq!(
+            planner.plan(&backwards, &destination, &[]),
+            Err(PlanError::ForwardSpeedNotPositive(-1.0))
+        );
+        let nan = OwnshipState::new(Point3::new(f64::NAN, 0.0, 0.0), Vector3::x());
+        assert_eq!(planner.plan(&nan, &destination, &[]), Err(PlanError::NonFinite));
+        let own = OwnshipState::new(Point3::origin(), Vector3::x());
+        let bad = Obstacle {
+            velocity_ned_mps: Vector3::new(f64::INFINITY, 0.0, 0.0),
+            ..obstacle([50.0, 0.0, 0.0], [1.0; 3])
+        };
+        assert!(matches!(
+            planner.plan(&own, &destination, &[bad]),
+            Err(PlanError::Assessment { index: 0, .. })
+        ));
+    }
+
+    #[test]
+    fn latched_point_is_held_until_reached() {
+        let options = PlannerOptions {
+            switching: Switching::Latched,
+            ..PlannerOptions::default()
+        };
+        let mut planner = SequentialPlanner::new(options);
+        let destination = Point3::new(8000.0, 0.0, 0.0);
+        let o = obstacle([1500.0, 10.0, 0.0], [300.0, 250.0, 250.0]);
+        let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0));
+        let first = planner.plan(&own, &destination, &[o]).unwrap();
+        assert!(matches!(first.target, Target::Obstacle { index: 0, .. }));
+        // Already out of the cone (moving sideways fast): every-step would go
+        // home, latched keeps the point.
+        let own = OwnshipState::new(Point3::new(100.0, 0.0, 0.0), Vector3::new(32.0, -20.0, 0.0));
+        let held = planner.plan(&own, &destination, &[o]).unwrap();
+        assert_eq!(held.waypoint, first.waypoint);
+        let mut every = SequentialPlanner::new(PlannerOptions::default());
+        assert_eq!(every.plan(&own, &destination, &[o]).unwrap().target, Target::Destination);
+        // Past the point: released.
+        let own = OwnshipState::new(
+            Point3::new(first.waypoint.position_ned_m.x + 1.0, -300.0, 0.0),
+            Vector3::new(32.0, 0.0, 0.0),
+        );
+        assert_eq!(planner.plan(&own, &destination, &[o]).unwrap().target, Target::Destination);
+    }
+}

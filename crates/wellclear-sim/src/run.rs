@@ -1,0 +1,326 @@
+//! One simulated flight (paper §4.1).
+//!
+//! Each step of `dt = 1/rate`:
+//! 1. obstacles move to their true positions at `t`;
+//! 2. when due, the sensor measures them (noisy);
+//! 3. the planner turns the estimates into a command (Eq. 24);
+//! 4. separation metrics are taken on the true positions;
+//! 5. the ownship is integrated exactly over the step with the command held
+//!    (zero-order hold on the double integrator of Eq. 22):
+//!    `p ← p + v dt + ½ u dt²`, `v ← v + u dt`.
+//!
+//! The run ends when the ownship passes the destination in x (the crossing is
+//! solved inside the step) or at the maximum time.
+
+use nalgebra::{Point3, Vector3};
+use serde::Serialize;
+use wellclear_core::OwnshipState;
+use wellclear_core::assessment::Obstacle;
+use wellclear_core::planner::{Plan, PlanError, SequentialPlanner, Target};
+
+use crate::scenario::{Scenario, ScenarioError, ScenarioWarning};
+use crate::sensor::{MeasurementSchedule, ObstacleTrack};
+
+/// Errors of a run.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The scenario is invalid.
+    #[error("invalid scenario: {0}")]
+    Scenario(#[from] ScenarioError),
+    /// The planner failed at a step (a bug for a validated scenario).
+    #[error("guidance failed at t = {time_s} s: {source}")]
+    Plan {
+        /// Simulation time, s.
+        time_s: f64,
+        /// Why.
+        source: PlanError,
+    },
+}
+
+/// What an observer sees at each step, before the ownship moves.
+#[derive(Clone, Copy, Debug)]
+pub struct StepRecord<'a> {
+    /// Step index.
+    pub step: u64,
+    /// Time, s.
+    pub time_s: f64,
+    /// Ownship state at `time_s`.
+    pub ownship: &'a OwnshipState,
+    /// The planner's output.
+    pub plan: &'a Plan,
+    /// What the planner saw of each obstacle.
+    pub estimates: &'a [Obstacle],
+    /// True obstacle positions, NED, m.
+    pub obstacle_positions_ned_m: &'a [Point3<f64>],
+    /// Normalized separation `√(Δᵀ D Δ)` to each obstacle (true positions,
+    /// uninflated `d_safe`).
+    pub normalized_separation: &'a [f64],
+}
+
+/// Receives every step of a run.
+pub trait StepObserver {
+    /// Called once per guidance step.
+    fn on_step(&mut self, record: &StepRecord<'_>);
+}
+
+/// An observer that keeps nothing (benchmarks, Monte Carlo).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NullObserver;
+
+impl StepObserver for NullObserver {
+    fn on_step(&mut self, _record: &StepRecord<'_>) {}
+}
+
+/// Per-obstacle results of a run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ObstacleSummary {
+    /// Obstacle id.
+    pub id: String,
+    /// Minimum over the run of `√(Δᵀ D Δ)` with true positions and the
+    /// uninflated `d_safe`; < 1 means inside the ellipsoid.
+    pub min_normalized_separation: f64,
+    /// Minimum Euclidean distance, m.
+    pub min_distance_m: f64,
+    /// Time of the minimum normalized separation, s.
+    pub time_of_min_s: f64,
+    /// Whether the ellipsoid was entered (`min_normalized_separation < 1`).
+    pub violated: bool,
+}
+
+/// The results of one run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Guidance label (`spn`, `sor`, `optimal(m=…, n=…)`).
+    pub guidance: String,
+    /// Avoidance shape (`ellipsoid` or `sphere`).
+    pub shape: String,
+    /// Sensor seed.
+    pub seed: u64,
+    /// Whether sensor noise was applied.
+    pub noise: bool,
+    /// Number of guidance steps.
+    pub steps: u64,
+    /// Time at which the destination was passed in x (or the run stopped), s.
+    pub flight_time_s: f64,
+    /// `J = ∫‖u‖² dt` by the trapezoidal rule over the guidance samples,
+    /// m²/s³ (Eq. 2's integral, without its ½ and without the terminal term).
+    pub cost: f64,
+    /// Distance to the destination when the ownship passes it in x, m;
+    /// `None` if it never did.
+    pub arrival_error_m: Option<f64>,
+    /// Passed the destination in x within the arrival tolerance.
+    pub reached_destination: bool,
+    /// Minimum normalized separation over all obstacles and time; `None`
+    /// without obstacles.
+    pub min_normalized_separation: Option<f64>,
+    /// Per-obstacle results.
+    pub obstacles: Vec<ObstacleSummary>,
+    /// Whether any aiming point was used.
+    pub maneuvered: bool,
+    /// First time an aiming point was used, s.
+    pub first_maneuver_time_s: Option<f64>,
+    /// Total time spent steering to aiming points, s.
+    pub maneuver_time_s: f64,
+    /// Largest commanded acceleration, m/s².
+    pub max_acceleration_mps2: f64,
+    /// Warnings raised by the scenario.
+    pub warnings: Vec<String>,
+}
+
+struct ObstacleStats {
+    min_normalized: f64,
+    min_distance_m: f64,
+    time_of_min_s: f64,
+}
+
+/// Runs `scenario`, reporting each step to `observer`.
+///
+/// ```
+/// use nalgebra::{Point3, Vector3};
+/// use wellclear_core::OwnshipState;
+/// use wellclear_sim::{run, NullObserver, Scenario, scenario::*};
+/// let scenario = Scenario {
+///     name: "straight".into(),
+///     description: String::new(),
+///     planner: Default::default(),
+///     simulation: SimulationConfig::default(),
+///     sensor: SensorConfig::default(),
+///     ownship: OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0)),
+///     destination: DestinationConfig::at(Point3::new(3200.0, 0.0, 0.0)),
+///     obstacles: vec![],
+/// };
+/// let summary = run(&scenario, &mut NullObserver).unwrap();
+/// assert_eq!(summary.cost, 0.0);
+/// assert!((summary.flight_time_s - 100.0).abs() < 1e-9);
+/// assert!(summary.reached_destination);
+/// ```
+pub fn run<O: StepObserver + ?Sized>(scenario: &Scenario, observer: &mut O) -> Result<RunSummary, SimError> {
+    let warnings: Vec<ScenarioWarning> = scenario.validate()?;
+    let dt = 1.0 / scenario.simulation.rate_hz;
+    let max_time_s = scenario.max_time_s();
+    let destination = scenario.destination.position_ned_m;
+    let mut planner = SequentialPlanner::new(scenario.planner);
+    let mut schedule = MeasurementSchedule::new(scenario.simulation.rate_hz, scenario.sensor.rate_hz);
+    let mut tracks: Vec<ObstacleTrack> = (0..scenario.obstacles.len())
+        .map(|i| ObstacleTrack::new(&scenario.sensor, i))
+        .collect();
+    let mut estimates: Vec<Obstacle> = scenario
+        .obstacles
+        .iter()
+        .map(|o| Obstacle {
+            position_ned_m: o.position_ned_m,
+            velocity_ned_mps: o.velocity_ned_mps,
+            safety: o.safety,
+        })
+        .collect();
+    let mut truth: Vec<Point3<f64>> = scenario.obstacles.iter().map(|o| o.position_ned_m).collect();
+    let mut separation = vec![f64::INFINITY; scenario.obstacles.len()];
+    let mut stats: Vec<ObstacleStats> = scenario
+        .obstacles
+        .iter()
+        .map(|_| ObstacleStats {
+            min_normalized: f64::INFINITY,
+            min_distance_m: f64::INFINITY,
+            time_of_min_s: 0.0,
+        })
+        .collect();
+
+    let mut own = scenario.ownship;
+    let mut cost = 0.0;
+    let mut previous_u2: Option<f64> = None;
+    let mut maneuver_steps: u64 = 0;
+    let mut first_maneuver_time_s = None;
+    let mut max_acceleration: f64 = 0.0;
+    let mut arrival: Option<(f64, f64)> = None;
+    let mut step: u64 = 0;
+    let mut time_s = 0.0;
+
+    while time_s <= max_time_s {
+        let measure = schedule.is_due(step);
+        for (i, obstacle) in scenario.obstacles.iter().enumerate() {
+            truth[i] = obstacle.position_at(time_s);
+            if measure {
+                tracks[i].measure(time_s, truth[i], obstacle.velocity_ned_mps);
+            }
+            if let Some((position, velocity)) = tracks[i].estimate(time_s) {
+                estimates[i].position_ned_m = position;
+                estimates[i].velocity_ned_mps = velocity;
+            }
+        }
+        let plan = planner
+            .plan(&own, &destination, &estimates)
+            .map_err(|source| SimError::Plan { time_s, source })?;
+        for (i, obstacle) in scenario.obstacles.iter().enumerate() {
+            let offset = own.position_ned_m - truth[i];
+            let normalized = obstacle.safety.normalized_distance(&offset);
+            separation[i] = normalized;
+            let s = &mut stats[i];
+            s.min_distance_m = s.min_distance_m.min(offset.norm());
+            if normalized < s.min_normalized {
+                s.min_normalized = normalized;
+                s.time_of_min_s = time_s;
+            }
+        }
+        observer.on_step(&StepRecord {
+            step,
+            time_s,
+            ownship: &own,
+            plan: &plan,
+            estimates: &estimates,
+            obstacle_positions_ned_m: &truth,
+            normalized_separation: &separation,
+        });
+
+        let u = plan.acceleration_ned_mps2;
+        let u2 = u.norm_squared();
+        if let Some(previous) = previous_u2 {
+            cost += 0.5 * (previous + u2) * dt;
+        }
+        previous_u2 = Some(u2);
+        max_acceleration = max_acceleration.max(u2.sqrt());
+        if matches!(plan.target, Target::Obstacle { .. }) {
+            maneuver_steps += 1;
+            first_maneuver_time_s.get_or_insert(time_s);
+        }
+
+        let next = propagate(&own, &u, dt);
+        step += 1;
+        if next.position_ned_m.x >= destination.x {
+            // Constant forward speed: the crossing time inside the step is exact.
+            let tau = (destination.x - own.position_ned_m.x) / own.velocity_ned_mps.x;
+            let crossing = propagate(&own, &u, tau);
+            arrival = Some((time_s + tau, (crossing.position_ned_m - destination).norm()));
+            break;
+        }
+        own = next;
+        time_s = step as f64 * dt;
+    }
+
+    let obstacles: Vec<ObstacleSummary> = scenario
+        .obstacles
+        .iter()
+        .zip(&stats)
+        .map(|(o, s)| ObstacleSummary {
+            id: o.id.clone(),
+            min_normalized_separation: s.min_normalized,
+            min_distance_m: s.min_distance_m,
+            time_of_min_s: s.time_of_min_s,
+            violated: s.min_normalized < 1.0,
+        })
+        .collect();
+    let min_normalized_separation = obstacles
+        .iter()
+        .map(|o| o.min_normalized_separation)
+        .reduce(f64::min);
+    let arrival_error_m = arrival.map(|(_, e)| e);
+    Ok(RunSummary {
+        scenario: scenario.name.clone(),
+        guidance: scenario.planner.law.label(),
+        shape: match scenario.planner.assessment.shape {
+            wellclear_core::assessment::AvoidanceShape::Ellipsoid => "ellipsoid".to_owned(),
+            wellclear_core::assessment::AvoidanceShape::Sphere => "sphere".to_owned(),
+        },
+        seed: scenario.sensor.seed,
+        noise: scenario.sensor.is_noisy(),
+        steps: step,
+        flight_time_s: arrival.map_or(time_s, |(t, _)| t),
+        cost,
+        arrival_error_m,
+        reached_destination: arrival_error_m
+            .is_some_and(|e| e <= scenario.destination.arrival_tolerance_m),
+        min_normalized_separation,
+        obstacles,
+        maneuvered: maneuver_steps > 0,
+        first_maneuver_time_s,
+        maneuver_time_s: maneuver_steps as f64 * dt,
+        max_acceleration_mps2: max_acceleration,
+        warnings: warnings.iter().map(ToString::to_string).collect(),
+    })
+}
+
+/// Exact propagation of the double integrator (Eq. 22) over `dt` with the
+/// acceleration `u` held constant.
+pub fn propagate(state: &OwnshipState, u: &Vector3<f64>, dt: f64) -> OwnshipState {
+    OwnshipState::new(
+        state.position_ned_m + state.velocity_ned_mps * dt + u * (0.5 * dt * dt),
+        state.velocity_ned_mps + u * dt,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn propagation_is_exact_for_constant_acceleration() {
+        let s = OwnshipState::new(Point3::new(1.0, 2.0, 3.0), Vector3::new(10.0, 1.0, -1.0));
+        let u = Vector3::new(0.0, 2.0, -4.0);
+        let a = propagate(&propagate(&s, &u, 0.3), &u, 0.7);
+        let b = propagate(&s, &u, 1.0);
+        assert_relative_eq!(a.position_ned_m, b.position_ned_m, epsilon = 1e-12);
+        assert_relative_eq!(b.position_ned_m, Point3::new(11.0, 4.0, 0.0), epsilon = 1e-12);
+    }
+}

@@ -1,0 +1,359 @@
+//! A simulation scenario: the ownship, its destination, the obstacles, the
+//! planner, the sensor and the simulation rate (paper §4.1).
+
+use nalgebra::{Point3, Vector3};
+use wellclear_core::OwnshipState;
+use wellclear_core::ellipsoid::SafetyEllipsoid;
+use wellclear_core::planner::PlannerOptions;
+
+/// Simulation timing.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimulationConfig {
+    /// Guidance and integration rate, Hz (the paper: 75 Hz).
+    pub rate_hz: f64,
+    /// Stop after this time, s. `None`: twice the nominal flight time
+    /// (forward distance / forward speed) plus 10 s.
+    pub max_time_s: Option<f64>,
+}
+
+impl Default for SimulationConfig {
+    fn default() -> Self {
+        Self {
+            rate_hz: 75.0,
+            max_time_s: None,
+        }
+    }
+}
+
+/// The obstacle sensor (paper §4.1): periodic position measurements with
+/// zero-mean Gaussian noise, and velocity measurements.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorConfig {
+    /// Measurement rate, Hz (the paper: 15 Hz). At most the simulation rate.
+    pub rate_hz: f64,
+    /// Position noise standard deviation per axis, m (the paper: 5 m).
+    pub position_sigma_m: f64,
+    /// Velocity noise standard deviation per axis, m/s (the paper: 0).
+    pub velocity_sigma_mps: f64,
+    /// Seed of the noise streams; obstacle `i` uses stream `i` of
+    /// `ChaCha8Rng::seed_from_u64(seed)`.
+    pub seed: u64,
+    /// Between measurements, predict the last measurement forward with its
+    /// measured velocity (`true`), or hold it as measured (`false`).
+    pub extrapolate: bool,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        Self {
+            rate_hz: 15.0,
+            position_sigma_m: 5.0,
+            velocity_sigma_mps: 0.0,
+            seed: 1,
+            extrapolate: true,
+        }
+    }
+}
+
+impl SensorConfig {
+    /// Whether any noise is applied.
+    pub fn is_noisy(&self) -> bool {
+        self.position_sigma_m > 0.0 || self.velocity_sigma_mps > 0.0
+    }
+}
+
+/// The destination.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DestinationConfig {
+    /// Position, NED, m. Must be ahead of the ownship in x.
+    pub position_ned_m: Point3<f64>,
+    /// The destination counts as reached when the ownship passes it in x
+    /// within this distance, m.
+    pub arrival_tolerance_m: f64,
+}
+
+impl DestinationConfig {
+    /// Default arrival tolerance, m.
+    pub const DEFAULT_ARRIVAL_TOLERANCE_M: f64 = 5.0;
+
+    /// A destination with the default tolerance.
+    pub fn at(position_ned_m: Point3<f64>) -> Self {
+        Self {
+            position_ned_m,
+            arrival_tolerance_m: Self::DEFAULT_ARRIVAL_TOLERANCE_M,
+        }
+    }
+}
+
+/// One obstacle's truth: constant-velocity motion from its initial state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObstacleConfig {
+    /// Identifier, unique within the scenario.
+    pub id: String,
+    /// Position at t = 0, NED, m.
+    pub position_ned_m: Point3<f64>,
+    /// Constant velocity, NED, m/s.
+    pub velocity_ned_mps: Vector3<f64>,
+    /// Safe distances `d_safe` (uninflated).
+    pub safety: SafetyEllipsoid,
+}
+
+impl ObstacleConfig {
+    /// True position at `time_s`, NED, m.
+    pub fn position_at(&self, time_s: f64) -> Point3<f64> {
+        self.position_ned_m + self.velocity_ned_mps * time_s
+    }
+}
+
+/// A complete scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Short name.
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// Guidance law, criticality test and switching.
+    pub planner: PlannerOptions,
+    /// Timing.
+    pub simulation: SimulationConfig,
+    /// Obstacle sensor.
+    pub sensor: SensorConfig,
+    /// Initial ownship state.
+    pub ownship: OwnshipState,
+    /// Destination.
+    pub destination: DestinationConfig,
+    /// Obstacles.
+    pub obstacles: Vec<ObstacleConfig>,
+}
+
+/// An invalid scenario value: the field (as a TOML key path) and the reason.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct ScenarioError {
+    /// Key path, e.g. `sensor.rate_hz` or `obstacle[1].position_m`.
+    pub field: String,
+    /// Why the value is rejected.
+    pub reason: String,
+}
+
+impl ScenarioError {
+    /// An error for `field`.
+    pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}
+
+/// A questionable but runnable scenario value.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ScenarioWarning {
+    /// Key path.
+    pub field: String,
+    /// What is questionable.
+    pub message: String,
+}
+
+impl std::fmt::Display for ScenarioWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.field, self.message)
+    }
+}
+
+fn check_finite(field: &str, values: &[f64]) -> Result<(), ScenarioError> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(ScenarioError::new(field, "must be finite (no nan or inf)"))
+    }
+}
+
+fn check_positive(field: &str, value: f64) -> Result<(), ScenarioError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError::new(field, format!("must be finite and > 0, got {value}")))
+    }
+}
+
+fn check_non_negative(field: &str, value: f64) -> Result<(), ScenarioError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ScenarioError::new(field, format!("must be finite and >= 0, got {value}")))
+    }
+}
+
+impl Scenario {
+    /// Nominal flight time to the destination at constant forward speed, s.
+    pub fn nominal_flight_time_s(&self) -> f64 {
+        (self.destination.position_ned_m.x - self.ownship.position_ned_m.x)
+            / self.ownship.velocity_ned_mps.x
+    }
+
+    /// The time at which the run stops if the destination is not reached, s.
+    pub fn max_time_s(&self) -> f64 {
+        self.simulation
+            .max_time_s
+            .unwrap_or(2.0 * self.nominal_flight_time_s() + 10.0)
+    }
+
+    /// The same scenario with sensor noise switched off.
+    pub fn without_noise(mut self) -> Self {
+        self.sensor.position_sigma_m = 0.0;
+        self.sensor.velocity_sigma_mps = 0.0;
+        self
+    }
+
+    /// Checks every value the simulation relies on; returns warnings for
+    /// questionable but runnable values (an obstacle that starts inside its
+    /// ellipsoid).
+    pub fn validate(&self) -> Result<Vec<ScenarioWarning>, ScenarioError> {
+        check_positive("guidance.min_time_to_go_s", self.planner.guidance.min_time_to_go_s)?;
+        let avoidance = &self.planner.assessment;
+        check_positive("avoidance.t_safe_s", avoidance.t_safe_s)?;
+        if !(0.0..1.0).contains(&avoidance.inflation) {
+            return Err(ScenarioError::new(
+                "avoidance.inflation",
+                format!("must be in [0, 1), got {}", avoidance.inflation),
+            ));
+        }
+        check_positive("avoidance.escape_lead_time_s", avoidance.escape_lead_time_s)?;
+        self.planner
+            .validate()
+            .map_err(|e| ScenarioError::new("guidance", e.to_string()))?;
+        check_positive("simulation.rate_hz", self.simulation.rate_hz)?;
+        if let Some(max) = self.simulation.max_time_s {
+            check_positive("simulation.max_time_s", max)?;
+        }
+        check_positive("sensor.rate_hz", self.sensor.rate_hz)?;
+        if self.sensor.rate_hz > self.simulation.rate_hz {
+            return Err(ScenarioError::new(
+                "sensor.rate_hz",
+                format!(
+                    "{} Hz is above the simulation rate {} Hz",
+                    self.sensor.rate_hz, self.simulation.rate_hz
+                ),
+            ));
+        }
+        check_non_negative("sensor.position_sigma_m", self.sensor.position_sigma_m)?;
+        check_non_negative("sensor.velocity_sigma_mps", self.sensor.velocity_sigma_mps)?;
+        check_finite("ownship.position_m", self.ownship.position_ned_m.coords.as_slice())?;
+        check_finite("ownship.velocity_mps", self.ownship.velocity_ned_mps.as_slice())?;
+        if !(self.ownship.velocity_ned_mps.x > 0.0) {
+            return Err(ScenarioError::new(
+                "ownship.velocity_mps",
+                format!(
+                    "forward (x) speed must be > 0, got {}",
+                    self.ownship.velocity_ned_mps.x
+                ),
+            ));
+        }
+        check_finite("destination.position_m", self.destination.position_ned_m.coords.as_slice())?;
+        if !(self.destination.position_ned_m.x > self.ownship.position_ned_m.x) {
+            return Err(ScenarioError::new(
+                "destination.position_m",
+                format!(
+                    "must be ahead of the ownship in x ({} m is not > {} m)",
+                    self.destination.position_ned_m.x, self.ownship.position_ned_m.x
+                ),
+            ));
+        }
+        check_positive("destination.tolerance_m", self.destination.arrival_tolerance_m)?;
+        let mut warnings = Vec::new();
+        for (i, obstacle) in self.obstacles.iter().enumerate() {
+            check_finite(&format!("obstacle[{i}].position_m"), obstacle.position_ned_m.coords.as_slice())?;
+            check_finite(&format!("obstacle[{i}].velocity_mps"), obstacle.velocity_ned_mps.as_slice())?;
+            if obstacle.id.trim().is_empty() {
+                return Err(ScenarioError::new(format!("obstacle[{i}].id"), "must not be empty"));
+            }
+            if let Some(j) = self.obstacles[..i].iter().position(|o| o.id == obstacle.id) {
+                return Err(ScenarioError::new(
+                    format!("obstacle[{i}].id"),
+                    format!("\"{}\" is already used by obstacle[{j}]", obstacle.id),
+                ));
+            }
+            let offset = self.ownship.position_ned_m - obstacle.position_ned_m;
+            let normalized = obstacle.safety.normalized_distance(&offset);
+            if normalized < 1.0 {
+                warnings.push(ScenarioWarning {
+                    field: format!("obstacle[{i}]"),
+                    message: format!(
+                        "\"{}\" starts with the ownship inside its safety ellipsoid (normalized separation {normalized:.3})",
+                        obstacle.id
+                    ),
+                });
+            }
+        }
+        Ok(warnings)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wellclear_core::OwnshipState;
+
+    fn scenario() -> Scenario {
+        Scenario {
+            name: "t".into(),
+            description: String::new(),
+            planner: PlannerOptions::default(),
+            simulation: SimulationConfig::default(),
+            sensor: SensorConfig::default(),
+            ownship: OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.5, 0.5)),
+            destination: DestinationConfig::at(Point3::new(8000.0, 250.0, -10.0)),
+            obstacles: vec![ObstacleConfig {
+                id: "a".into(),
+                position_ned_m: Point3::new(2500.0, 100.0, -100.0),
+                velocity_ned_mps: Vector3::zeros(),
+                safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
+            }],
+        }
+    }
+
+    #[test]
+    fn valid_scenario_passes() {
+        assert_eq!(scenario().validate(), Ok(vec![]));
+        assert_eq!(scenario().nominal_flight_time_s(), 250.0);
+        assert_eq!(scenario().max_time_s(), 510.0);
+    }
+
+    #[test]
+    fn each_bad_value_names_its_field() {
+        let cases: Vec<(&str, Box<dyn Fn(&mut Scenario)>)> = vec![
+            ("guidance.min_time_to_go_s", Box::new(|s| s.planner.guidance.min_time_to_go_s = 0.0)),
+            ("avoidance.t_safe_s", Box::new(|s| s.planner.assessment.t_safe_s = -1.0)),
+            ("avoidance.inflation", Box::new(|s| s.planner.assessment.inflation = 1.0)),
+            ("avoidance.escape_lead_time_s", Box::new(|s| s.planner.assessment.escape_lead_time_s = f64::NAN)),
+            ("simulation.rate_hz", Box::new(|s| s.simulation.rate_hz = 0.0)),
+            ("simulation.max_time_s", Box::new(|s| s.simulation.max_time_s = Some(-1.0))),
+            ("sensor.rate_hz", Box::new(|s| s.sensor.rate_hz = 100.0)),
+            ("sensor.rate_hz", Box::new(|s| s.sensor.rate_hz = f64::NAN)),
+            ("sensor.position_sigma_m", Box::new(|s| s.sensor.position_sigma_m = -1.0)),
+            ("sensor.velocity_sigma_mps", Box::new(|s| s.sensor.velocity_sigma_mps = f64::INFINITY)),
+            ("ownship.velocity_mps", Box::new(|s| s.ownship.velocity_ned_mps.x = 0.0)),
+            ("ownship.position_m", Box::new(|s| s.ownship.position_ned_m.y = f64::NAN)),
+            ("destination.position_m", Box::new(|s| s.destination.position_ned_m.x = -5.0)),
+            ("destination.tolerance_m", Box::new(|s| s.destination.arrival_tolerance_m = 0.0)),
+            ("obstacle[0].position_m", Box::new(|s| s.obstacles[0].position_ned_m.z = f64::NAN)),
+            ("obstacle[0].velocity_mps", Box::new(|s| s.obstacles[0].velocity_ned_mps.x = f64::INFINITY)),
+            ("obstacle[1].id", Box::new(|s| s.obstacles.push(s.obstacles[0].clone()))),
+        ];
+        for (field, mutate) in cases {
+            let mut s = scenario();
+            mutate(&mut s);
+            assert_eq!(s.validate().unwrap_err().field, field);
+        }
+    }
+
+    #[test]
+    fn starting_inside_an_ellipsoid_is_a_warning() {
+        let mut s = scenario();
+        s.obstacles[0].position_ned_m = Point3::new(100.0, 0.0, 0.0);
+        let warnings = s.validate().unwrap();
+        assert_eq!(warnings.len(), 1);
+        assert_eq!(warnings[0].field, "obstacle[0]");
+    }
+}
