@@ -1,6 +1,7 @@
 //! Criterion benchmarks of the per-step core: one obstacle assessment
 //! (criticality plus aiming point) and one planning step with 1, 10 and 1000
 //! obstacles.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![allow(missing_docs)]
 
 use std::hint::black_box;
@@ -47,16 +48,34 @@ fn bench_assessment(c: &mut Criterion) {
     let own = ownship();
     let obstacle = critical_obstacle();
     let options = AssessmentOptions::default();
-    assert!(assess_obstacle(&own, &obstacle, 218.75, &options).unwrap().is_some());
+    assert!(
+        assess_obstacle(&own, &obstacle, 218.75, &options)
+            .unwrap()
+            .is_some()
+    );
     c.bench_function("assess_obstacle/critical", |b| {
-        b.iter(|| assess_obstacle(black_box(&own), black_box(&obstacle), black_box(218.75), &options))
+        b.iter(|| {
+            assess_obstacle(
+                black_box(&own),
+                black_box(&obstacle),
+                black_box(218.75),
+                &options,
+            )
+        })
     });
     let clear = Obstacle {
         position_ned_m: Point3::new(2500.0, 3000.0, 0.0),
         ..obstacle
     };
     c.bench_function("assess_obstacle/not_critical", |b| {
-        b.iter(|| assess_obstacle(black_box(&own), black_box(&clear), black_box(218.75), &options))
+        b.iter(|| {
+            assess_obstacle(
+                black_box(&own),
+                black_box(&clear),
+                black_box(218.75),
+                &options,
+            )
+        })
     });
 }
 
@@ -65,11 +84,25 @@ fn bench_plan(c: &mut Criterion) {
     let destination = Point3::new(8000.0, 250.0, -10.0);
     let mut group = c.benchmark_group("plan_step");
     for count in [1usize, 10, 1000] {
-        let obstacles = if count == 1 { vec![critical_obstacle()] } else { obstacles(count) };
+        let obstacles = if count == 1 {
+            vec![critical_obstacle()]
+        } else {
+            obstacles(count)
+        };
         let mut planner = SequentialPlanner::new(PlannerOptions::default());
-        group.bench_with_input(BenchmarkId::from_parameter(count), &obstacles, |b, obstacles| {
-            b.iter(|| planner.plan(black_box(&own), black_box(&destination), black_box(obstacles)))
-        });
+        group.bench_with_input(
+            BenchmarkId::from_parameter(count),
+            &obstacles,
+            |b, obstacles| {
+                b.iter(|| {
+                    planner.plan(
+                        black_box(&own),
+                        black_box(&destination),
+                        black_box(obstacles),
+                    )
+                })
+            },
+        );
     }
     group.finish();
 }

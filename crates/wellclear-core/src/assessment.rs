@@ -15,7 +15,8 @@
 use nalgebra::{Point3, Vector3};
 
 use crate::ellipsoid::{
-    AimingPoints, GeometryError, SafetyEllipsoid, aiming_points_in_plane, encounter_matrix,
+    AimingPoints, GeometryError, SafetyEllipsoid, aiming_points_from_encounter,
+    aiming_points_in_plane, encounter_matrix,
 };
 use crate::{OwnshipState, Waypoint, all_finite};
 
@@ -90,14 +91,19 @@ impl AssessmentOptions {
             return Err(AssessmentError::InvalidInflation(self.inflation));
         }
         if !(self.escape_lead_time_s.is_finite() && self.escape_lead_time_s > 0.0) {
-            return Err(AssessmentError::InvalidEscapeLeadTime(self.escape_lead_time_s));
+            return Err(AssessmentError::InvalidEscapeLeadTime(
+                self.escape_lead_time_s,
+            ));
         }
         Ok(())
     }
 
     /// The volume actually avoided for `safety`: the ellipsoid or its bounding
     /// sphere, inflated.
-    pub fn avoidance_volume(&self, safety: &SafetyEllipsoid) -> Result<SafetyEllipsoid, GeometryError> {
+    pub fn avoidance_volume(
+        &self,
+        safety: &SafetyEllipsoid,
+    ) -> Result<SafetyEllipsoid, GeometryError> {
         let base = match self.shape {
             AvoidanceShape::Ellipsoid => *safety,
             AvoidanceShape::Sphere => safety.bounding_sphere(),
@@ -226,7 +232,11 @@ pub fn assess_obstacle(
     if c.c11 <= 1.0 {
         // Inside: critical whether closing or not, unless the encounter lies
         // beyond t_safe or after the destination.
-        let time_to_go_s = if c.c22 > 0.0 { (c.c12 / c.c22).max(0.0) } else { 0.0 };
+        let time_to_go_s = if c.c22 > 0.0 {
+            (c.c12 / c.c22).max(0.0)
+        } else {
+            0.0
+        };
         if !(time_to_go_s < options.t_safe_s && time_to_go_s < time_to_go_destination_s) {
             return Ok(None);
         }
@@ -248,12 +258,14 @@ pub fn assess_obstacle(
     if c.c12 * c.c12 < c.c22 * (c.c11 - 1.0) {
         return Ok(None);
     }
-    let (relative_m, kind) = match aiming_points_in_plane(&metric, &p, &v) {
+    let (relative_m, kind) = match aiming_points_from_encounter(&metric, &p, &v, &c) {
         Ok(points) => {
             let index = points.select_index(&v);
             (points.relative_m[index], ThreatKind::AimingPoint { index })
         }
-        Err(GeometryError::ParallelMotion) => (head_on_aiming_point(&metric, &p, &v)?, ThreatKind::HeadOn),
+        Err(GeometryError::ParallelMotion) => {
+            (head_on_aiming_point(&metric, &p, &v)?, ThreatKind::HeadOn)
+        }
         Err(e) => return Err(e.into()),
     };
     Ok(Some(Threat {
@@ -345,15 +357,27 @@ mod tests {
         assert!(assess_obstacle(&s, &o, 100.0, &options).unwrap().is_some());
         // 1: outside the cone.
         let wide = obstacle([1000.0, 400.0, 0.0], [0.0; 3], [300.0, 250.0, 250.0]);
-        assert!(assess_obstacle(&s, &wide, 100.0, &options).unwrap().is_none());
+        assert!(
+            assess_obstacle(&s, &wide, 100.0, &options)
+                .unwrap()
+                .is_none()
+        );
         // 2: beyond t_safe.
         let far = obstacle([3000.0, 10.0, 0.0], [0.0; 3], [300.0, 250.0, 250.0]);
-        assert!(assess_obstacle(&s, &far, 200.0, &options).unwrap().is_none());
+        assert!(
+            assess_obstacle(&s, &far, 200.0, &options)
+                .unwrap()
+                .is_none()
+        );
         // 3: after the destination.
         assert!(assess_obstacle(&s, &o, 20.0, &options).unwrap().is_none());
         // Receding.
         let behind = obstacle([-1000.0, 10.0, 0.0], [0.0; 3], [300.0, 250.0, 250.0]);
-        assert!(assess_obstacle(&s, &behind, 100.0, &options).unwrap().is_none());
+        assert!(
+            assess_obstacle(&s, &behind, 100.0, &options)
+                .unwrap()
+                .is_none()
+        );
     }
 
     #[test]
@@ -364,13 +388,20 @@ mod tests {
             .unwrap()
             .unwrap();
         assert_relative_eq!(relative.time_to_go_s, 4000.0 / 73.0, max_relative = 1e-3);
-        assert_eq!(relative.waypoint.velocity_ned_mps, Vector3::new(-41.0, 0.0, 0.0));
+        assert_eq!(
+            relative.waypoint.velocity_ned_mps,
+            Vector3::new(-41.0, 0.0, 0.0)
+        );
         let frozen_options = AssessmentOptions {
             moving_obstacles: MovingObstacleModel::Frozen,
             ..AssessmentOptions::default()
         };
         // Frozen: 4000/32 = 125 s > t_safe, so not critical yet.
-        assert!(assess_obstacle(&s, &o, 250.0, &frozen_options).unwrap().is_none());
+        assert!(
+            assess_obstacle(&s, &o, 250.0, &frozen_options)
+                .unwrap()
+                .is_none()
+        );
     }
 
     #[test]
@@ -384,7 +415,9 @@ mod tests {
         assert!(t.waypoint.position_ned_m.z < 0.0 && t.waypoint.position_ned_m.y == 0.0);
         // Sphere: a tie, go right.
         let round = obstacle([300.0, 0.0, 0.0], [0.0; 3], [100.0, 100.0, 100.0]);
-        let t = assess_obstacle(&s, &round, 50.0, &options).unwrap().unwrap();
+        let t = assess_obstacle(&s, &round, 50.0, &options)
+            .unwrap()
+            .unwrap();
         assert!(t.waypoint.position_ned_m.y > 0.0 && t.waypoint.position_ned_m.z == 0.0);
         let vol = options.avoidance_volume(&round.safety).unwrap();
         let q = t.waypoint.position_ned_m - round.position_ned_m;
@@ -402,16 +435,24 @@ mod tests {
         // inflated volume there is at y = 151.5·√(1 − (90/151.5)²).
         let wp = t.waypoint.position_ned_m;
         assert_relative_eq!(wp.x, 10.0, max_relative = 1e-12);
-        assert_relative_eq!(wp.y, 151.5 * (1.0 - (90.0f64 / 151.5).powi(2)).sqrt(), max_relative = 1e-12);
+        assert_relative_eq!(
+            wp.y,
+            151.5 * (1.0 - (90.0f64 / 151.5).powi(2)).sqrt(),
+            max_relative = 1e-12
+        );
         assert_eq!(wp.z, 0.0);
         // Inside and receding is still an escape.
         let receding = obstacle([-20.0, 0.0, 0.0], [0.0; 3], [150.0, 150.0, 20.0]);
-        let t = assess_obstacle(&s, &receding, 50.0, &options).unwrap().unwrap();
+        let t = assess_obstacle(&s, &receding, 50.0, &options)
+            .unwrap()
+            .unwrap();
         assert_eq!(t.kind, ThreatKind::Escape);
         assert!(t.waypoint.position_ned_m.y > 30.0);
         // Dead centre: through the thinner side, up.
         let centre = own([0.0, 0.0, 0.0], [10.0, 0.0, 0.0]);
-        let t = assess_obstacle(&centre, &o, 50.0, &options).unwrap().unwrap();
+        let t = assess_obstacle(&centre, &o, 50.0, &options)
+            .unwrap()
+            .unwrap();
         assert!(t.waypoint.position_ned_m.z < 0.0 && t.waypoint.position_ned_m.y == 0.0);
     }
 
@@ -431,14 +472,23 @@ mod tests {
         let s = own([0.0; 3], [32.0, 0.0, 0.0]);
         let o = obstacle([1000.0, 0.0, 200.0], [0.0; 3], [609.6, 609.6, 76.2]);
         assert!(assess_obstacle(&s, &o, 100.0, &options).unwrap().is_some());
-        assert!(assess_obstacle(&s, &o, 100.0, &AssessmentOptions::default()).unwrap().is_none());
+        assert!(
+            assess_obstacle(&s, &o, 100.0, &AssessmentOptions::default())
+                .unwrap()
+                .is_none()
+        );
     }
 
     #[test]
     fn invalid_options_and_inputs() {
         let e = |t_safe_s, inflation, escape_lead_time_s| {
-            AssessmentOptions { t_safe_s, inflation, escape_lead_time_s, ..AssessmentOptions::default() }
-                .validate()
+            AssessmentOptions {
+                t_safe_s,
+                inflation,
+                escape_lead_time_s,
+                ..AssessmentOptions::default()
+            }
+            .validate()
         };
         assert!(e(60.0, 0.01, 1.0).is_ok());
         assert!(e(0.0, 0.01, 1.0).is_err());

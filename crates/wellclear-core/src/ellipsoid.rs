@@ -230,9 +230,11 @@ impl AimingPoints {
     /// (§3.2); ties go to index 0.
     pub fn select_index(&self, relative_velocity_mps: &Vector3<f64>) -> usize {
         let [a, b] = &self.relative_m;
-        // Compare cosines without dividing: cos_a > cos_b ⇔ (a·v)|b| > (b·v)|a|.
-        let lhs = b.dot(relative_velocity_mps) * a.norm();
-        let rhs = a.dot(relative_velocity_mps) * b.norm();
+        // cos_b > cos_a ⇔ (b·v)|a| > (a·v)|b|, compared through signed squares
+        // so that no square root is needed.
+        let signed = |dot: f64, other_norm_squared: f64| dot * dot.abs() * other_norm_squared;
+        let lhs = signed(b.dot(relative_velocity_mps), a.norm_squared());
+        let rhs = signed(a.dot(relative_velocity_mps), b.norm_squared());
         usize::from(lhs > rhs)
     }
 }
@@ -296,6 +298,35 @@ pub fn compute_aiming_points_in_plane(
 /// then exceeds ~1e-8 relative.
 const PARALLEL_SINE_SQUARED: f64 = 1e-16;
 
+/// Above this squared sine (in the `D` metric) of the angle between `v_rel`
+/// and `p_rel`, `det C` has no harmful cancellation and the single-pass form
+/// of [`aiming_points_from_encounter`] is accurate to ~1e-12.
+const WELL_CONDITIONED_SINE_SQUARED: f64 = 1e-6;
+
+/// The aiming points of Eq. 28 from an already computed `C` (the fast path of
+/// the criticality test): one Gram–Schmidt step with `|w|²_D = det C / C₁₁`,
+/// falling back to the twice-orthogonalised form when nearly parallel.
+pub(crate) fn aiming_points_from_encounter(
+    metric: &Vector3<f64>,
+    p: &Vector3<f64>,
+    v: &Vector3<f64>,
+    c: &EncounterMatrix,
+) -> Result<AimingPoints, GeometryError> {
+    let det = c.determinant();
+    if c.c11 > 1.0 && det > WELL_CONDITIONED_SINE_SQUARED * c.c11 * c.c22 {
+        let inverse_c11 = 1.0 / c.c11;
+        let w = v - p * (c.c12 * inverse_c11);
+        // (1 − 1/C₁₁) p ∓ √(1 − 1/C₁₁) ŵ with ŵ = w √(C₁₁ / det C).
+        let along = p * (1.0 - inverse_c11);
+        let across = w * ((c.c11 - 1.0) / det).sqrt();
+        let points = [along - across, along + across];
+        if points.iter().all(all_finite) {
+            return Ok(AimingPoints { relative_m: points });
+        }
+    }
+    aiming_points_in_plane(metric, p, v)
+}
+
 pub(crate) fn aiming_points_in_plane(
     metric: &Vector3<f64>,
     p: &Vector3<f64>,
@@ -344,19 +375,12 @@ mod tests {
     use proptest::prelude::*;
 
     /// Eq. 28 exactly as printed (the reference for the stable form).
-    fn eq28_literal(
-        p: &Vector3<f64>,
-        v: &Vector3<f64>,
-        e: &SafetyEllipsoid,
-    ) -> [Vector3<f64>; 2] {
+    fn eq28_literal(p: &Vector3<f64>, v: &Vector3<f64>, e: &SafetyEllipsoid) -> [Vector3<f64>; 2] {
         let c = compute_encounter_matrix(p, v, e);
         let k = c.k();
         let s = (c.c11 - 1.0).sqrt();
         let alpha = |sign: f64| (k * c.c11 - k + sign * c.c12 * s) / (k * c.c11);
-        [
-            p * alpha(1.0) - v * (s / k),
-            p * alpha(-1.0) + v * (s / k),
-        ]
+        [p * alpha(1.0) - v * (s / k), p * alpha(-1.0) + v * (s / k)]
     }
 
     fn vec3() -> impl Strategy<Value = Vector3<f64>> {
@@ -480,6 +504,23 @@ mod tests {
             let n = p.cross(&v).normalize();
             for r in compute_aiming_points(&p, &v, &e).unwrap().relative_m {
                 prop_assert!((n.dot(&r) / r.norm()).abs() <= 1e-9);
+            }
+        }
+
+        #[test]
+        fn fast_path_equals_the_robust_form((p, v, e) in outside_case()) {
+            let c = compute_encounter_matrix(&p, &v, &e);
+            let d = e.metric_diagonal_per_m2();
+            let fast = aiming_points_from_encounter(&d, &p, &v, &c).unwrap();
+            let robust = aiming_points_in_plane(&d, &p, &v).unwrap();
+            for (a, b) in fast.relative_m.iter().zip(robust.relative_m.iter()) {
+                prop_assert!((a - b).norm() <= 1e-9 * p.norm().max(1.0), "{a} vs {b}");
+            }
+            for r in fast.relative_m {
+                let q = r - p;
+                prop_assert!((quadratic(&d, &q, &q) - 1.0).abs() <= 1e-9);
+                let normal = Vector3::new(d.x * q.x, d.y * q.y, d.z * q.z);
+                prop_assert!((normal.dot(&r) / (normal.norm() * r.norm())).abs() <= 1e-9);
             }
         }
 

@@ -331,8 +331,8 @@ pub fn compute_command(
     {
         return Err(GuidanceError::NonFinite);
     }
-    let time_to_go_s = time_to_go_s(offset_m.x, relative_velocity_mps.x)
-        .ok_or(GuidanceError::NotAhead {
+    let time_to_go_s =
+        time_to_go_s(offset_m.x, relative_velocity_mps.x).ok_or(GuidanceError::NotAhead {
             time_to_go_s: f64::NEG_INFINITY,
         })?;
     if time_to_go_s <= 0.0 {
@@ -455,7 +455,12 @@ mod tests {
 
     #[test]
     fn gains_solve_the_riccati_equation() {
-        for (m, n, t) in [(1.0, 1.0, 2.0), (5.0, 0.1, 3.0), (0.3, 4.0, 1.5), (2.0, 0.0, 2.0)] {
+        for (m, n, t) in [
+            (1.0, 1.0, 2.0),
+            (5.0, 0.1, 3.0),
+            (0.3, 4.0, 1.5),
+            (2.0, 0.0, 2.0),
+        ] {
             let (kp, kv) = riccati_gains(m, n, t);
             let g = optimal_gains(weights(m, n), t);
             assert_relative_eq!(g.position_per_s2, kp, max_relative = 1e-8);

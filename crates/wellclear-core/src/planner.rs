@@ -11,7 +11,9 @@
 
 use nalgebra::{Point3, Vector3};
 
-use crate::assessment::{AssessmentError, AssessmentOptions, Obstacle, ThreatKind, assess_obstacle};
+use crate::assessment::{
+    AssessmentError, AssessmentOptions, Obstacle, ThreatKind, assess_obstacle,
+};
 use crate::guidance::{GuidanceError, GuidanceLaw, GuidanceOptions, compute_command, time_to_go_s};
 use crate::{OwnshipState, Waypoint};
 
@@ -186,9 +188,11 @@ impl SequentialPlanner {
             return Err(PlanError::ForwardSpeedNotPositive(forward_speed));
         }
         let destination = Waypoint::fixed(*destination_ned_m);
-        let to_destination_s =
-            time_to_go_s(destination_ned_m.x - ownship.position_ned_m.x, forward_speed)
-                .unwrap_or(f64::NEG_INFINITY);
+        let to_destination_s = time_to_go_s(
+            destination_ned_m.x - ownship.position_ned_m.x,
+            forward_speed,
+        )
+        .unwrap_or(f64::NEG_INFINITY);
         if to_destination_s <= 0.0 {
             self.latch = None;
             return Ok(Plan {
@@ -265,15 +269,13 @@ impl SequentialPlanner {
             (to_go > floor).then_some((latch, waypoint, to_go))
         });
         match (held, best) {
-            (Some((latch, waypoint, to_go)), best) => {
-                match best {
-                    Some((index, threat)) if index != latch.index && threat.time_to_go_s < to_go => {
-                        self.latch_threat(index, &threat, obstacles);
-                        Some((index, threat.kind, threat.waypoint))
-                    }
-                    _ => Some((latch.index, latch.kind, waypoint)),
+            (Some((latch, waypoint, to_go)), best) => match best {
+                Some((index, threat)) if index != latch.index && threat.time_to_go_s < to_go => {
+                    self.latch_threat(index, &threat, obstacles);
+                    Some((index, threat.kind, threat.waypoint))
                 }
-            }
+                _ => Some((latch.index, latch.kind, waypoint)),
+            },
             (None, Some((index, threat))) => {
                 self.latch_threat(index, &threat, obstacles);
                 Some((index, threat.kind, threat.waypoint))
@@ -285,7 +287,12 @@ impl SequentialPlanner {
         }
     }
 
-    fn latch_threat(&mut self, index: usize, threat: &crate::assessment::Threat, obstacles: &[Obstacle]) {
+    fn latch_threat(
+        &mut self,
+        index: usize,
+        threat: &crate::assessment::Threat,
+        obstacles: &[Obstacle],
+    ) {
         self.latch = obstacles.get(index).map(|obstacle| Latch {
             index,
             kind: threat.kind,
@@ -334,7 +341,9 @@ mod tests {
     fn passed_destination_coasts() {
         let mut planner = SequentialPlanner::new(PlannerOptions::default());
         let own = OwnshipState::new(Point3::new(10.0, 3.0, 0.0), Vector3::new(5.0, 0.0, 0.0));
-        let plan = planner.plan(&own, &Point3::new(10.0, 0.0, 0.0), &[]).unwrap();
+        let plan = planner
+            .plan(&own, &Point3::new(10.0, 0.0, 0.0), &[])
+            .unwrap();
         assert_eq!(plan.acceleration_ned_mps2, Vector3::zeros());
         assert!(plan.time_to_go_s <= 0.0);
     }
@@ -349,7 +358,10 @@ mod tests {
             Err(PlanError::ForwardSpeedNotPositive(-1.0))
         );
         let nan = OwnshipState::new(Point3::new(f64::NAN, 0.0, 0.0), Vector3::x());
-        assert_eq!(planner.plan(&nan, &destination, &[]), Err(PlanError::NonFinite));
+        assert_eq!(
+            planner.plan(&nan, &destination, &[]),
+            Err(PlanError::NonFinite)
+        );
         let own = OwnshipState::new(Point3::origin(), Vector3::x());
         let bad = Obstacle {
             velocity_ned_mps: Vector3::new(f64::INFINITY, 0.0, 0.0),
@@ -379,12 +391,18 @@ mod tests {
         let held = planner.plan(&own, &destination, &[o]).unwrap();
         assert_eq!(held.waypoint, first.waypoint);
         let mut every = SequentialPlanner::new(PlannerOptions::default());
-        assert_eq!(every.plan(&own, &destination, &[o]).unwrap().target, Target::Destination);
+        assert_eq!(
+            every.plan(&own, &destination, &[o]).unwrap().target,
+            Target::Destination
+        );
         // Past the point: released.
         let own = OwnshipState::new(
             Point3::new(first.waypoint.position_ned_m.x + 1.0, -300.0, 0.0),
             Vector3::new(32.0, 0.0, 0.0),
         );
-        assert_eq!(planner.plan(&own, &destination, &[o]).unwrap().target, Target::Destination);
+        assert_eq!(
+            planner.plan(&own, &destination, &[o]).unwrap().target,
+            Target::Destination
+        );
     }
 }

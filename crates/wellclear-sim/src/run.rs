@@ -123,6 +123,10 @@ pub struct RunSummary {
     pub first_maneuver_time_s: Option<f64>,
     /// Total time spent steering to aiming points, s.
     pub maneuver_time_s: f64,
+    /// Number of steps at which the steered-to target changed (destination ↔
+    /// an obstacle's aiming point, or between obstacles): a measure of
+    /// chattering along a cone boundary.
+    pub target_switches: u64,
     /// Largest commanded acceleration, m/s².
     pub max_acceleration_mps2: f64,
     /// Warnings raised by the scenario.
@@ -156,13 +160,17 @@ struct ObstacleStats {
 /// assert!((summary.flight_time_s - 100.0).abs() < 1e-9);
 /// assert!(summary.reached_destination);
 /// ```
-pub fn run<O: StepObserver + ?Sized>(scenario: &Scenario, observer: &mut O) -> Result<RunSummary, SimError> {
+pub fn run<O: StepObserver + ?Sized>(
+    scenario: &Scenario,
+    observer: &mut O,
+) -> Result<RunSummary, SimError> {
     let warnings: Vec<ScenarioWarning> = scenario.validate()?;
     let dt = 1.0 / scenario.simulation.rate_hz;
     let max_time_s = scenario.max_time_s();
     let destination = scenario.destination.position_ned_m;
     let mut planner = SequentialPlanner::new(scenario.planner);
-    let mut schedule = MeasurementSchedule::new(scenario.simulation.rate_hz, scenario.sensor.rate_hz);
+    let mut schedule =
+        MeasurementSchedule::new(scenario.simulation.rate_hz, scenario.sensor.rate_hz);
     let mut tracks: Vec<ObstacleTrack> = (0..scenario.obstacles.len())
         .map(|i| ObstacleTrack::new(&scenario.sensor, i))
         .collect();
@@ -175,7 +183,11 @@ pub fn run<O: StepObserver + ?Sized>(scenario: &Scenario, observer: &mut O) -> R
             safety: o.safety,
         })
         .collect();
-    let mut truth: Vec<Point3<f64>> = scenario.obstacles.iter().map(|o| o.position_ned_m).collect();
+    let mut truth: Vec<Point3<f64>> = scenario
+        .obstacles
+        .iter()
+        .map(|o| o.position_ned_m)
+        .collect();
     let mut separation = vec![f64::INFINITY; scenario.obstacles.len()];
     let mut stats: Vec<ObstacleStats> = scenario
         .obstacles
@@ -191,6 +203,8 @@ pub fn run<O: StepObserver + ?Sized>(scenario: &Scenario, observer: &mut O) -> R
     let mut cost = 0.0;
     let mut previous_u2: Option<f64> = None;
     let mut maneuver_steps: u64 = 0;
+    let mut target_switches: u64 = 0;
+    let mut previous_target = None;
     let mut first_maneuver_time_s = None;
     let mut max_acceleration: f64 = 0.0;
     let mut arrival: Option<(f64, f64)> = None;
@@ -240,7 +254,15 @@ pub fn run<O: StepObserver + ?Sized>(scenario: &Scenario, observer: &mut O) -> R
         }
         previous_u2 = Some(u2);
         max_acceleration = max_acceleration.max(u2.sqrt());
-        if matches!(plan.target, Target::Obstacle { .. }) {
+        let target_index = match plan.target {
+            Target::Destination => None,
+            Target::Obstacle { index, .. } => Some(index),
+        };
+        if previous_target.is_some_and(|previous| previous != target_index) {
+            target_switches += 1;
+        }
+        previous_target = Some(target_index);
+        if target_index.is_some() {
             maneuver_steps += 1;
             first_maneuver_time_s.get_or_insert(time_s);
         }
@@ -295,6 +317,7 @@ pub fn run<O: StepObserver + ?Sized>(scenario: &Scenario, observer: &mut O) -> R
         maneuvered: maneuver_steps > 0,
         first_maneuver_time_s,
         maneuver_time_s: maneuver_steps as f64 * dt,
+        target_switches,
         max_acceleration_mps2: max_acceleration,
         warnings: warnings.iter().map(ToString::to_string).collect(),
     })
@@ -321,6 +344,10 @@ mod tests {
         let a = propagate(&propagate(&s, &u, 0.3), &u, 0.7);
         let b = propagate(&s, &u, 1.0);
         assert_relative_eq!(a.position_ned_m, b.position_ned_m, epsilon = 1e-12);
-        assert_relative_eq!(b.position_ned_m, Point3::new(11.0, 4.0, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(
+            b.position_ned_m,
+            Point3::new(11.0, 4.0, 0.0),
+            epsilon = 1e-12
+        );
     }
 }

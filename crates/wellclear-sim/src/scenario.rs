@@ -169,11 +169,38 @@ fn check_finite(field: &str, values: &[f64]) -> Result<(), ScenarioError> {
     }
 }
 
+/// Largest accepted position component, m (10 000 km): beyond it the
+/// arithmetic loses metres and squares approach overflow.
+pub const MAX_POSITION_M: f64 = 1e7;
+/// Largest accepted speed component, m/s.
+pub const MAX_SPEED_MPS: f64 = 1e4;
+/// Largest accepted safe distance, m.
+pub const MAX_SAFE_DISTANCE_M: f64 = 1e6;
+/// Largest accepted simulation rate, Hz.
+pub const MAX_RATE_HZ: f64 = 1e4;
+/// Largest accepted number of simulation steps (max time × rate).
+pub const MAX_STEPS: f64 = 1e8;
+
+fn check_bounded(field: &str, values: &[f64], limit: f64) -> Result<(), ScenarioError> {
+    check_finite(field, values)?;
+    if values.iter().all(|v| v.abs() <= limit) {
+        Ok(())
+    } else {
+        Err(ScenarioError::new(
+            field,
+            format!("components must be within ±{limit:e}"),
+        ))
+    }
+}
+
 fn check_positive(field: &str, value: f64) -> Result<(), ScenarioError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(ScenarioError::new(field, format!("must be finite and > 0, got {value}")))
+        Err(ScenarioError::new(
+            field,
+            format!("must be finite and > 0, got {value}"),
+        ))
     }
 }
 
@@ -181,7 +208,10 @@ fn check_non_negative(field: &str, value: f64) -> Result<(), ScenarioError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(ScenarioError::new(field, format!("must be finite and >= 0, got {value}")))
+        Err(ScenarioError::new(
+            field,
+            format!("must be finite and >= 0, got {value}"),
+        ))
     }
 }
 
@@ -210,7 +240,10 @@ impl Scenario {
     /// questionable but runnable values (an obstacle that starts inside its
     /// ellipsoid).
     pub fn validate(&self) -> Result<Vec<ScenarioWarning>, ScenarioError> {
-        check_positive("guidance.min_time_to_go_s", self.planner.guidance.min_time_to_go_s)?;
+        check_positive(
+            "guidance.min_time_to_go_s",
+            self.planner.guidance.min_time_to_go_s,
+        )?;
         let avoidance = &self.planner.assessment;
         check_positive("avoidance.t_safe_s", avoidance.t_safe_s)?;
         if !(0.0..1.0).contains(&avoidance.inflation) {
@@ -224,6 +257,15 @@ impl Scenario {
             .validate()
             .map_err(|e| ScenarioError::new("guidance", e.to_string()))?;
         check_positive("simulation.rate_hz", self.simulation.rate_hz)?;
+        if self.simulation.rate_hz > MAX_RATE_HZ {
+            return Err(ScenarioError::new(
+                "simulation.rate_hz",
+                format!(
+                    "{} Hz is above the limit of {MAX_RATE_HZ} Hz",
+                    self.simulation.rate_hz
+                ),
+            ));
+        }
         if let Some(max) = self.simulation.max_time_s {
             check_positive("simulation.max_time_s", max)?;
         }
@@ -239,8 +281,16 @@ impl Scenario {
         }
         check_non_negative("sensor.position_sigma_m", self.sensor.position_sigma_m)?;
         check_non_negative("sensor.velocity_sigma_mps", self.sensor.velocity_sigma_mps)?;
-        check_finite("ownship.position_m", self.ownship.position_ned_m.coords.as_slice())?;
-        check_finite("ownship.velocity_mps", self.ownship.velocity_ned_mps.as_slice())?;
+        check_bounded(
+            "ownship.position_m",
+            self.ownship.position_ned_m.coords.as_slice(),
+            MAX_POSITION_M,
+        )?;
+        check_bounded(
+            "ownship.velocity_mps",
+            self.ownship.velocity_ned_mps.as_slice(),
+            MAX_SPEED_MPS,
+        )?;
         if !(self.ownship.velocity_ned_mps.x > 0.0) {
             return Err(ScenarioError::new(
                 "ownship.velocity_mps",
@@ -250,7 +300,11 @@ impl Scenario {
                 ),
             ));
         }
-        check_finite("destination.position_m", self.destination.position_ned_m.coords.as_slice())?;
+        check_bounded(
+            "destination.position_m",
+            self.destination.position_ned_m.coords.as_slice(),
+            MAX_POSITION_M,
+        )?;
         if !(self.destination.position_ned_m.x > self.ownship.position_ned_m.x) {
             return Err(ScenarioError::new(
                 "destination.position_m",
@@ -260,13 +314,42 @@ impl Scenario {
                 ),
             ));
         }
-        check_positive("destination.tolerance_m", self.destination.arrival_tolerance_m)?;
+        check_positive(
+            "destination.tolerance_m",
+            self.destination.arrival_tolerance_m,
+        )?;
+        let steps = self.max_time_s() * self.simulation.rate_hz;
+        if !(steps <= MAX_STEPS) {
+            return Err(ScenarioError::new(
+                "simulation.max_time_s",
+                format!(
+                    "the run would take {steps:.3e} steps, more than {MAX_STEPS:e}; lower max_time_s or rate_hz"
+                ),
+            ));
+        }
         let mut warnings = Vec::new();
         for (i, obstacle) in self.obstacles.iter().enumerate() {
-            check_finite(&format!("obstacle[{i}].position_m"), obstacle.position_ned_m.coords.as_slice())?;
-            check_finite(&format!("obstacle[{i}].velocity_mps"), obstacle.velocity_ned_mps.as_slice())?;
+            check_bounded(
+                &format!("obstacle[{i}].position_m"),
+                obstacle.position_ned_m.coords.as_slice(),
+                MAX_POSITION_M,
+            )?;
+            check_bounded(
+                &format!("obstacle[{i}].velocity_mps"),
+                obstacle.velocity_ned_mps.as_slice(),
+                MAX_SPEED_MPS,
+            )?;
+            if obstacle.safety.semi_axes_m().max() > MAX_SAFE_DISTANCE_M {
+                return Err(ScenarioError::new(
+                    format!("obstacle[{i}].safe_distance_m"),
+                    format!("must be at most {MAX_SAFE_DISTANCE_M:e} m"),
+                ));
+            }
             if obstacle.id.trim().is_empty() {
-                return Err(ScenarioError::new(format!("obstacle[{i}].id"), "must not be empty"));
+                return Err(ScenarioError::new(
+                    format!("obstacle[{i}].id"),
+                    "must not be empty",
+                ));
             }
             if let Some(j) = self.obstacles[..i].iter().position(|o| o.id == obstacle.id) {
                 return Err(ScenarioError::new(
@@ -322,24 +405,86 @@ mod tests {
 
     #[test]
     fn each_bad_value_names_its_field() {
-        let cases: Vec<(&str, Box<dyn Fn(&mut Scenario)>)> = vec![
-            ("guidance.min_time_to_go_s", Box::new(|s| s.planner.guidance.min_time_to_go_s = 0.0)),
-            ("avoidance.t_safe_s", Box::new(|s| s.planner.assessment.t_safe_s = -1.0)),
-            ("avoidance.inflation", Box::new(|s| s.planner.assessment.inflation = 1.0)),
-            ("avoidance.escape_lead_time_s", Box::new(|s| s.planner.assessment.escape_lead_time_s = f64::NAN)),
-            ("simulation.rate_hz", Box::new(|s| s.simulation.rate_hz = 0.0)),
-            ("simulation.max_time_s", Box::new(|s| s.simulation.max_time_s = Some(-1.0))),
+        type Mutation = Box<dyn Fn(&mut Scenario)>;
+        let cases: Vec<(&str, Mutation)> = vec![
+            (
+                "guidance.min_time_to_go_s",
+                Box::new(|s| s.planner.guidance.min_time_to_go_s = 0.0),
+            ),
+            (
+                "avoidance.t_safe_s",
+                Box::new(|s| s.planner.assessment.t_safe_s = -1.0),
+            ),
+            (
+                "avoidance.inflation",
+                Box::new(|s| s.planner.assessment.inflation = 1.0),
+            ),
+            (
+                "avoidance.escape_lead_time_s",
+                Box::new(|s| s.planner.assessment.escape_lead_time_s = f64::NAN),
+            ),
+            (
+                "simulation.rate_hz",
+                Box::new(|s| s.simulation.rate_hz = 0.0),
+            ),
+            (
+                "simulation.rate_hz",
+                Box::new(|s| s.simulation.rate_hz = 1e6),
+            ),
+            (
+                "simulation.max_time_s",
+                Box::new(|s| s.simulation.max_time_s = Some(1e9)),
+            ),
+            (
+                "ownship.position_m",
+                Box::new(|s| s.ownship.position_ned_m.x = 1e300),
+            ),
+            (
+                "obstacle[0].velocity_mps",
+                Box::new(|s| s.obstacles[0].velocity_ned_mps.y = 1e5),
+            ),
+            (
+                "simulation.max_time_s",
+                Box::new(|s| s.simulation.max_time_s = Some(-1.0)),
+            ),
             ("sensor.rate_hz", Box::new(|s| s.sensor.rate_hz = 100.0)),
             ("sensor.rate_hz", Box::new(|s| s.sensor.rate_hz = f64::NAN)),
-            ("sensor.position_sigma_m", Box::new(|s| s.sensor.position_sigma_m = -1.0)),
-            ("sensor.velocity_sigma_mps", Box::new(|s| s.sensor.velocity_sigma_mps = f64::INFINITY)),
-            ("ownship.velocity_mps", Box::new(|s| s.ownship.velocity_ned_mps.x = 0.0)),
-            ("ownship.position_m", Box::new(|s| s.ownship.position_ned_m.y = f64::NAN)),
-            ("destination.position_m", Box::new(|s| s.destination.position_ned_m.x = -5.0)),
-            ("destination.tolerance_m", Box::new(|s| s.destination.arrival_tolerance_m = 0.0)),
-            ("obstacle[0].position_m", Box::new(|s| s.obstacles[0].position_ned_m.z = f64::NAN)),
-            ("obstacle[0].velocity_mps", Box::new(|s| s.obstacles[0].velocity_ned_mps.x = f64::INFINITY)),
-            ("obstacle[1].id", Box::new(|s| s.obstacles.push(s.obstacles[0].clone()))),
+            (
+                "sensor.position_sigma_m",
+                Box::new(|s| s.sensor.position_sigma_m = -1.0),
+            ),
+            (
+                "sensor.velocity_sigma_mps",
+                Box::new(|s| s.sensor.velocity_sigma_mps = f64::INFINITY),
+            ),
+            (
+                "ownship.velocity_mps",
+                Box::new(|s| s.ownship.velocity_ned_mps.x = 0.0),
+            ),
+            (
+                "ownship.position_m",
+                Box::new(|s| s.ownship.position_ned_m.y = f64::NAN),
+            ),
+            (
+                "destination.position_m",
+                Box::new(|s| s.destination.position_ned_m.x = -5.0),
+            ),
+            (
+                "destination.tolerance_m",
+                Box::new(|s| s.destination.arrival_tolerance_m = 0.0),
+            ),
+            (
+                "obstacle[0].position_m",
+                Box::new(|s| s.obstacles[0].position_ned_m.z = f64::NAN),
+            ),
+            (
+                "obstacle[0].velocity_mps",
+                Box::new(|s| s.obstacles[0].velocity_ned_mps.x = f64::INFINITY),
+            ),
+            (
+                "obstacle[1].id",
+                Box::new(|s| s.obstacles.push(s.obstacles[0].clone())),
+            ),
         ];
         for (field, mutate) in cases {
             let mut s = scenario();

@@ -59,7 +59,12 @@ impl ObstacleTrack {
     }
 
     /// Takes a measurement of the true state at `time_s`.
-    pub fn measure(&mut self, time_s: f64, position_ned_m: Point3<f64>, velocity_ned_mps: Vector3<f64>) {
+    pub fn measure(
+        &mut self,
+        time_s: f64,
+        position_ned_m: Point3<f64>,
+        velocity_ned_mps: Vector3<f64>,
+    ) {
         let position_noise = self.noise(self.position_sigma_m);
         let velocity_noise = self.noise(self.velocity_sigma_mps);
         self.last = Some(Measurement {
@@ -185,10 +190,24 @@ mod tests {
         };
         let mut track = ObstacleTrack::new(&config, 0);
         assert!(track.estimate(0.0).is_none());
-        track.measure(1.0, Point3::new(100.0, 0.0, 0.0), Vector3::new(-40.0, 0.0, 0.0));
+        track.measure(
+            1.0,
+            Point3::new(100.0, 0.0, 0.0),
+            Vector3::new(-40.0, 0.0, 0.0),
+        );
         assert_eq!(track.estimate(1.5).unwrap().0, Point3::new(80.0, 0.0, 0.0));
-        let mut held = ObstacleTrack::new(&SensorConfig { extrapolate: false, ..config }, 0);
-        held.measure(1.0, Point3::new(100.0, 0.0, 0.0), Vector3::new(-40.0, 0.0, 0.0));
+        let mut held = ObstacleTrack::new(
+            &SensorConfig {
+                extrapolate: false,
+                ..config
+            },
+            0,
+        );
+        held.measure(
+            1.0,
+            Point3::new(100.0, 0.0, 0.0),
+            Vector3::new(-40.0, 0.0, 0.0),
+        );
         assert_eq!(held.estimate(1.5).unwrap().0, Point3::new(100.0, 0.0, 0.0));
     }
 }

@@ -53,7 +53,7 @@ impl TrajectoryRecorder {
 
 impl StepObserver for TrajectoryRecorder {
     fn on_step(&mut self, record: &StepRecord<'_>) {
-        if record.step % self.stride != 0 {
+        if !record.step.is_multiple_of(self.stride) {
             return;
         }
         self.rows.push(TrajectoryRow {

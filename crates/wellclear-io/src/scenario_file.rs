@@ -1,0 +1,758 @@
+//! The scenario file format (TOML) and its translation into a
+//! [`wellclear_sim::Scenario`].
+//!
+//! Unknown keys are errors. Units are SI, the frame NED (x forward/north,
+//! y right/east, z down), vectors are 3-element arrays. See the README's
+//! "Scenario format" for the full reference.
+
+use std::path::Path;
+
+use nalgebra::{Point3, Vector3};
+use serde::Deserialize;
+use wellclear_core::OwnshipState;
+use wellclear_core::assessment::{AssessmentOptions, AvoidanceShape, MovingObstacleModel};
+use wellclear_core::ellipsoid::{GeometryError, SafetyEllipsoid};
+use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions, TerminalWeights};
+use wellclear_core::planner::{PlannerOptions, Switching};
+use wellclear_sim::Scenario;
+use wellclear_sim::scenario::{
+    DestinationConfig, ObstacleConfig, ScenarioWarning, SensorConfig, SimulationConfig,
+};
+
+/// Bad input: a file that cannot be read, parsed or accepted. Its `Display`
+/// is one line naming the file, the key and the reason.
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    /// The file cannot be read.
+    #[error("{origin}: cannot read: {source}")]
+    Read {
+        /// File name.
+        origin: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// TOML syntax error.
+    #[error("{origin}:{line}:{column}: TOML syntax error: {message}")]
+    Syntax {
+        /// File name.
+        origin: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What the parser says.
+        message: String,
+    },
+    /// A key is unknown, missing, of the wrong type or out of range.
+    #[error("{origin}{location}: {key}: {reason}")]
+    Field {
+        /// File name.
+        origin: String,
+        /// `:line:column` when known, else empty.
+        location: String,
+        /// Key path, e.g. `obstacle[1].safe_distance_m`.
+        key: String,
+        /// Why it is rejected.
+        reason: String,
+    },
+}
+
+/// Guidance law names of `[guidance] law`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum LawName {
+    /// Sequential proportional navigation.
+    #[default]
+    Spn,
+    /// Sequential optimal rendezvous.
+    Sor,
+    /// The general optimal law with weights `m`, `n`.
+    Optimal,
+}
+
+/// `[guidance]`.
+#[derive(Clone, Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct GuidanceSection {
+    /// `spn` (default), `sor` or `optimal`.
+    #[serde(default)]
+    pub law: LawName,
+    /// Terminal position weight (only with `law = "optimal"`), may be `inf`.
+    pub m: Option<f64>,
+    /// Terminal velocity weight (only with `law = "optimal"`), may be `inf`.
+    pub n: Option<f64>,
+    /// Floor on the time to go in the gains, s (default 2).
+    pub min_time_to_go_s: Option<f64>,
+}
+
+/// `[avoidance]`.
+#[derive(Clone, Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct AvoidanceSection {
+    /// `t_safe`, s (default 60).
+    pub t_safe_s: Option<f64>,
+    /// Inflation of `d_safe`, fraction in [0, 1) (default 0.01).
+    pub inflation: Option<f64>,
+    /// `ellipsoid` (default) or `sphere`.
+    pub shape: Option<ShapeName>,
+    /// `relative` (default) or `frozen`.
+    pub moving_obstacles: Option<MovingName>,
+    /// `every-step` (default) or `latched`.
+    pub switching: Option<SwitchingName>,
+    /// Lead time of escape waypoints, s (default 1).
+    pub escape_lead_time_s: Option<f64>,
+}
+
+/// `shape` values.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ShapeName {
+    /// Safety ellipsoid.
+    Ellipsoid,
+    /// Collision-cone sphere.
+    Sphere,
+}
+
+/// `moving_obstacles` values.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum MovingName {
+    /// Relative motion.
+    Relative,
+    /// Frozen at each step (the paper's simplification).
+    Frozen,
+}
+
+/// `switching` values.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum SwitchingName {
+    /// Re-assess every step.
+    EveryStep,
+    /// Hold an aiming point until reached.
+    Latched,
+}
+
+/// `[simulation]`.
+#[derive(Clone, Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSection {
+    /// Guidance rate, Hz (default 75).
+    pub rate_hz: Option<f64>,
+    /// Stop time, s (default: twice the nominal flight time plus 10 s).
+    pub max_time_s: Option<f64>,
+}
+
+/// `[sensor]`.
+#[derive(Clone, Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSection {
+    /// Measurement rate, Hz (default 15).
+    pub rate_hz: Option<f64>,
+    /// Position noise σ per axis, m (default 5).
+    pub position_sigma_m: Option<f64>,
+    /// Velocity noise σ per axis, m/s (default 0).
+    pub velocity_sigma_mps: Option<f64>,
+    /// Noise seed (default 1).
+    pub seed: Option<u64>,
+    /// Predict the last measurement forward between measurements (default true).
+    pub extrapolate: Option<bool>,
+}
+
+/// `[ownship]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OwnshipSection {
+    /// Initial position, NED, m.
+    pub position_m: [f64; 3],
+    /// Initial velocity, NED, m/s; x is the constant forward speed (> 0).
+    pub velocity_mps: [f64; 3],
+}
+
+/// `[destination]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DestinationSection {
+    /// Position, NED, m; ahead of the ownship in x.
+    pub position_m: [f64; 3],
+    /// Arrival tolerance, m (default 5).
+    pub tolerance_m: Option<f64>,
+}
+
+/// One `[[obstacle]]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObstacleSection {
+    /// Identifier (default `obstacle-N`, 1-based).
+    pub id: Option<String>,
+    /// Position at t = 0, NED, m.
+    pub position_m: [f64; 3],
+    /// Constant velocity, NED, m/s (default zero).
+    pub velocity_mps: Option<[f64; 3]>,
+    /// Safe distances `[d_x, d_y, d_z]`, m, each > 0.
+    pub safe_distance_m: [f64; 3],
+}
+
+/// A whole scenario file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Short name.
+    pub name: String,
+    /// One-line description.
+    #[serde(default)]
+    pub description: String,
+    /// `[guidance]`.
+    #[serde(default)]
+    pub guidance: GuidanceSection,
+    /// `[avoidance]`.
+    #[serde(default)]
+    pub avoidance: AvoidanceSection,
+    /// `[simulation]`.
+    #[serde(default)]
+    pub simulation: SimulationSection,
+    /// `[sensor]`.
+    #[serde(default)]
+    pub sensor: SensorSection,
+    /// `[ownship]`.
+    pub ownship: OwnshipSection,
+    /// `[destination]`.
+    pub destination: DestinationSection,
+    /// `[[obstacle]]` tables.
+    #[serde(default, rename = "obstacle")]
+    pub obstacles: Vec<ObstacleSection>,
+}
+
+/// 1-based line and column of a byte offset.
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(text.len());
+    let before = &text.as_bytes()[..offset];
+    let line = before.iter().filter(|b| **b == b'\n').count() + 1;
+    let line_start = before
+        .iter()
+        .rposition(|b| *b == b'\n')
+        .map_or(0, |i| i + 1);
+    let column = text[line_start..offset].chars().count() + 1;
+    (line, column)
+}
+
+fn one_line(message: &str) -> String {
+    message.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+fn field_error(origin: &str, key: impl Into<String>, reason: impl Into<String>) -> InputError {
+    InputError::Field {
+        origin: origin.to_owned(),
+        location: String::new(),
+        key: key.into(),
+        reason: reason.into(),
+    }
+}
+
+impl ScenarioFile {
+    /// Parses TOML text; `origin` names the source in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, InputError> {
+        let deserializer = toml::de::Deserializer::parse(text).map_err(|e| {
+            let (line, column) = e.span().map_or((1, 1), |s| line_column(text, s.start));
+            InputError::Syntax {
+                origin: origin.to_owned(),
+                line,
+                column,
+                message: one_line(e.message()),
+            }
+        })?;
+        serde_path_to_error::deserialize(deserializer).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let location = inner.span().map_or_else(String::new, |s| {
+                let (line, column) = line_column(text, s.start);
+                format!(":{line}:{column}")
+            });
+            let message = one_line(inner.message());
+            // Unknown fields are reported at their parent; name the key itself.
+            let key = if path == "." || path.is_empty() {
+                "(top level)".to_owned()
+            } else {
+                path
+            };
+            InputError::Field {
+                origin: origin.to_owned(),
+                location,
+                key,
+                reason: message,
+            }
+        })
+    }
+
+    /// Builds the simulation scenario, checking every value. Returns the
+    /// warnings of [`Scenario::validate`].
+    pub fn into_scenario(
+        self,
+        origin: &str,
+    ) -> Result<(Scenario, Vec<ScenarioWarning>), InputError> {
+        let law = match (self.guidance.law, self.guidance.m, self.guidance.n) {
+            (LawName::Spn, None, None) => GuidanceLaw::ProportionalNavigation,
+            (LawName::Sor, None, None) => GuidanceLaw::OptimalRendezvous,
+            (LawName::Optimal, Some(m), Some(n)) => GuidanceLaw::Optimal(
+                TerminalWeights::try_new(m, n)
+                    .map_err(|e| field_error(origin, "guidance", e.to_string()))?,
+            ),
+            (LawName::Optimal, _, _) => {
+                return Err(field_error(
+                    origin,
+                    "guidance",
+                    "law = \"optimal\" needs both m and n",
+                ));
+            }
+            (_, _, _) => {
+                return Err(field_error(
+                    origin,
+                    "guidance.m",
+                    "m and n only apply to law = \"optimal\"",
+                ));
+            }
+        };
+        let defaults = AssessmentOptions::default();
+        let avoidance = &self.avoidance;
+        let assessment = AssessmentOptions {
+            t_safe_s: avoidance.t_safe_s.unwrap_or(defaults.t_safe_s),
+            inflation: avoidance.inflation.unwrap_or(defaults.inflation),
+            shape: match avoidance.shape {
+                None | Some(ShapeName::Ellipsoid) => AvoidanceShape::Ellipsoid,
+                Some(ShapeName::Sphere) => AvoidanceShape::Sphere,
+            },
+            moving_obstacles: match avoidance.moving_obstacles {
+                None | Some(MovingName::Relative) => MovingObstacleModel::Relative,
+                Some(MovingName::Frozen) => MovingObstacleModel::Frozen,
+            },
+            escape_lead_time_s: avoidance
+                .escape_lead_time_s
+                .unwrap_or(defaults.escape_lead_time_s),
+        };
+        let planner = PlannerOptions {
+            law,
+            guidance: GuidanceOptions {
+                min_time_to_go_s: self
+                    .guidance
+                    .min_time_to_go_s
+                    .unwrap_or(GuidanceOptions::DEFAULT_MIN_TIME_TO_GO_S),
+            },
+            assessment,
+            switching: match avoidance.switching {
+                None | Some(SwitchingName::EveryStep) => Switching::EveryStep,
+                Some(SwitchingName::Latched) => Switching::Latched,
+            },
+        };
+        let sim_defaults = SimulationConfig::default();
+        let sensor_defaults = SensorConfig::default();
+        let mut obstacles = Vec::with_capacity(self.obstacles.len());
+        for (i, o) in self.obstacles.into_iter().enumerate() {
+            let safety =
+                SafetyEllipsoid::try_new(Vector3::from(o.safe_distance_m)).map_err(|e| {
+                    let reason = match e {
+                        GeometryError::InvalidSafeDistance { axis, value } => {
+                            format!("{axis} safe distance must be finite and > 0, got {value}")
+                        }
+                        other => other.to_string(),
+                    };
+                    field_error(origin, format!("obstacle[{i}].safe_distance_m"), reason)
+                })?;
+            obstacles.push(ObstacleConfig {
+                id: o.id.unwrap_or_else(|| format!("obstacle-{}", i + 1)),
+                position_ned_m: Point3::from(o.position_m),
+                velocity_ned_mps: Vector3::from(o.velocity_mps.unwrap_or([0.0; 3])),
+                safety,
+            });
+        }
+        let scenario = Scenario {
+            name: self.name,
+            description: self.description,
+            planner,
+            simulation: SimulationConfig {
+                rate_hz: self.simulation.rate_hz.unwrap_or(sim_defaults.rate_hz),
+                max_time_s: self.simulation.max_time_s,
+            },
+            sensor: SensorConfig {
+                rate_hz: self.sensor.rate_hz.unwrap_or(sensor_defaults.rate_hz),
+                position_sigma_m: self
+                    .sensor
+                    .position_sigma_m
+                    .unwrap_or(sensor_defaults.position_sigma_m),
+                velocity_sigma_mps: self
+                    .sensor
+                    .velocity_sigma_mps
+                    .unwrap_or(sensor_defaults.velocity_sigma_mps),
+                seed: self.sensor.seed.unwrap_or(sensor_defaults.seed),
+                extrapolate: self
+                    .sensor
+                    .extrapolate
+                    .unwrap_or(sensor_defaults.extrapolate),
+            },
+            ownship: OwnshipState::new(
+                Point3::from(self.ownship.position_m),
+                Vector3::from(self.ownship.velocity_mps),
+            ),
+            destination: DestinationConfig {
+                position_ned_m: Point3::from(self.destination.position_m),
+                arrival_tolerance_m: self
+                    .destination
+                    .tolerance_m
+                    .unwrap_or(DestinationConfig::DEFAULT_ARRIVAL_TOLERANCE_M),
+            },
+            obstacles,
+        };
+        if scenario.name.trim().is_empty() {
+            return Err(field_error(origin, "name", "must not be empty"));
+        }
+        let warnings = scenario
+            .validate()
+            .map_err(|e| field_error(origin, e.field, e.reason))?;
+        Ok((scenario, warnings))
+    }
+}
+
+/// Parses and validates scenario text after applying `--set`-style
+/// overrides `KEY=VALUE`: `KEY` is a dotted path (`sensor.seed`,
+/// `obstacle[1].velocity_mps`), `VALUE` a TOML value (`2.5`, `[1.0, 0.0, 0.0]`,
+/// `"sphere"`); a bare word is taken as a string. Errors after an override
+/// name the key but no line (the text was rewritten).
+///
+/// ```
+/// let text = wellclear_io::builtin_text("S").unwrap();
+/// let (s, _) = wellclear_io::scenario_file::parse_scenario_with_overrides(
+///     text, "S", &["sensor.seed=7".into(), "avoidance.shape=sphere".into()]).unwrap();
+/// assert_eq!(s.sensor.seed, 7);
+/// ```
+pub fn parse_scenario_with_overrides(
+    text: &str,
+    origin: &str,
+    overrides: &[String],
+) -> Result<(Scenario, Vec<ScenarioWarning>), InputError> {
+    if overrides.is_empty() {
+        return parse_scenario(text, origin);
+    }
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| {
+        let (line, column) = e.span().map_or((1, 1), |s| line_column(text, s.start));
+        InputError::Syntax {
+            origin: origin.to_owned(),
+            line,
+            column,
+            message: one_line(e.message()),
+        }
+    })?;
+    for entry in overrides {
+        apply_override(&mut table, entry)
+            .map_err(|reason| field_error(origin, format!("--set {entry}"), reason))?;
+    }
+    let file: ScenarioFile =
+        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+            let key = e.path().to_string();
+            field_error(origin, key, one_line(e.into_inner().message()))
+        })?;
+    file.into_scenario(origin)
+}
+
+fn apply_override(table: &mut toml::Table, entry: &str) -> Result<(), String> {
+    let (key, raw) = entry
+        .split_once('=')
+        .ok_or_else(|| "expected KEY=VALUE".to_owned())?;
+    let (key, raw) = (key.trim(), raw.trim());
+    let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t.remove("v").ok_or_else(|| "empty value".to_owned())?,
+        Err(_) => toml::Value::String(raw.to_owned()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!("malformed key {key:?}"));
+    }
+    let mut current = table;
+    for (i, part) in parts.iter().enumerate() {
+        let (name, index) = match part.split_once('[') {
+            Some((name, rest)) => {
+                let index: usize = rest
+                    .strip_suffix(']')
+                    .and_then(|n| n.parse().ok())
+                    .ok_or_else(|| format!("malformed index in {part:?}"))?;
+                (name, Some(index))
+            }
+            None => (*part, None),
+        };
+        let last = i + 1 == parts.len();
+        match (index, last) {
+            (None, true) => {
+                current.insert(name.to_owned(), value);
+                return Ok(());
+            }
+            (None, false) => {
+                current = current
+                    .entry(name.to_owned())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                    .as_table_mut()
+                    .ok_or_else(|| format!("{name} is not a table"))?;
+            }
+            (Some(index), _) => {
+                let array = current
+                    .get_mut(name)
+                    .and_then(toml::Value::as_array_mut)
+                    .ok_or_else(|| format!("{name} is not an array of tables"))?;
+                let len = array.len();
+                let element = array
+                    .get_mut(index)
+                    .ok_or_else(|| format!("{name}[{index}] does not exist ({len} present)"))?;
+                if last {
+                    *element = value;
+                    return Ok(());
+                }
+                current = element
+                    .as_table_mut()
+                    .ok_or_else(|| format!("{name}[{index}] is not a table"))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Parses and validates scenario text.
+///
+/// ```
+/// let text = r#"
+/// name = "one"
+/// [ownship]
+/// position_m = [0.0, 0.0, 0.0]
+/// velocity_mps = [30.0, 0.0, 0.0]
+/// [destination]
+/// position_m = [3000.0, 0.0, 0.0]
+/// [sensor]
+/// rate_hz = 0.0
+/// "#;
+/// let err = wellclear_io::parse_scenario(text, "one.toml").unwrap_err();
+/// assert_eq!(err.to_string(), "one.toml: sensor.rate_hz: must be finite and > 0, got 0");
+/// ```
+pub fn parse_scenario(
+    text: &str,
+    origin: &str,
+) -> Result<(Scenario, Vec<ScenarioWarning>), InputError> {
+    ScenarioFile::parse(text, origin)?.into_scenario(origin)
+}
+
+/// Reads, parses and validates a scenario file.
+pub fn load_scenario(path: &Path) -> Result<(Scenario, Vec<ScenarioWarning>), InputError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
+        origin: origin.clone(),
+        source,
+    })?;
+    parse_scenario(&text, &origin)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const VALID: &str = r#"
+name = "S"
+description = "two static obstacles"
+[guidance]
+law = "spn"
+[avoidance]
+t_safe_s = 60.0
+inflation = 0.01
+shape = "ellipsoid"
+[simulation]
+rate_hz = 75.0
+[sensor]
+rate_hz = 15.0
+position_sigma_m = 5.0
+velocity_sigma_mps = 0.0
+seed = 1
+[ownship]
+position_m = [0.0, 0.0, 0.0]
+velocity_mps = [32.0, 0.5, 0.5]
+[destination]
+position_m = [8000.0, 250.0, -10.0]
+[[obstacle]]
+id = "obstacle-1"
+position_m = [2500.0, 100.0, -100.0]
+velocity_mps = [0.0, 0.0, 0.0]
+safe_distance_m = [300.0, 250.0, 250.0]
+"#;
+
+    fn error(text: &str) -> String {
+        parse_scenario(text, "f.toml").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn valid_file_parses() {
+        let (s, warnings) = parse_scenario(VALID, "f.toml").unwrap();
+        assert!(warnings.is_empty());
+        assert_eq!(s.obstacles.len(), 1);
+        assert_eq!(
+            s.obstacles[0].safety.semi_axes_m(),
+            Vector3::new(300.0, 250.0, 250.0)
+        );
+        assert_eq!(s.planner.law, GuidanceLaw::ProportionalNavigation);
+    }
+
+    #[test]
+    fn bad_inputs_name_file_key_and_reason() {
+        let cases: &[(&str, &str, &str)] = &[
+            (
+                "seed = 1\n",
+                "seed = 1\nbogus = 3\n",
+                "f.toml:17:1: sensor.bogus: unknown field `bogus`",
+            ),
+            ("id = \"obstacle-1\"\n", "", ""),
+            (
+                "velocity_mps = [32.0, 0.5, 0.5]",
+                "velocity_mps = [0.0, 0.5, 0.5]",
+                "f.toml: ownship.velocity_mps: forward (x) speed must be > 0, got 0",
+            ),
+            (
+                "safe_distance_m = [300.0, 250.0, 250.0]",
+                "safe_distance_m = [300.0, -2.0, 250.0]",
+                "f.toml: obstacle[0].safe_distance_m: y safe distance must be finite and > 0, got -2",
+            ),
+            (
+                "safe_distance_m = [300.0, 250.0, 250.0]",
+                "safe_distance_m = [300.0, 250.0]",
+                "obstacle[0].safe_distance_m: invalid length 2, expected an array of length 3",
+            ),
+            (
+                "position_m = [2500.0, 100.0, -100.0]",
+                "position_m = [nan, 100.0, -100.0]",
+                "f.toml: obstacle[0].position_m: must be finite (no nan or inf)",
+            ),
+            (
+                "rate_hz = 15.0",
+                "rate_hz = 150.0",
+                "f.toml: sensor.rate_hz: 150 Hz is above the simulation rate 75 Hz",
+            ),
+            (
+                "position_sigma_m = 5.0",
+                "position_sigma_m = -5.0",
+                "f.toml: sensor.position_sigma_m: must be finite and >= 0, got -5",
+            ),
+            (
+                "inflation = 0.01",
+                "inflation = 1.5",
+                "f.toml: avoidance.inflation: must be in [0, 1), got 1.5",
+            ),
+            (
+                "position_m = [8000.0, 250.0, -10.0]",
+                "position_m = [-8000.0, 250.0, -10.0]",
+                "f.toml: destination.position_m: must be ahead of the ownship in x",
+            ),
+            (
+                "t_safe_s = 60.0",
+                "t_safe_s = \"sixty\"",
+                "avoidance.t_safe_s: invalid type: string \"sixty\", expected f64",
+            ),
+            (
+                "shape = \"ellipsoid\"",
+                "shape = \"cube\"",
+                "avoidance.shape: unknown variant `cube`, expected `ellipsoid` or `sphere`",
+            ),
+            (
+                "law = \"spn\"",
+                "law = \"spn\"\nm = 3.0",
+                "f.toml: guidance.m: m and n only apply to law = \"optimal\"",
+            ),
+            (
+                "law = \"spn\"",
+                "law = \"optimal\"\nm = 3.0",
+                "f.toml: guidance: law = \"optimal\" needs both m and n",
+            ),
+            (
+                "rate_hz = 75.0",
+                "rate_hz = 0.0",
+                "f.toml: simulation.rate_hz: must be finite and > 0, got 0",
+            ),
+            ("name = \"S\"\n", "", "missing field `name`"),
+            (
+                "[destination]\nposition_m = [8000.0, 250.0, -10.0]\n",
+                "",
+                "missing field `destination`",
+            ),
+            (
+                "position_m = [0.0, 0.0, 0.0]\n",
+                "position_m = [0.0, 0.0, 0.0\n",
+                "f.toml:19:1: TOML syntax error",
+            ),
+        ];
+        for (from, to, expected) in cases {
+            let text = VALID.replacen(from, to, 1);
+            if expected.is_empty() {
+                assert!(parse_scenario(&text, "f.toml").is_ok());
+                continue;
+            }
+            let message = error(&text);
+            assert!(message.contains(expected), "{message:?} lacks {expected:?}");
+            assert!(!message.contains('\n'), "{message:?} is not one line");
+            assert!(
+                message.starts_with("f.toml"),
+                "{message:?} does not name the file"
+            );
+        }
+    }
+
+    #[test]
+    fn syntax_errors_carry_line_and_column() {
+        let message = error("name = \"x\"\n[ownship\n");
+        assert!(message.starts_with("f.toml:2:"), "{message}");
+        assert!(message.contains("TOML syntax error"), "{message}");
+    }
+
+    #[test]
+    fn optimal_law_with_weights() {
+        let text = VALID.replacen("law = \"spn\"", "law = \"optimal\"\nm = inf\nn = 0.0", 1);
+        let (s, _) = parse_scenario(&text, "f.toml").unwrap();
+        assert!(matches!(s.planner.law, GuidanceLaw::Optimal(_)));
+        let text = VALID.replacen("law = \"spn\"", "law = \"optimal\"\nm = -1.0\nn = 0.0", 1);
+        assert!(error(&text).contains("terminal weight m = -1"));
+    }
+
+    #[test]
+    fn starting_inside_warns() {
+        let text = VALID.replacen("[2500.0, 100.0, -100.0]", "[100.0, 0.0, 0.0]", 1);
+        let (_, warnings) = parse_scenario(&text, "f.toml").unwrap();
+        assert_eq!(warnings.len(), 1);
+    }
+
+    #[test]
+    fn overrides_set_nested_keys_and_report_bad_ones() {
+        let set = |entries: &[&str]| {
+            let entries: Vec<String> = entries.iter().map(|e| (*e).to_owned()).collect();
+            parse_scenario_with_overrides(VALID, "f.toml", &entries)
+        };
+        let (s, _) = set(&[
+            "guidance.law=sor",
+            "obstacle[0].velocity_mps=[-1.0, 0.0, 0.0]",
+            "simulation.max_time_s=100",
+        ])
+        .unwrap();
+        assert_eq!(s.planner.law, GuidanceLaw::OptimalRendezvous);
+        assert_eq!(s.obstacles[0].velocity_ned_mps.x, -1.0);
+        assert_eq!(s.simulation.max_time_s, Some(100.0));
+        let message = set(&["sensor.bogus=1"]).unwrap_err().to_string();
+        assert!(
+            message.starts_with("f.toml: sensor.bogus: unknown field"),
+            "{message}"
+        );
+        let message = set(&["obstacle[3].id=x"]).unwrap_err().to_string();
+        assert!(message.contains("obstacle[3] does not exist"), "{message}");
+        let message = set(&["noequals"]).unwrap_err().to_string();
+        assert!(message.contains("expected KEY=VALUE"), "{message}");
+        let message = set(&["sensor.rate_hz=0"]).unwrap_err().to_string();
+        assert!(
+            message.contains("sensor.rate_hz: must be finite and > 0"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn line_column_counts_from_one() {
+        assert_eq!(line_column("ab\ncd", 0), (1, 1));
+        assert_eq!(line_column("ab\ncd", 4), (2, 2));
+        assert_eq!(line_column("ab", 99), (1, 3));
+    }
+}

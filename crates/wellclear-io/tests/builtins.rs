@@ -1,0 +1,39 @@
+//! The acceptance criteria of the paper's reproduction on every built-in
+//! scenario: with SPN and SOR, with and without noise, the ownship reaches the
+//! destination within 2 m, keeps a normalized separation of at least 0.99
+//! without noise and 0.95 with noise.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use wellclear_core::guidance::GuidanceLaw;
+use wellclear_io::{BUILTINS, builtin};
+use wellclear_sim::{NullObserver, run};
+
+#[test]
+fn every_builtin_reaches_its_destination_well_clear() {
+    for (name, _) in BUILTINS {
+        let (base, _) = builtin(name).unwrap().unwrap();
+        for law in [
+            GuidanceLaw::ProportionalNavigation,
+            GuidanceLaw::OptimalRendezvous,
+        ] {
+            let mut scenario = base.clone();
+            scenario.planner.law = law;
+            let mut cases = vec![(scenario.clone().without_noise(), 0.99)];
+            for seed in 1..=3 {
+                let mut noisy = scenario.clone();
+                noisy.sensor.seed = seed;
+                cases.push((noisy, 0.95));
+            }
+            for (case, threshold) in cases {
+                let r = run(&case, &mut NullObserver).unwrap();
+                let label = format!("{name} {} seed {} noise {}", r.guidance, r.seed, r.noise);
+                assert!(r.reached_destination, "{label}: {r:?}");
+                assert!(r.arrival_error_m.unwrap() < 2.0, "{label}: {r:?}");
+                let separation = r.min_normalized_separation.unwrap();
+                assert!(separation >= threshold, "{label}: separation {separation}");
+                assert!(r.maneuvered, "{label}: no maneuver");
+                assert!(r.cost.is_finite() && r.max_acceleration_mps2.is_finite());
+            }
+        }
+    }
+}
