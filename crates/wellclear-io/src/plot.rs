@@ -282,7 +282,7 @@ fn draw_command<DB: DrawingBackend>(
         )
     }))?;
     chart
-        .draw_series(LineSeries::new(magnitude, BLUE.stroke_width(2)))?
+        .draw_series(LineSeries::new(magnitude, BLUE.stroke_width(1)))?
         .label("|u| (shaded: steering to an aiming point)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
     chart
