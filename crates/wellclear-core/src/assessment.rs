@@ -111,10 +111,15 @@ impl AssessmentOptions {
         base.inflated(self.inflation)
     }
 
-    /// Diagonal of the metric of [`Self::avoidance_volume`].
+    /// `1/(1 + inflation)²`: the factor inflation applies to `D`.
+    pub(crate) fn metric_scale(&self) -> f64 {
+        1.0 / ((1.0 + self.inflation) * (1.0 + self.inflation))
+    }
+
+    /// Diagonal of the metric of [`Self::avoidance_volume`], given
+    /// [`Self::metric_scale`].
     #[inline]
-    fn metric(&self, safety: &SafetyEllipsoid) -> Vector3<f64> {
-        let scale = 1.0 / ((1.0 + self.inflation) * (1.0 + self.inflation));
+    fn scaled_metric(&self, safety: &SafetyEllipsoid, scale: f64) -> Vector3<f64> {
         let d = safety.metric_diagonal_per_m2();
         match self.shape {
             AvoidanceShape::Ellipsoid => d * scale,
@@ -211,19 +216,45 @@ pub fn assess_obstacle(
     time_to_go_destination_s: f64,
     options: &AssessmentOptions,
 ) -> Result<Option<Threat>, AssessmentError> {
+    assess_with_scale(
+        ownship,
+        obstacle,
+        time_to_go_destination_s,
+        options,
+        options.metric_scale(),
+    )
+}
+
+/// [`assess_obstacle`] with the inflation's metric scale precomputed (the
+/// planner computes it once, not at every step).
+#[inline]
+pub(crate) fn assess_with_scale(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    time_to_go_destination_s: f64,
+    options: &AssessmentOptions,
+    metric_scale: f64,
+) -> Result<Option<Threat>, AssessmentError> {
     let p = obstacle.position_ned_m - ownship.position_ned_m;
     let obstacle_velocity = match options.moving_obstacles {
         MovingObstacleModel::Relative => obstacle.velocity_ned_mps,
         MovingObstacleModel::Frozen => Vector3::zeros(),
     };
     let v = ownship.velocity_ned_mps - obstacle_velocity;
-    if !(all_finite(&p) && all_finite(&v)) || time_to_go_destination_s.is_nan() {
-        return Err(AssessmentError::NonFinite);
-    }
-    let metric = options.metric(&obstacle.safety);
+    let metric = options.scaled_metric(&obstacle.safety, metric_scale);
     let c = encounter_matrix(&metric, &p, &v);
-    if !(c.c11.is_finite() && c.c12.is_finite() && c.c22.is_finite()) {
-        return Err(GeometryError::Overflow.into());
+    // A NaN or infinity anywhere in p or v reaches C (D > 0), so checking C
+    // checks the inputs; the finer diagnosis is only made on failure.
+    if !(c.c11.is_finite() && c.c12.is_finite() && c.c22.is_finite())
+        || time_to_go_destination_s.is_nan()
+    {
+        return Err(
+            if all_finite(&p) && all_finite(&v) && !time_to_go_destination_s.is_nan() {
+                GeometryError::Overflow.into()
+            } else {
+                AssessmentError::NonFinite
+            },
+        );
     }
     let waypoint_at = |relative_m: Vector3<f64>| Waypoint {
         position_ned_m: ownship.position_ned_m + relative_m,

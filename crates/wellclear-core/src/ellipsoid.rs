@@ -125,8 +125,15 @@ impl SafetyEllipsoid {
     /// let e = SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap();
     /// assert!((e.normalized_distance(&Vector3::new(0.0, 500.0, 0.0)) - 2.0).abs() < 1e-12);
     /// ```
+    #[inline]
     pub fn normalized_distance(&self, offset_m: &Vector3<f64>) -> f64 {
-        quadratic(&self.metric_diagonal_per_m2, offset_m, offset_m).sqrt()
+        self.normalized_distance_squared(offset_m).sqrt()
+    }
+
+    /// `Δᵀ D Δ`, the square of [`Self::normalized_distance`].
+    #[inline]
+    pub fn normalized_distance_squared(&self, offset_m: &Vector3<f64>) -> f64 {
+        quadratic(&self.metric_diagonal_per_m2, offset_m, offset_m)
     }
 }
 

@@ -326,15 +326,20 @@ pub fn compute_command(
 ) -> Result<GuidanceCommand, GuidanceError> {
     let offset_m = waypoint.position_ned_m - ownship.position_ned_m;
     let relative_velocity_mps = ownship.velocity_ned_mps - waypoint.velocity_ned_mps;
-    if !(offset_m.iter().all(|c| c.is_finite())
-        && relative_velocity_mps.iter().all(|c| c.is_finite()))
-    {
-        return Err(GuidanceError::NonFinite);
-    }
-    let time_to_go_s =
-        time_to_go_s(offset_m.x, relative_velocity_mps.x).ok_or(GuidanceError::NotAhead {
-            time_to_go_s: f64::NEG_INFINITY,
-        })?;
+    let not_finite = || {
+        !(offset_m.iter().all(|c| c.is_finite())
+            && relative_velocity_mps.iter().all(|c| c.is_finite()))
+    };
+    // Inputs are only diagnosed on failure; the output is always checked.
+    let Some(time_to_go_s) = time_to_go_s(offset_m.x, relative_velocity_mps.x) else {
+        return Err(if not_finite() {
+            GuidanceError::NonFinite
+        } else {
+            GuidanceError::NotAhead {
+                time_to_go_s: f64::NEG_INFINITY,
+            }
+        });
+    };
     if time_to_go_s <= 0.0 {
         return Err(GuidanceError::NotAhead { time_to_go_s });
     }

@@ -17,6 +17,7 @@ pub mod assessment;
 pub mod ellipsoid;
 pub mod guidance;
 pub mod planner;
+pub mod wellclear;
 
 use nalgebra::{Point3, Vector3};
 

@@ -12,7 +12,7 @@
 use nalgebra::{Point3, Vector3};
 
 use crate::assessment::{
-    AssessmentError, AssessmentOptions, Obstacle, ThreatKind, assess_obstacle,
+    AssessmentError, AssessmentOptions, Obstacle, ThreatKind, assess_with_scale,
 };
 use crate::guidance::{GuidanceError, GuidanceLaw, GuidanceOptions, compute_command, time_to_go_s};
 use crate::{OwnshipState, Waypoint};
@@ -134,6 +134,7 @@ struct Latch {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SequentialPlanner {
     options: PlannerOptions,
+    metric_scale: f64,
     latch: Option<Latch>,
 }
 
@@ -141,6 +142,7 @@ impl SequentialPlanner {
     /// A planner with `options`.
     pub fn new(options: PlannerOptions) -> Self {
         Self {
+            metric_scale: options.assessment.metric_scale(),
             options,
             latch: None,
         }
@@ -206,8 +208,14 @@ impl SequentialPlanner {
         let options = self.options;
         let mut best: Option<(usize, crate::assessment::Threat)> = None;
         for (index, obstacle) in obstacles.iter().enumerate() {
-            let threat = assess_obstacle(ownship, obstacle, to_destination_s, &options.assessment)
-                .map_err(|source| PlanError::Assessment { index, source })?;
+            let threat = assess_with_scale(
+                ownship,
+                obstacle,
+                to_destination_s,
+                &options.assessment,
+                self.metric_scale,
+            )
+            .map_err(|source| PlanError::Assessment { index, source })?;
             if let Some(threat) = threat
                 && best.is_none_or(|(_, b)| threat.time_to_go_s < b.time_to_go_s)
             {

@@ -57,6 +57,6 @@ mod tests {
         assert_eq!(s.sensor.position_sigma_m, 5.0);
         assert_eq!(s.planner.assessment.t_safe_s, 60.0);
         let (d, _) = builtin("D").unwrap().unwrap();
-        assert_eq!(d.obstacles[0].velocity_ned_mps.x, -41.0);
+        assert_eq!(d.obstacles[0].state_at(0.0).1.x, -41.0);
     }
 }

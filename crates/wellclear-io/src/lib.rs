@@ -5,8 +5,10 @@
 //! Every error names the file, the key and the reason on one line.
 
 pub mod builtin;
+pub mod mc;
 pub mod output;
 pub mod plot;
+pub mod probe;
 pub mod report;
 pub mod scenario_file;
 

@@ -183,14 +183,13 @@ fn draw_view<DB: DrawingBackend>(
                 PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
             });
         chart.draw_series(std::iter::once(Circle::new((*cx, *cy), 4, color.filled())))?;
-        if let Some(o) = scenario.obstacles.get(k)
-            && o.velocity_ned_mps.norm() > 0.0
-            && let (Some(first), Some(last)) = (rows.first(), rows.last())
-        {
-            let track = [
-                point(&o.position_at(first.time_s)),
-                point(&o.position_at(last.time_s)),
-            ];
+        if scenario.obstacles.get(k).is_some_and(|o| o.is_moving()) {
+            let track: Vec<(f64, f64)> = rows
+                .iter()
+                .step_by(15)
+                .filter_map(|r| r.obstacle_positions_ned_m.get(k).map(&point))
+                .filter(in_view)
+                .collect();
             chart.draw_series(LineSeries::new(track, color.mix(0.5).stroke_width(1)))?;
         }
     }

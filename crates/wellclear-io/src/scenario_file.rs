@@ -141,6 +141,8 @@ pub struct SimulationSection {
     pub rate_hz: Option<f64>,
     /// Stop time, s (default: twice the nominal flight time plus 10 s).
     pub max_time_s: Option<f64>,
+    /// Avoid obstacles (default true); `false` flies the unmitigated baseline.
+    pub avoidance: Option<bool>,
 }
 
 /// `[sensor]`.
@@ -236,7 +238,12 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-fn one_line(message: &str) -> String {
+/// Line and column of an optional span's start (1, 1 without a span).
+pub(crate) fn line_column_of(text: &str, span: Option<std::ops::Range<usize>>) -> (usize, usize) {
+    span.map_or((1, 1), |s| line_column(text, s.start))
+}
+
+pub(crate) fn one_line(message: &str) -> String {
     message.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
@@ -357,12 +364,12 @@ impl ScenarioFile {
                     };
                     field_error(origin, format!("obstacle[{i}].safe_distance_m"), reason)
                 })?;
-            obstacles.push(ObstacleConfig {
-                id: o.id.unwrap_or_else(|| format!("obstacle-{}", i + 1)),
-                position_ned_m: Point3::from(o.position_m),
-                velocity_ned_mps: Vector3::from(o.velocity_mps.unwrap_or([0.0; 3])),
+            obstacles.push(ObstacleConfig::constant_velocity(
+                o.id.unwrap_or_else(|| format!("obstacle-{}", i + 1)),
+                Point3::from(o.position_m),
+                Vector3::from(o.velocity_mps.unwrap_or([0.0; 3])),
                 safety,
-            });
+            ));
         }
         let scenario = Scenario {
             name: self.name,
@@ -371,6 +378,7 @@ impl ScenarioFile {
             simulation: SimulationConfig {
                 rate_hz: self.simulation.rate_hz.unwrap_or(sim_defaults.rate_hz),
                 max_time_s: self.simulation.max_time_s,
+                avoidance: self.simulation.avoidance.unwrap_or(sim_defaults.avoidance),
             },
             sensor: SensorConfig {
                 rate_hz: self.sensor.rate_hz.unwrap_or(sensor_defaults.rate_hz),
@@ -731,7 +739,7 @@ safe_distance_m = [300.0, 250.0, 250.0]
         ])
         .unwrap();
         assert_eq!(s.planner.law, GuidanceLaw::OptimalRendezvous);
-        assert_eq!(s.obstacles[0].velocity_ned_mps.x, -1.0);
+        assert_eq!(s.obstacles[0].state_at(0.0).1.x, -1.0);
         assert_eq!(s.simulation.max_time_s, Some(100.0));
         let message = set(&["sensor.bogus=1"]).unwrap_err().to_string();
         assert!(

@@ -6,6 +6,7 @@
 //! streams, and the metrics of a run (cost, arrival error, normalized
 //! separation). The same seed gives bit-identical results.
 
+pub mod monitor;
 pub mod reproduction;
 pub mod run;
 pub mod scenario;

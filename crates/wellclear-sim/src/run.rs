@@ -52,9 +52,12 @@ pub struct StepRecord<'a> {
     pub estimates: &'a [Obstacle],
     /// True obstacle positions, NED, m.
     pub obstacle_positions_ned_m: &'a [Point3<f64>],
-    /// Normalized separation `√(Δᵀ D Δ)` to each obstacle (true positions,
-    /// uninflated `d_safe`).
-    pub normalized_separation: &'a [f64],
+    /// True obstacle velocities, NED, m/s.
+    pub obstacle_velocities_ned_mps: &'a [Vector3<f64>],
+    /// Squared normalized separation `Δᵀ D Δ` to each obstacle (true
+    /// positions, uninflated `d_safe`); squared so that the per-step path
+    /// takes no square root.
+    pub normalized_separation_squared: &'a [f64],
 }
 
 /// Receives every step of a run.
@@ -69,6 +72,21 @@ pub struct NullObserver;
 
 impl StepObserver for NullObserver {
     fn on_step(&mut self, _record: &StepRecord<'_>) {}
+}
+
+/// An observer lent to a run.
+impl<O: StepObserver + ?Sized> StepObserver for &mut O {
+    fn on_step(&mut self, record: &StepRecord<'_>) {
+        (**self).on_step(record);
+    }
+}
+
+/// Two observers fed the same steps.
+impl<A: StepObserver, B: StepObserver> StepObserver for (A, B) {
+    fn on_step(&mut self, record: &StepRecord<'_>) {
+        self.0.on_step(record);
+        self.1.on_step(record);
+    }
 }
 
 /// Per-obstacle results of a run.
@@ -134,8 +152,8 @@ pub struct RunSummary {
 }
 
 struct ObstacleStats {
-    min_normalized: f64,
-    min_distance_m: f64,
+    min_normalized_squared: f64,
+    min_distance_squared_m2: f64,
     time_of_min_s: f64,
 }
 
@@ -177,24 +195,30 @@ pub fn run<O: StepObserver + ?Sized>(
     let mut estimates: Vec<Obstacle> = scenario
         .obstacles
         .iter()
-        .map(|o| Obstacle {
-            position_ned_m: o.position_ned_m,
-            velocity_ned_mps: o.velocity_ned_mps,
-            safety: o.safety,
+        .map(|o| {
+            let (position_ned_m, velocity_ned_mps) = o.state_at(0.0);
+            Obstacle {
+                position_ned_m,
+                velocity_ned_mps,
+                safety: o.safety,
+            }
         })
         .collect();
     let mut truth: Vec<Point3<f64>> = scenario
         .obstacles
         .iter()
-        .map(|o| o.position_ned_m)
+        .map(|o| o.position_at(0.0))
         .collect();
+    let mut truth_velocity: Vec<Vector3<f64>> = vec![Vector3::zeros(); scenario.obstacles.len()];
+    let avoidance = scenario.simulation.avoidance;
+    let avoided: &[Obstacle] = &[];
     let mut separation = vec![f64::INFINITY; scenario.obstacles.len()];
     let mut stats: Vec<ObstacleStats> = scenario
         .obstacles
         .iter()
         .map(|_| ObstacleStats {
-            min_normalized: f64::INFINITY,
-            min_distance_m: f64::INFINITY,
+            min_normalized_squared: f64::INFINITY,
+            min_distance_squared_m2: f64::INFINITY,
             time_of_min_s: 0.0,
         })
         .collect();
@@ -206,34 +230,39 @@ pub fn run<O: StepObserver + ?Sized>(
     let mut target_switches: u64 = 0;
     let mut previous_target = None;
     let mut first_maneuver_time_s = None;
-    let mut max_acceleration: f64 = 0.0;
+    let mut max_acceleration_squared: f64 = 0.0;
     let mut arrival: Option<(f64, f64)> = None;
     let mut step: u64 = 0;
     let mut time_s = 0.0;
 
     while time_s <= max_time_s {
-        let measure = schedule.is_due(step);
+        let measure = avoidance && schedule.is_due(step);
         for (i, obstacle) in scenario.obstacles.iter().enumerate() {
-            truth[i] = obstacle.position_at(time_s);
+            (truth[i], truth_velocity[i]) = obstacle.state_at(time_s);
+            if !avoidance {
+                continue;
+            }
             if measure {
-                tracks[i].measure(time_s, truth[i], obstacle.velocity_ned_mps);
+                tracks[i].measure(time_s, truth[i], truth_velocity[i]);
             }
             if let Some((position, velocity)) = tracks[i].estimate(time_s) {
                 estimates[i].position_ned_m = position;
                 estimates[i].velocity_ned_mps = velocity;
             }
         }
+        let seen = if avoidance { &estimates[..] } else { avoided };
         let plan = planner
-            .plan(&own, &destination, &estimates)
+            .plan(&own, &destination, seen)
             .map_err(|source| SimError::Plan { time_s, source })?;
         for (i, obstacle) in scenario.obstacles.iter().enumerate() {
             let offset = own.position_ned_m - truth[i];
-            let normalized = obstacle.safety.normalized_distance(&offset);
-            separation[i] = normalized;
+            // Squares here; roots once, at the end.
+            let normalized_squared = obstacle.safety.normalized_distance_squared(&offset);
+            separation[i] = normalized_squared;
             let s = &mut stats[i];
-            s.min_distance_m = s.min_distance_m.min(offset.norm());
-            if normalized < s.min_normalized {
-                s.min_normalized = normalized;
+            s.min_distance_squared_m2 = s.min_distance_squared_m2.min(offset.norm_squared());
+            if normalized_squared < s.min_normalized_squared {
+                s.min_normalized_squared = normalized_squared;
                 s.time_of_min_s = time_s;
             }
         }
@@ -244,7 +273,8 @@ pub fn run<O: StepObserver + ?Sized>(
             plan: &plan,
             estimates: &estimates,
             obstacle_positions_ned_m: &truth,
-            normalized_separation: &separation,
+            obstacle_velocities_ned_mps: &truth_velocity,
+            normalized_separation_squared: &separation,
         });
 
         let u = plan.acceleration_ned_mps2;
@@ -253,7 +283,7 @@ pub fn run<O: StepObserver + ?Sized>(
             cost += 0.5 * (previous + u2) * dt;
         }
         previous_u2 = Some(u2);
-        max_acceleration = max_acceleration.max(u2.sqrt());
+        max_acceleration_squared = max_acceleration_squared.max(u2);
         let target_index = match plan.target {
             Target::Destination => None,
             Target::Obstacle { index, .. } => Some(index),
@@ -286,10 +316,10 @@ pub fn run<O: StepObserver + ?Sized>(
         .zip(&stats)
         .map(|(o, s)| ObstacleSummary {
             id: o.id.clone(),
-            min_normalized_separation: s.min_normalized,
-            min_distance_m: s.min_distance_m,
+            min_normalized_separation: s.min_normalized_squared.sqrt(),
+            min_distance_m: s.min_distance_squared_m2.sqrt(),
             time_of_min_s: s.time_of_min_s,
-            violated: s.min_normalized < 1.0,
+            violated: s.min_normalized_squared < 1.0,
         })
         .collect();
     let min_normalized_separation = obstacles
@@ -318,7 +348,7 @@ pub fn run<O: StepObserver + ?Sized>(
         first_maneuver_time_s,
         maneuver_time_s: maneuver_steps as f64 * dt,
         target_switches,
-        max_acceleration_mps2: max_acceleration,
+        max_acceleration_mps2: max_acceleration_squared.sqrt(),
         warnings: warnings.iter().map(ToString::to_string).collect(),
     })
 }

@@ -14,6 +14,9 @@ pub struct SimulationConfig {
     /// Stop after this time, s. `None`: twice the nominal flight time
     /// (forward distance / forward speed) plus 10 s.
     pub max_time_s: Option<f64>,
+    /// Avoid obstacles (`true`), or fly straight to the destination ignoring
+    /// them: the unmitigated baseline of a safety evaluation.
+    pub avoidance: bool,
 }
 
 impl Default for SimulationConfig {
@@ -21,6 +24,7 @@ impl Default for SimulationConfig {
         Self {
             rate_hz: 75.0,
             max_time_s: None,
+            avoidance: true,
         }
     }
 }
@@ -85,23 +89,214 @@ impl DestinationConfig {
     }
 }
 
-/// One obstacle's truth: constant-velocity motion from its initial state.
+/// Why a sampled path is rejected.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("sampled path: {0}")]
+pub struct PathError(pub String);
+
+/// An obstacle path sampled every `time_step_s` from t = 0 (positions and
+/// velocities), interpolated by cubic Hermite splines, so position and
+/// velocity are continuous and consistent. Outside the samples it continues
+/// at constant velocity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampledPath {
+    time_step_s: f64,
+    inverse_time_step: f64,
+    positions_ned_m: Vec<Point3<f64>>,
+    velocities_ned_mps: Vec<Vector3<f64>>,
+    /// Per segment, the cubic `c0 + c1 u + c2 u² + c3 u³` in `u ∈ [0, 1]`
+    /// as `[c0, c1, c2, c3]` per axis, precomputed because each segment is
+    /// evaluated at every guidance step it spans.
+    segments: Vec<[[f64; 4]; 3]>,
+}
+
+impl SampledPath {
+    /// A path from samples at `0, dt, 2 dt, …` (at least two, equal counts,
+    /// all finite, `dt` finite and > 0).
+    pub fn try_new(
+        time_step_s: f64,
+        positions_ned_m: Vec<Point3<f64>>,
+        velocities_ned_mps: Vec<Vector3<f64>>,
+    ) -> Result<Self, PathError> {
+        if !(time_step_s.is_finite() && time_step_s > 0.0) {
+            return Err(PathError(format!(
+                "time step {time_step_s} s must be finite and > 0"
+            )));
+        }
+        if positions_ned_m.len() < 2 || positions_ned_m.len() != velocities_ned_mps.len() {
+            return Err(PathError(format!(
+                "needs at least 2 samples and as many velocities as positions ({} and {})",
+                positions_ned_m.len(),
+                velocities_ned_mps.len()
+            )));
+        }
+        let finite = positions_ned_m
+            .iter()
+            .all(|p| p.iter().all(|c| c.is_finite()))
+            && velocities_ned_mps
+                .iter()
+                .all(|v| v.iter().all(|c| c.is_finite()));
+        if !finite {
+            return Err(PathError("samples must be finite".to_owned()));
+        }
+        let h = time_step_s;
+        let segments = positions_ned_m
+            .windows(2)
+            .zip(velocities_ned_mps.windows(2))
+            .map(|(p, v)| {
+                // Hermite form expanded in powers of u, per axis.
+                std::array::from_fn(|axis| {
+                    let (p0, p1) = (p[0][axis], p[1][axis]);
+                    let (m0, m1) = (v[0][axis] * h, v[1][axis] * h);
+                    [
+                        p0,
+                        m0,
+                        3.0 * (p1 - p0) - 2.0 * m0 - m1,
+                        2.0 * (p0 - p1) + m0 + m1,
+                    ]
+                })
+            })
+            .collect();
+        Ok(Self {
+            time_step_s,
+            inverse_time_step: 1.0 / time_step_s,
+            positions_ned_m,
+            velocities_ned_mps,
+            segments,
+        })
+    }
+
+    /// Sample spacing, s.
+    pub fn time_step_s(&self) -> f64 {
+        self.time_step_s
+    }
+
+    /// Sampled positions, NED, m.
+    pub fn positions_ned_m(&self) -> &[Point3<f64>] {
+        &self.positions_ned_m
+    }
+
+    /// Sampled velocities, NED, m/s.
+    pub fn velocities_ned_mps(&self) -> &[Vector3<f64>] {
+        &self.velocities_ned_mps
+    }
+
+    /// Time of the last sample, s.
+    pub fn end_time_s(&self) -> f64 {
+        (self.positions_ned_m.len() - 1) as f64 * self.time_step_s
+    }
+
+    /// Position (m) and velocity (m/s) at `time_s`.
+    ///
+    /// ```
+    /// use nalgebra::{Point3, Vector3};
+    /// use wellclear_sim::scenario::SampledPath;
+    /// // Constant acceleration 2 m/s² from rest: x = t², exact for a cubic spline.
+    /// let path = SampledPath::try_new(1.0,
+    ///     vec![Point3::origin(), Point3::new(1.0, 0.0, 0.0), Point3::new(4.0, 0.0, 0.0)],
+    ///     vec![Vector3::zeros(), Vector3::new(2.0, 0.0, 0.0), Vector3::new(4.0, 0.0, 0.0)]).unwrap();
+    /// let (p, v) = path.state_at(1.5);
+    /// assert!((p.x - 2.25).abs() < 1e-12 && (v.x - 3.0).abs() < 1e-12);
+    /// ```
+    pub fn state_at(&self, time_s: f64) -> (Point3<f64>, Vector3<f64>) {
+        let last = self.positions_ned_m.len() - 1;
+        let k_real = time_s * self.inverse_time_step;
+        if !(k_real > 0.0) {
+            let (p, v) = (self.positions_ned_m[0], self.velocities_ned_mps[0]);
+            return (p + v * time_s, v);
+        }
+        if k_real >= last as f64 {
+            let (p, v) = (self.positions_ned_m[last], self.velocities_ned_mps[last]);
+            return (p + v * (time_s - self.end_time_s()), v);
+        }
+        // Truncation is the floor here: k_real is finite, positive and below `last`.
+        let k = (k_real as usize).min(last - 1);
+        let u = k_real - k as f64;
+        let segment = &self.segments[k];
+        let axis = |[c0, c1, c2, c3]: [f64; 4]| {
+            (
+                c0 + (c1 + (c2 + c3 * u) * u) * u,
+                (c1 + (2.0 * c2 + 3.0 * c3 * u) * u) * self.inverse_time_step,
+            )
+        };
+        let (x, vx) = axis(segment[0]);
+        let (y, vy) = axis(segment[1]);
+        let (z, vz) = axis(segment[2]);
+        (Point3::new(x, y, z), Vector3::new(vx, vy, vz))
+    }
+}
+
+/// How an obstacle moves (its truth).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ObstacleMotion {
+    /// Constant velocity from an initial position.
+    ConstantVelocity {
+        /// Position at t = 0, NED, m.
+        position_ned_m: Point3<f64>,
+        /// Velocity, NED, m/s.
+        velocity_ned_mps: Vector3<f64>,
+    },
+    /// A sampled path (e.g. an intruder from an encounter model); shared, so
+    /// the same truth serves several runs without copies.
+    Path(std::sync::Arc<SampledPath>),
+}
+
+/// One obstacle: its id, its motion and its safe distances.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObstacleConfig {
     /// Identifier, unique within the scenario.
     pub id: String,
-    /// Position at t = 0, NED, m.
-    pub position_ned_m: Point3<f64>,
-    /// Constant velocity, NED, m/s.
-    pub velocity_ned_mps: Vector3<f64>,
+    /// Truth motion.
+    pub motion: ObstacleMotion,
     /// Safe distances `d_safe` (uninflated).
     pub safety: SafetyEllipsoid,
 }
 
 impl ObstacleConfig {
+    /// A constant-velocity obstacle.
+    pub fn constant_velocity(
+        id: impl Into<String>,
+        position_ned_m: Point3<f64>,
+        velocity_ned_mps: Vector3<f64>,
+        safety: SafetyEllipsoid,
+    ) -> Self {
+        Self {
+            id: id.into(),
+            motion: ObstacleMotion::ConstantVelocity {
+                position_ned_m,
+                velocity_ned_mps,
+            },
+            safety,
+        }
+    }
+
+    /// True position (m) and velocity (m/s) at `time_s`.
+    pub fn state_at(&self, time_s: f64) -> (Point3<f64>, Vector3<f64>) {
+        match &self.motion {
+            ObstacleMotion::ConstantVelocity {
+                position_ned_m,
+                velocity_ned_mps,
+            } => (
+                position_ned_m + velocity_ned_mps * time_s,
+                *velocity_ned_mps,
+            ),
+            ObstacleMotion::Path(path) => path.state_at(time_s),
+        }
+    }
+
     /// True position at `time_s`, NED, m.
     pub fn position_at(&self, time_s: f64) -> Point3<f64> {
-        self.position_ned_m + self.velocity_ned_mps * time_s
+        self.state_at(time_s).0
+    }
+
+    /// Whether the obstacle moves.
+    pub fn is_moving(&self) -> bool {
+        match &self.motion {
+            ObstacleMotion::ConstantVelocity {
+                velocity_ned_mps, ..
+            } => velocity_ned_mps.norm() > 0.0,
+            ObstacleMotion::Path(_) => true,
+        }
     }
 }
 
@@ -329,16 +524,45 @@ impl Scenario {
         }
         let mut warnings = Vec::new();
         for (i, obstacle) in self.obstacles.iter().enumerate() {
-            check_bounded(
-                &format!("obstacle[{i}].position_m"),
-                obstacle.position_ned_m.coords.as_slice(),
-                MAX_POSITION_M,
-            )?;
-            check_bounded(
-                &format!("obstacle[{i}].velocity_mps"),
-                obstacle.velocity_ned_mps.as_slice(),
-                MAX_SPEED_MPS,
-            )?;
+            match &obstacle.motion {
+                ObstacleMotion::ConstantVelocity {
+                    position_ned_m,
+                    velocity_ned_mps,
+                } => {
+                    check_bounded(
+                        &format!("obstacle[{i}].position_m"),
+                        position_ned_m.coords.as_slice(),
+                        MAX_POSITION_M,
+                    )?;
+                    check_bounded(
+                        &format!("obstacle[{i}].velocity_mps"),
+                        velocity_ned_mps.as_slice(),
+                        MAX_SPEED_MPS,
+                    )?;
+                }
+                ObstacleMotion::Path(path) => {
+                    // Samples are finite by construction; check the bounds,
+                    // naming the field only on failure.
+                    let within =
+                        |values: &[f64], limit: f64| values.iter().all(|v| v.abs() <= limit);
+                    let inside = path
+                        .positions_ned_m()
+                        .iter()
+                        .all(|p| within(p.coords.as_slice(), MAX_POSITION_M))
+                        && path
+                            .velocities_ned_mps()
+                            .iter()
+                            .all(|v| within(v.as_slice(), MAX_SPEED_MPS));
+                    if !inside {
+                        return Err(ScenarioError::new(
+                            format!("obstacle[{i}].path"),
+                            format!(
+                                "positions must be within ±{MAX_POSITION_M:e} m and speeds within ±{MAX_SPEED_MPS:e} m/s"
+                            ),
+                        ));
+                    }
+                }
+            }
             if obstacle.safety.semi_axes_m().max() > MAX_SAFE_DISTANCE_M {
                 return Err(ScenarioError::new(
                     format!("obstacle[{i}].safe_distance_m"),
@@ -357,7 +581,7 @@ impl Scenario {
                     format!("\"{}\" is already used by obstacle[{j}]", obstacle.id),
                 ));
             }
-            let offset = self.ownship.position_ned_m - obstacle.position_ned_m;
+            let offset = self.ownship.position_ned_m - obstacle.position_at(0.0);
             let normalized = obstacle.safety.normalized_distance(&offset);
             if normalized < 1.0 {
                 warnings.push(ScenarioWarning {
@@ -387,13 +611,69 @@ mod tests {
             sensor: SensorConfig::default(),
             ownship: OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.5, 0.5)),
             destination: DestinationConfig::at(Point3::new(8000.0, 250.0, -10.0)),
-            obstacles: vec![ObstacleConfig {
-                id: "a".into(),
-                position_ned_m: Point3::new(2500.0, 100.0, -100.0),
-                velocity_ned_mps: Vector3::zeros(),
-                safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
-            }],
+            obstacles: vec![ObstacleConfig::constant_velocity(
+                "a",
+                Point3::new(2500.0, 100.0, -100.0),
+                Vector3::zeros(),
+                SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
+            )],
         }
+    }
+
+    fn set_obstacle(s: &mut Scenario, position: [f64; 3], velocity: [f64; 3]) {
+        s.obstacles[0].motion = ObstacleMotion::ConstantVelocity {
+            position_ned_m: Point3::from(position),
+            velocity_ned_mps: Vector3::from(velocity),
+        };
+    }
+
+    #[test]
+    fn sampled_paths_are_checked_and_interpolated() {
+        assert!(
+            SampledPath::try_new(0.0, vec![Point3::origin(); 2], vec![Vector3::zeros(); 2])
+                .is_err()
+        );
+        assert!(
+            SampledPath::try_new(1.0, vec![Point3::origin(); 1], vec![Vector3::zeros(); 1])
+                .is_err()
+        );
+        assert!(
+            SampledPath::try_new(1.0, vec![Point3::origin(); 2], vec![Vector3::zeros(); 3])
+                .is_err()
+        );
+        let nan = vec![Point3::new(f64::NAN, 0.0, 0.0), Point3::origin()];
+        assert!(SampledPath::try_new(1.0, nan, vec![Vector3::zeros(); 2]).is_err());
+        // A turn at constant speed: the spline stays within a few cm of the arc.
+        let w = 0.1f64;
+        let (p, v): (Vec<_>, Vec<_>) = (0..=20)
+            .map(|k| {
+                let t = f64::from(k);
+                (
+                    Point3::new(100.0 * (w * t).sin(), 100.0 * (1.0 - (w * t).cos()), 0.0),
+                    Vector3::new(10.0 * (w * t).cos(), 10.0 * (w * t).sin(), 0.0),
+                )
+            })
+            .unzip();
+        let path = SampledPath::try_new(1.0, p, v).unwrap();
+        for k in 0..200 {
+            let t = f64::from(k) * 0.1;
+            let (position, velocity) = path.state_at(t);
+            assert!((position.x - 100.0 * (w * t).sin()).abs() < 0.01, "t={t}");
+            assert!((velocity.norm() - 10.0).abs() < 0.01, "t={t}");
+        }
+        // Constant velocity outside the samples.
+        let (p, _) = path.state_at(25.0);
+        let (p_end, v_end) = path.state_at(20.0);
+        assert!((p - (p_end + v_end * 5.0)).norm() < 1e-9);
+        let mut s = scenario();
+        let bad = SampledPath::try_new(
+            1.0,
+            vec![Point3::new(1e9, 0.0, 0.0); 2],
+            vec![Vector3::zeros(); 2],
+        )
+        .unwrap();
+        s.obstacles[0].motion = ObstacleMotion::Path(std::sync::Arc::new(bad));
+        assert_eq!(s.validate().unwrap_err().field, "obstacle[0].path");
     }
 
     #[test]
@@ -441,7 +721,7 @@ mod tests {
             ),
             (
                 "obstacle[0].velocity_mps",
-                Box::new(|s| s.obstacles[0].velocity_ned_mps.y = 1e5),
+                Box::new(|s| set_obstacle(s, [2500.0, 100.0, -100.0], [0.0, 1e5, 0.0])),
             ),
             (
                 "simulation.max_time_s",
@@ -475,11 +755,11 @@ mod tests {
             ),
             (
                 "obstacle[0].position_m",
-                Box::new(|s| s.obstacles[0].position_ned_m.z = f64::NAN),
+                Box::new(|s| set_obstacle(s, [2500.0, 100.0, f64::NAN], [0.0; 3])),
             ),
             (
                 "obstacle[0].velocity_mps",
-                Box::new(|s| s.obstacles[0].velocity_ned_mps.x = f64::INFINITY),
+                Box::new(|s| set_obstacle(s, [2500.0, 100.0, -100.0], [f64::INFINITY, 0.0, 0.0])),
             ),
             (
                 "obstacle[1].id",
@@ -496,7 +776,10 @@ mod tests {
     #[test]
     fn starting_inside_an_ellipsoid_is_a_warning() {
         let mut s = scenario();
-        s.obstacles[0].position_ned_m = Point3::new(100.0, 0.0, 0.0);
+        s.obstacles[0].motion = ObstacleMotion::ConstantVelocity {
+            position_ned_m: Point3::new(100.0, 0.0, 0.0),
+            velocity_ned_mps: Vector3::zeros(),
+        };
         let warnings = s.validate().unwrap();
         assert_eq!(warnings.len(), 1);
         assert_eq!(warnings[0].field, "obstacle[0]");

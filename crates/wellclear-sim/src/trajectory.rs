@@ -65,7 +65,11 @@ impl StepObserver for TrajectoryRecorder {
             waypoint_ned_m: record.plan.waypoint.position_ned_m,
             time_to_go_s: record.plan.time_to_go_s,
             obstacle_positions_ned_m: record.obstacle_positions_ned_m.to_vec(),
-            normalized_separation: record.normalized_separation.to_vec(),
+            normalized_separation: record
+                .normalized_separation_squared
+                .iter()
+                .map(|q| q.sqrt())
+                .collect(),
         });
     }
 }

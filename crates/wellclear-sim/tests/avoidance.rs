@@ -13,12 +13,12 @@ use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensorConfig, S
 use wellclear_sim::{NullObserver, Scenario, TrajectoryRecorder, run};
 
 fn obstacle(id: &str, position: [f64; 3], velocity: [f64; 3], safe: [f64; 3]) -> ObstacleConfig {
-    ObstacleConfig {
-        id: id.into(),
-        position_ned_m: Point3::from(position),
-        velocity_ned_mps: Vector3::from(velocity),
-        safety: SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),
-    }
+    ObstacleConfig::constant_velocity(
+        id,
+        Point3::from(position),
+        Vector3::from(velocity),
+        SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),
+    )
 }
 
 /// The paper's §4.1 set-up with the given obstacles.
@@ -176,6 +176,22 @@ fn reproduction_does_not_depend_on_the_thread_count() {
             .install(|| reproduce(&s, 6, &|| {}).unwrap().0)
     };
     assert_eq!(with_threads(1), with_threads(2));
+}
+
+#[test]
+fn without_avoidance_the_ownship_flies_straight_through() {
+    let mut s = paper_scenario(vec![obstacle(
+        "intruder",
+        [12000.0, 0.0, 0.0],
+        [-41.0, 0.0, 0.0],
+        [600.0, 600.0, 250.0],
+    )]);
+    s.simulation.avoidance = false;
+    let unmitigated = run(&s, &mut NullObserver).unwrap();
+    assert!(!unmitigated.maneuvered);
+    assert!(unmitigated.min_normalized_separation.unwrap() < 0.5);
+    s.obstacles.clear();
+    assert_eq!(run(&s, &mut NullObserver).unwrap().cost, unmitigated.cost);
 }
 
 #[test]

@@ -1,0 +1,51 @@
+//! # wellclear-mc
+//!
+//! Safety evidence at scale. Encounters pair an intruder — constant-velocity
+//! (geometric) or sampled from an MIT Lincoln Laboratory uncorrelated
+//! encounter model — with the ownship's mission; each encounter is flown
+//! twice from the same initial state and with the same sensor noise,
+//! unmitigated and mitigated, and the runs are scored against NMAC and the
+//! ASTM F3442 and DO-365 well-clear volumes. The summary gives the risk
+//! ratios with bootstrap confidence intervals.
+//!
+//! Everything is a function of (master seed, encounter index): results do
+//! not depend on the thread count or on sharding.
+
+pub mod encounter;
+pub mod model;
+pub mod runner;
+pub mod stats;
+
+pub use encounter::{
+    Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission, generate_encounter,
+};
+pub use model::{EncounterModel, ModelError, ModelKind};
+pub use runner::{EncounterOutcome, McConfig, McError, RunOutcome, SourceName, run_encounter};
+pub use stats::{Accumulator, ConfigurationSummary, McSummary, RateSummary};
+
+/// A uniform draw in [0, 1).
+pub(crate) fn uniform<R: rand::Rng + ?Sized>(rng: &mut R) -> f64 {
+    use rand::RngExt;
+    rng.random::<f64>()
+}
+
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A seed for `(master, index, stream)`: streams separate the uses of one
+/// encounter (0: its geometry and intruder, 1: its sensor noise, 2: the
+/// bootstrap), so no two share random numbers.
+///
+/// ```
+/// use wellclear_mc::derive_seed;
+/// assert_eq!(derive_seed(1, 2, 0), derive_seed(1, 2, 0));
+/// assert_ne!(derive_seed(1, 2, 0), derive_seed(1, 2, 1));
+/// assert_ne!(derive_seed(1, 2, 0), derive_seed(1, 3, 0));
+/// ```
+pub fn derive_seed(master: u64, index: u64, stream: u64) -> u64 {
+    splitmix64(splitmix64(splitmix64(master) ^ index) ^ stream.wrapping_mul(0xD6E8_FEB8_6659_FD93))
+}

@@ -1,0 +1,710 @@
+//! The MIT Lincoln Laboratory uncorrelated encounter models: parsing the
+//! parameter files and sampling intruder trajectories from their dynamic
+//! Bayesian networks (see `models/FORMAT.md`).
+//!
+//! Sampling follows the reference tools: the initial network in topological
+//! order, then 1 s transitions of the three rates (airspeed rate, vertical
+//! rate, turn rate) given their parents; continuous values are drawn
+//! uniformly inside their bin when the bin changes, redrawn inside it with the
+//! variable's resample rate, and are exactly 0 in the bin that straddles zero.
+//! The discrete states G, A, L and v keep their initial bins in the
+//! transitions (the transition network has no t+1 node for them); the
+//! trajectory integrates the continuous airspeed, its rate, the vertical rate
+//! and the turn rate.
+
+use nalgebra::{Point3, Vector3};
+use rand::Rng;
+
+use crate::uniform;
+
+/// Knots to m/s.
+pub const KT_MPS: f64 = 1852.0 / 3600.0;
+/// Feet per minute to m/s.
+pub const FPM_MPS: f64 = 0.3048 / 60.0;
+/// Feet to metres.
+pub const FT_M: f64 = 0.3048;
+
+/// A model file that cannot be accepted.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{origin}: {section}: {reason}")]
+pub struct ModelError {
+    /// File name.
+    pub origin: String,
+    /// Section (`# name`) or `file`.
+    pub section: String,
+    /// Why.
+    pub reason: String,
+}
+
+/// One Bayesian network (initial or transition).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Network {
+    /// Variable labels.
+    pub labels: Vec<String>,
+    /// Parents of each variable, ascending.
+    pub parents: Vec<Vec<usize>>,
+    /// Number of bins of each variable.
+    pub bins: Vec<usize>,
+    /// Counts of each variable with counts: `bins[i] × q_i`, column-major
+    /// (one column per parent configuration). Empty for variables without a
+    /// table (the time-t variables of the transition network).
+    pub counts: Vec<Vec<f64>>,
+    /// A topological order of the variables that have tables.
+    pub order: Vec<usize>,
+}
+
+impl Network {
+    /// Column of variable `i`'s table for the current bins of its parents:
+    /// `Σ b_k Π_{l<k} r_{p_l}` (0-based; first parent fastest).
+    fn column(&self, i: usize, state: &[usize]) -> usize {
+        let mut column = 0;
+        let mut stride = 1;
+        for &p in &self.parents[i] {
+            column += state[p] * stride;
+            stride *= self.bins[p];
+        }
+        column
+    }
+
+    /// Draws variable `i`'s bin given `state` (its parents must be set).
+    /// A column without counts falls back to a uniform draw over the bins.
+    fn draw<R: Rng + ?Sized>(&self, i: usize, state: &[usize], rng: &mut R) -> usize {
+        let r = self.bins[i];
+        let start = self.column(i, state) * r;
+        let column = &self.counts[i][start..start + r];
+        let total: f64 = column.iter().sum();
+        if !(total > 0.0) {
+            return ((uniform(rng) * r as f64) as usize).min(r - 1);
+        }
+        let mut u = uniform(rng) * total;
+        for (bin, &count) in column.iter().enumerate() {
+            if u < count {
+                return bin;
+            }
+            u -= count;
+        }
+        // Rounding left u at the very top: the last non-empty bin.
+        column.iter().rposition(|c| *c > 0.0).unwrap_or(r - 1)
+    }
+
+    /// Probability of each bin of variable `i` marginalised over its
+    /// ancestors (exact, by enumeration); for tests and reports.
+    pub fn marginal(&self, i: usize) -> Vec<f64> {
+        let mut state = vec![0usize; self.bins.len()];
+        let mut result = vec![0.0; self.bins[i]];
+        let ancestors: Vec<usize> = self.order.iter().copied().take_while(|&v| v != i).collect();
+        self.enumerate(&ancestors, 0, 1.0, &mut state, i, &mut result);
+        result
+    }
+
+    fn enumerate(
+        &self,
+        ancestors: &[usize],
+        depth: usize,
+        weight: f64,
+        state: &mut Vec<usize>,
+        target: usize,
+        result: &mut [f64],
+    ) {
+        if weight == 0.0 {
+            return;
+        }
+        if depth == ancestors.len() {
+            let p = self.conditional(target, state);
+            for (bin, q) in p.iter().enumerate() {
+                result[bin] += weight * q;
+            }
+            return;
+        }
+        let v = ancestors[depth];
+        let p = self.conditional(v, state);
+        for (bin, q) in p.iter().enumerate() {
+            state[v] = bin;
+            self.enumerate(ancestors, depth + 1, weight * q, state, target, result);
+        }
+    }
+
+    fn conditional(&self, i: usize, state: &[usize]) -> Vec<f64> {
+        let r = self.bins[i];
+        let start = self.column(i, state) * r;
+        let column = &self.counts[i][start..start + r];
+        let total: f64 = column.iter().sum();
+        if total > 0.0 {
+            column.iter().map(|c| c / total).collect()
+        } else {
+            vec![1.0 / r as f64; r]
+        }
+    }
+}
+
+/// Which model file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ModelKind {
+    /// Fixed-wing single-engine, VFR (1200 code), OpenSky-trained, v1.2.
+    Fwse,
+    /// Rotorcraft, VFR, OpenSky-trained, v1.2.
+    Rotorcraft,
+    /// The classic radar-trained 1200-code model, v2.1.
+    #[serde(rename = "1200code")]
+    Code1200,
+}
+
+impl ModelKind {
+    /// Command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Fwse => "fwse",
+            ModelKind::Rotorcraft => "rotorcraft",
+            ModelKind::Code1200 => "1200code",
+        }
+    }
+
+    /// The parameter file's name.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            ModelKind::Fwse => "uncor_1200only_fwse_v1p2.txt",
+            ModelKind::Rotorcraft => "uncor_1200only_rotorcraft_v1p2.txt",
+            ModelKind::Code1200 => "uncor_1200code_v2p1.txt",
+        }
+    }
+
+    /// The parameter file, embedded in the binary (BSD-2-Clause, see
+    /// `models/LICENSE` and `models/DISTRIBUTION.md`).
+    pub fn embedded_text(self) -> &'static str {
+        match self {
+            ModelKind::Fwse => include_str!("../models/uncor_1200only_fwse_v1p2.txt"),
+            ModelKind::Rotorcraft => include_str!("../models/uncor_1200only_rotorcraft_v1p2.txt"),
+            ModelKind::Code1200 => include_str!("../models/uncor_1200code_v2p1.txt"),
+        }
+    }
+}
+
+/// Index of the variables in both networks.
+pub mod var {
+    /// Geographic domain.
+    pub const G: usize = 0;
+    /// Airspace class.
+    pub const A: usize = 1;
+    /// Altitude layer, ft AGL.
+    pub const L: usize = 2;
+    /// Airspeed, kt.
+    pub const V: usize = 3;
+    /// Airspeed rate, kt/s.
+    pub const V_DOT: usize = 4;
+    /// Vertical rate, ft/min.
+    pub const H_DOT: usize = 5;
+    /// Turn rate, deg/s.
+    pub const PSI_DOT: usize = 6;
+    /// Offset of the t+1 rate variables in the transition network.
+    pub const NEXT: usize = 3;
+}
+
+/// A parsed uncorrelated encounter model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EncounterModel {
+    /// The initial network (7 variables).
+    pub initial: Network,
+    /// The transition network (10 variables; tables for the last 3).
+    pub transition: Network,
+    /// Bin edges of each initial variable; `None` for discrete ones.
+    pub boundaries: Vec<Option<Vec<f64>>>,
+    /// Probability per second of redrawing each variable inside its bin.
+    pub resample_rates: Vec<f64>,
+}
+
+/// A sampled intruder trajectory, 1 s apart, SI, NED, starting at the
+/// origin with heading 0 (north).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelTrack {
+    /// Positions, m.
+    pub positions_ned_m: Vec<Point3<f64>>,
+    /// Velocities, m/s.
+    pub velocities_ned_mps: Vec<Vector3<f64>>,
+    /// Heading at each sample, rad from north, clockwise.
+    pub headings_rad: Vec<f64>,
+    /// Initial airspeed, kt.
+    pub initial_airspeed_kt: f64,
+    /// Initial altitude, ft AGL.
+    pub initial_altitude_ft: f64,
+}
+
+struct Sections<'a> {
+    origin: &'a str,
+    sections: Vec<(&'a str, Vec<&'a str>)>,
+}
+
+impl<'a> Sections<'a> {
+    fn parse(text: &'a str, origin: &'a str) -> Self {
+        let mut sections: Vec<(&str, Vec<&str>)> = Vec::new();
+        for line in text.lines() {
+            if let Some(name) = line.strip_prefix("# ") {
+                sections.push((name.trim(), Vec::new()));
+            } else if let Some((_, lines)) = sections.last_mut()
+                && !line.trim().is_empty()
+            {
+                lines.push(line.trim());
+            }
+        }
+        Self { origin, sections }
+    }
+
+    fn error(&self, section: &str, reason: impl Into<String>) -> ModelError {
+        ModelError {
+            origin: self.origin.to_owned(),
+            section: section.to_owned(),
+            reason: reason.into(),
+        }
+    }
+
+    fn lines(&self, name: &str) -> Result<&[&'a str], ModelError> {
+        self.sections
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, l)| l.as_slice())
+            .ok_or_else(|| self.error(name, "missing section"))
+    }
+
+    fn numbers(&self, name: &str, line: &str) -> Result<Vec<f64>, ModelError> {
+        line.split_whitespace()
+            .map(|t| {
+                t.parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| self.error(name, format!("not a finite number: {t:?}")))
+            })
+            .collect()
+    }
+
+    fn all_numbers(&self, name: &str) -> Result<Vec<f64>, ModelError> {
+        let mut out = Vec::new();
+        for line in self.lines(name)? {
+            out.extend(self.numbers(name, line)?);
+        }
+        Ok(out)
+    }
+
+    fn labels(&self, name: &str) -> Result<Vec<String>, ModelError> {
+        let line = self.lines(name)?.join(" ");
+        Ok(line
+            .split(',')
+            .map(|l| l.trim().trim_matches('"').to_owned())
+            .filter(|l| !l.is_empty())
+            .collect())
+    }
+
+    fn counts_as_usize(&self, name: &str, values: &[f64]) -> Result<Vec<usize>, ModelError> {
+        values
+            .iter()
+            .map(|v| {
+                (v.fract() == 0.0 && *v >= 1.0 && *v <= 1e6)
+                    .then_some(*v as usize)
+                    .ok_or_else(|| {
+                        self.error(name, format!("bin count {v} is not a positive integer"))
+                    })
+            })
+            .collect()
+    }
+
+    fn network(&self, suffix: &str, tables_from: usize) -> Result<Network, ModelError> {
+        let labels = self.labels(&format!("labels_{suffix}"))?;
+        let n = labels.len();
+        let g_name = format!("G_{suffix}");
+        let g_lines = self.lines(&g_name)?;
+        if g_lines.len() != n {
+            return Err(self.error(&g_name, format!("{} rows for {n} variables", g_lines.len())));
+        }
+        let mut parents = vec![Vec::new(); n];
+        for (i, line) in g_lines.iter().enumerate() {
+            let row = self.numbers(&g_name, line)?;
+            if row.len() != n {
+                return Err(self.error(
+                    &g_name,
+                    format!("row {} has {} entries, expected {n}", i + 1, row.len()),
+                ));
+            }
+            for (j, entry) in row.iter().enumerate() {
+                match *entry {
+                    0.0 => {}
+                    1.0 => parents[j].push(i),
+                    other => {
+                        return Err(self.error(&g_name, format!("entry {other} is not 0 or 1")));
+                    }
+                }
+            }
+        }
+        let r_name = format!("r_{suffix}");
+        let bins = self.counts_as_usize(&r_name, &self.all_numbers(&r_name)?)?;
+        if bins.len() != n {
+            return Err(self.error(
+                &r_name,
+                format!("{} bin counts for {n} variables", bins.len()),
+            ));
+        }
+        let n_name = format!("N_{suffix}");
+        let raw = self.all_numbers(&n_name)?;
+        if raw.iter().any(|c| *c < 0.0) {
+            return Err(self.error(&n_name, "negative count"));
+        }
+        let mut counts = vec![Vec::new(); n];
+        let mut offset = 0;
+        for (i, table) in counts.iter_mut().enumerate().skip(tables_from) {
+            let q: usize = parents[i].iter().map(|p| bins[*p]).product();
+            let size = bins[i] * q;
+            let end = offset + size;
+            if end > raw.len() {
+                return Err(self.error(
+                    &n_name,
+                    format!("{} counts, fewer than the tables need", raw.len()),
+                ));
+            }
+            *table = raw[offset..end].to_vec();
+            offset = end;
+        }
+        if offset != raw.len() {
+            return Err(self.error(
+                &n_name,
+                format!("{} counts, the tables need {offset}", raw.len()),
+            ));
+        }
+        // Topological order of the variables with tables (Kahn).
+        let mut order = Vec::new();
+        let mut placed = vec![false; n];
+        for (i, p) in placed.iter_mut().enumerate().take(tables_from) {
+            let _ = i;
+            *p = true;
+        }
+        loop {
+            let next =
+                (tables_from..n).find(|&i| !placed[i] && parents[i].iter().all(|p| placed[*p]));
+            match next {
+                Some(i) => {
+                    placed[i] = true;
+                    order.push(i);
+                }
+                None => break,
+            }
+        }
+        if order.len() != n - tables_from {
+            return Err(self.error(&g_name, "the graph has a cycle"));
+        }
+        Ok(Network {
+            labels,
+            parents,
+            bins,
+            counts,
+            order,
+        })
+    }
+}
+
+impl EncounterModel {
+    /// Parses a model parameter file; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ModelError> {
+        let sections = Sections::parse(text, origin);
+        let initial = sections.network("initial", 0)?;
+        let transition = sections.network("transition", 7)?;
+        if initial.labels.len() != 7 || transition.labels.len() != 10 {
+            return Err(sections.error(
+                "labels",
+                format!(
+                    "expected 7 initial and 10 transition variables, found {} and {}",
+                    initial.labels.len(),
+                    transition.labels.len()
+                ),
+            ));
+        }
+        if transition.bins[..7] != initial.bins[..] || transition.bins[7..] != initial.bins[4..] {
+            return Err(sections.error("r_transition", "bin counts disagree with r_initial"));
+        }
+        let mut boundaries = Vec::new();
+        let boundary_lines = sections.lines("boundaries")?;
+        if boundary_lines.len() != 7 {
+            return Err(sections.error(
+                "boundaries",
+                format!("{} lines, expected 7", boundary_lines.len()),
+            ));
+        }
+        for (i, line) in boundary_lines.iter().enumerate() {
+            if line.trim() == "*" {
+                boundaries.push(None);
+                continue;
+            }
+            let edges = sections.numbers("boundaries", line)?;
+            if edges.len() != initial.bins[i] + 1 || edges.windows(2).any(|w| !(w[0] < w[1])) {
+                return Err(sections.error(
+                    "boundaries",
+                    format!(
+                        "line {}: {} edges, expected {} increasing",
+                        i + 1,
+                        edges.len(),
+                        initial.bins[i] + 1
+                    ),
+                ));
+            }
+            boundaries.push(Some(edges));
+        }
+        for i in [var::L, var::V, var::V_DOT, var::H_DOT, var::PSI_DOT] {
+            if boundaries[i].is_none() {
+                return Err(sections.error(
+                    "boundaries",
+                    format!("variable {} must be continuous", i + 1),
+                ));
+            }
+        }
+        let resample_rates = sections.all_numbers("resample_rates")?;
+        if resample_rates.len() != 7 || resample_rates.iter().any(|r| !(0.0..=1.0).contains(r)) {
+            return Err(sections.error("resample_rates", "expected 7 probabilities in [0, 1]"));
+        }
+        Ok(Self {
+            initial,
+            transition,
+            boundaries,
+            resample_rates,
+        })
+    }
+
+    /// The embedded model of `kind`.
+    pub fn embedded(kind: ModelKind) -> Result<Self, ModelError> {
+        Self::parse(kind.embedded_text(), kind.file_name())
+    }
+
+    fn edges(&self, variable: usize) -> &[f64] {
+        self.boundaries[variable].as_deref().unwrap_or(&[])
+    }
+
+    /// A continuous value in `bin` of `variable`: uniform between its edges,
+    /// exactly 0 in the bin that straddles zero.
+    fn dediscretize<R: Rng + ?Sized>(&self, variable: usize, bin: usize, rng: &mut R) -> f64 {
+        let edges = self.edges(variable);
+        let (lo, hi) = (edges[bin], edges[bin + 1]);
+        if lo < 0.0 && hi > 0.0 {
+            0.0
+        } else {
+            lo + (hi - lo) * uniform(rng)
+        }
+    }
+
+    /// Samples the initial bins of the 7 variables.
+    pub fn sample_initial_bins<R: Rng + ?Sized>(&self, rng: &mut R) -> [usize; 7] {
+        let mut state = [0usize; 7];
+        for &i in &self.initial.order {
+            state[i] = self.initial.draw(i, &state, rng);
+        }
+        state
+    }
+
+    /// Samples a trajectory of `duration_s` seconds (`duration_s + 1`
+    /// samples, 1 s apart), starting at the origin heading north.
+    pub fn sample_track<R: Rng + ?Sized>(&self, duration_s: usize, rng: &mut R) -> ModelTrack {
+        let initial = self.sample_initial_bins(rng);
+        let mut state = [0usize; 10];
+        state[..7].copy_from_slice(&initial);
+        let rates = [var::V_DOT, var::H_DOT, var::PSI_DOT];
+        let mut rate_values = rates.map(|v| self.dediscretize(v, state[v], rng));
+        let airspeed_edges = self.edges(var::V);
+        let (v_min, v_max) = (airspeed_edges[0], airspeed_edges[airspeed_edges.len() - 1]);
+        let initial_airspeed_kt = self.dediscretize(var::V, state[var::V], rng);
+        let initial_altitude_ft = self.dediscretize(var::L, state[var::L], rng);
+
+        let mut airspeed_kt = initial_airspeed_kt;
+        let mut heading_rad: f64 = 0.0;
+        let mut position = Point3::origin();
+        let velocity = |airspeed_kt: f64, vertical_fpm: f64, heading: f64| {
+            let speed = airspeed_kt * KT_MPS;
+            let climb = vertical_fpm * FPM_MPS;
+            let horizontal = (speed * speed - climb * climb).max(0.0).sqrt();
+            Vector3::new(
+                horizontal * heading.cos(),
+                horizontal * heading.sin(),
+                -climb,
+            )
+        };
+        let mut track = ModelTrack {
+            positions_ned_m: Vec::with_capacity(duration_s + 1),
+            velocities_ned_mps: Vec::with_capacity(duration_s + 1),
+            headings_rad: Vec::with_capacity(duration_s + 1),
+            initial_airspeed_kt,
+            initial_altitude_ft,
+        };
+        let mut v = velocity(airspeed_kt, rate_values[1], heading_rad);
+        for step in 0..=duration_s {
+            track.positions_ned_m.push(position);
+            track.velocities_ned_mps.push(v);
+            track.headings_rad.push(heading_rad);
+            if step == duration_s {
+                break;
+            }
+            // Integrate the rates held over the second.
+            airspeed_kt = (airspeed_kt + rate_values[0]).clamp(v_min, v_max);
+            heading_rad += rate_values[2].to_radians();
+            // Transition: draw the t+1 rates given their parents.
+            for &i in &self.transition.order {
+                state[i] = self.transition.draw(i, &state, rng);
+            }
+            for (k, &r) in rates.iter().enumerate() {
+                let next = state[r + var::NEXT];
+                // A new bin draws a new value; an unchanged one is redrawn
+                // with the resample rate (no draw is spent on a new bin).
+                if next != state[r] || uniform(rng) < self.resample_rates[r] {
+                    rate_values[k] = self.dediscretize(r, next, rng);
+                }
+                state[r] = next;
+            }
+            let v_next = velocity(airspeed_kt, rate_values[1], heading_rad);
+            position += (v + v_next) * 0.5;
+            v = v_next;
+        }
+        track
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn the_three_real_files_parse() {
+        for kind in [ModelKind::Fwse, ModelKind::Rotorcraft, ModelKind::Code1200] {
+            let m = EncounterModel::embedded(kind).unwrap();
+            assert_eq!(m.initial.labels[3], "v");
+            assert_eq!(m.transition.labels[9], "\\dot \\psi(t+1)");
+            assert_eq!(m.initial.order.len(), 7);
+            assert_eq!(m.transition.order, vec![7, 8, 9]);
+            assert_eq!(m.boundaries[var::V].as_ref().unwrap()[8], 300.0);
+            // v̇ and ḣ's parents in the transition network (row order of G).
+            assert_eq!(m.transition.parents[8], vec![1, 2, 4, 5, 6]);
+        }
+        let fwse = EncounterModel::embedded(ModelKind::Fwse).unwrap();
+        assert_eq!(fwse.initial.bins, vec![5, 4, 4, 8, 5, 7, 7]);
+        assert_eq!(fwse.initial.counts[0][0], 504_656_544.0);
+        assert!((fwse.resample_rates[6] - 0.116801).abs() < 1e-12);
+    }
+
+    #[test]
+    fn malformed_files_are_clear_errors() {
+        let text = ModelKind::Fwse.embedded_text();
+        let cases = [
+            (
+                text.replacen("# resample_rates", "# resample_ratez", 1),
+                "resample_rates: missing section",
+            ),
+            (
+                text.replacen(
+                    "5 4 4 8 5 7 7 \n# N_initial",
+                    "5 4 4 8 5 7 \n# N_initial",
+                    1,
+                ),
+                "r_initial: 6 bin counts",
+            ),
+            (
+                text.replacen("-8 -6 -4.5", "-8 -6 -4.5 -5", 1),
+                "boundaries: line 7",
+            ),
+            (
+                text.replacen("504656544", "504656544 1", 1),
+                "N_initial: 183146 counts, the tables need 183145",
+            ),
+            (
+                text.replacen("504656544", "-3", 1),
+                "N_initial: negative count",
+            ),
+            (
+                text.replacen("504656544", "abc", 1),
+                "N_initial: not a finite number: \"abc\"",
+            ),
+        ];
+        for (bad, expected) in cases {
+            let e = EncounterModel::parse(&bad, "m.txt")
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("m.txt: "), "{e}");
+            assert!(e.contains(expected), "{e} lacks {expected}");
+        }
+    }
+
+    /// χ² critical values at p = 0.001 for 1–10 degrees of freedom.
+    const CHI2_999: [f64; 10] = [
+        10.83, 13.82, 16.27, 18.47, 20.52, 22.46, 24.32, 26.12, 27.88, 29.59,
+    ];
+
+    #[test]
+    fn initial_airspeed_histogram_matches_the_model() {
+        for kind in [ModelKind::Fwse, ModelKind::Rotorcraft, ModelKind::Code1200] {
+            let m = EncounterModel::embedded(kind).unwrap();
+            let expected = m.initial.marginal(var::V);
+            assert!((expected.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+            let mut rng = ChaCha8Rng::seed_from_u64(2026);
+            let n = 20_000;
+            let mut observed = [0usize; 8];
+            let edges = m.boundaries[var::V].clone().unwrap();
+            for _ in 0..n {
+                let track = m.sample_track(0, &mut rng);
+                // Bin the dediscretized airspeed, as a user of the tracks sees it.
+                let bin = edges
+                    .windows(2)
+                    .position(|w| track.initial_airspeed_kt < w[1])
+                    .unwrap_or(7);
+                observed[bin] += 1;
+            }
+            let mut chi2 = 0.0;
+            let mut dof = 0usize;
+            for (o, p) in observed.iter().zip(&expected) {
+                let e = p * n as f64;
+                if e >= 5.0 {
+                    chi2 += (*o as f64 - e).powi(2) / e;
+                    dof += 1;
+                } else {
+                    assert!(*o <= 40, "{kind:?}: {o} samples in a bin of expected {e}");
+                }
+            }
+            assert!(
+                chi2 < CHI2_999[dof - 2],
+                "{kind:?}: chi2 {chi2} with {} dof",
+                dof - 1
+            );
+        }
+    }
+
+    #[test]
+    fn a_fixed_seed_gives_the_same_track() {
+        let m = EncounterModel::embedded(ModelKind::Fwse).unwrap();
+        let a = m.sample_track(200, &mut ChaCha8Rng::seed_from_u64(5));
+        let b = m.sample_track(200, &mut ChaCha8Rng::seed_from_u64(5));
+        let c = m.sample_track(200, &mut ChaCha8Rng::seed_from_u64(6));
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        assert_eq!(a.positions_ned_m.len(), 201);
+    }
+
+    #[test]
+    fn tracks_are_physical() {
+        let m = EncounterModel::embedded(ModelKind::Fwse).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut turned = 0;
+        for _ in 0..200 {
+            let t = m.sample_track(120, &mut rng);
+            for (k, v) in t.velocities_ned_mps.iter().enumerate() {
+                assert!(v.norm() <= 300.0 * KT_MPS + 1e-9, "faster than the top bin");
+                assert!(
+                    v.z.abs() <= 2000.0 * FPM_MPS + 1e-9,
+                    "climbs beyond the top bin"
+                );
+                if k > 0 {
+                    let step = t.positions_ned_m[k] - t.positions_ned_m[k - 1];
+                    let mean = (t.velocities_ned_mps[k] + t.velocities_ned_mps[k - 1]) * 0.5;
+                    assert!((step - mean).norm() < 1e-9);
+                }
+            }
+            if (t.headings_rad[120] - t.headings_rad[0]).abs() > 0.5 {
+                turned += 1;
+            }
+        }
+        assert!(
+            turned > 10,
+            "the model turns ({turned} of 200 turned by > 30°)"
+        );
+    }
+}
