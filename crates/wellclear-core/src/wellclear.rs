@@ -240,10 +240,12 @@ fn do365_horizontal_now(t: &Do365Thresholds, state: &RelativeState) -> bool {
         return false;
     }
     let v2 = v.norm_squared();
-    // Converging, so the horizontal CPA is ahead: t = −s·v/‖v‖² > 0.
-    let d_cpa2 = (s2 - sv * sv / v2).max(0.0);
-    let tau_mod = (d2 - s2) / sv;
-    d_cpa2 <= d2 && (0.0..=t.tthr_s).contains(&tau_mod)
+    // Converging, so the horizontal CPA is ahead: t = −s·v/‖v‖² > 0 and
+    // d_cpa² = ‖s‖² − (s·v)²/‖v‖². Outside the circle τ_mod > 0; both tests
+    // are multiplied out (v2 > 0, s·v < 0) to spare the divisions of this
+    // per-step check: d_cpa ≤ DTHR ⇔ ‖s‖²‖v‖² − (s·v)² ≤ DTHR²‖v‖², and
+    // τ_mod ≤ TTHR ⇔ DTHR² − ‖s‖² ≥ TTHR (s·v).
+    s2 * v2 - sv * sv <= d2 * v2 && d2 - s2 >= t.tthr_s * sv
 }
 
 /// DO-365 vertical test: `|s_z| ≤ ZTHR`, or `s_z·v_z < 0` and

@@ -431,11 +431,54 @@ pub fn markdown_report(summary: &McSummary) -> String {
     for k in &summary.configurations {
         out.push_str(&format!(" {:.3} |", k.mean_cost));
     }
+    out.push_str("\n| median cost [m²/s³] | 0 |");
+    for k in &summary.configurations {
+        out.push_str(&format!(" {:.3} |", k.median_cost));
+    }
     out.push_str("\n| reached destination | 1 |");
     for k in &summary.configurations {
         out.push_str(&format!(" {:.4} |", k.reached_rate));
     }
+    out.push_str("\n\nBy encounter geometry (approach angle; event counts unmitigated → mitigated, ratio):\n\n| geometry | encounters | event |");
+    for k in &summary.configurations {
+        out.push_str(&format!(" {} |", k.shape));
+    }
+    out.push_str("\n|---|---|---|");
+    for _ in &summary.configurations {
+        out.push_str("---|");
+    }
     out.push('\n');
+    for (i, sector) in first.by_approach.iter().enumerate() {
+        for (event, pick) in [
+            (
+                "NMAC",
+                (|s: &wellclear_mc::stats::SectorSummary| s.nmac)
+                    as fn(&wellclear_mc::stats::SectorSummary) -> wellclear_mc::stats::SectorCounts,
+            ),
+            ("LoWC F3442", |s| s.lowc_f3442),
+        ] {
+            out.push_str(&format!(
+                "| {} | {} | {event} |",
+                sector.sector, sector.encounters
+            ));
+            for k in &summary.configurations {
+                let c = k.by_approach.get(i).map(pick);
+                out.push_str(&c.map_or_else(
+                    || " n/a |".to_owned(),
+                    |c| {
+                        format!(
+                            " {} → {} ({}) |",
+                            c.unmitigated,
+                            c.mitigated,
+                            c.ratio
+                                .map_or_else(|| "n/a".to_owned(), |r| format!("{r:.3}"))
+                        )
+                    },
+                ));
+            }
+            out.push('\n');
+        }
+    }
     out
 }
 

@@ -54,8 +54,53 @@ pub struct ConfigurationSummary {
     pub maneuver_rate: f64,
     /// Mean cost `∫‖u‖² dt` of the mitigated runs, m²/s³.
     pub mean_cost: f64,
+    /// Median cost of the mitigated runs, m²/s³ (robust to the rare
+    /// runaway encounters that dominate the mean).
+    pub median_cost: f64,
     /// Fraction of mitigated runs that reached the destination.
     pub reached_rate: f64,
+    /// Event counts by encounter geometry: head-on (approach angle within
+    /// 45° of 180°), crossing, and same direction (within 45° of 0°).
+    pub by_approach: Vec<SectorSummary>,
+}
+
+/// Event counts of one approach-angle sector.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SectorSummary {
+    /// `head-on`, `crossing` or `same-direction`.
+    pub sector: String,
+    /// Encounters in the sector.
+    pub encounters: u64,
+    /// NMACs unmitigated / mitigated and their ratio.
+    pub nmac: SectorCounts,
+    /// F3442 losses of well clear unmitigated / mitigated and their ratio.
+    pub lowc_f3442: SectorCounts,
+}
+
+/// Event counts in a sector.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SectorCounts {
+    /// Events without avoidance.
+    pub unmitigated: u64,
+    /// Events with avoidance.
+    pub mitigated: u64,
+    /// mitigated / unmitigated (null without unmitigated events).
+    pub ratio: Option<f64>,
+}
+
+/// The approach-angle sectors of [`SectorSummary`].
+pub const SECTORS: [&str; 3] = ["head-on", "crossing", "same-direction"];
+
+/// The sector of an approach angle (degrees).
+pub fn sector_of(approach_deg: f64) -> usize {
+    let from_head_on = (approach_deg.rem_euclid(360.0) - 180.0).abs();
+    if from_head_on <= 45.0 {
+        0
+    } else if from_head_on < 135.0 {
+        1
+    } else {
+        2
+    }
 }
 
 /// The encounter with the smallest mitigated normalized separation (primary
@@ -102,6 +147,10 @@ struct Counts {
     maneuvered: u64,
     reached: u64,
     cost_sum: f64,
+    /// Every mitigated cost, for the median (8 bytes per encounter).
+    costs: Vec<f64>,
+    /// `[sector] → (encounters, [NMAC u, m], [F3442 u, m])`.
+    sectors: [(u64, [u64; 2], [u64; 2]); 3],
 }
 
 /// Folds outcomes into the summary. Feed it in index order.
@@ -149,6 +198,13 @@ impl Accumulator {
             c.maneuvered += u64::from(mitigated.maneuvered);
             c.reached += u64::from(mitigated.reached);
             c.cost_sum += mitigated.cost;
+            c.costs.push(mitigated.cost);
+            let sector = &mut c.sectors[sector_of(outcome.approach_deg)];
+            sector.0 += 1;
+            sector.1[0] += u64::from(outcome.unmitigated.nmac);
+            sector.1[1] += u64::from(mitigated.nmac);
+            sector.2[0] += u64::from(outcome.unmitigated.lowc_f3442);
+            sector.2[1] += u64::from(mitigated.lowc_f3442);
         }
         if let Some(primary) = outcome.mitigated.first()
             && self
@@ -189,7 +245,25 @@ impl Accumulator {
                         .then(|| c.unnecessary as f64 / c.clear_unmitigated as f64),
                     maneuver_rate: c.maneuvered as f64 / n,
                     mean_cost: c.cost_sum / n,
+                    median_cost: median(&c.costs),
                     reached_rate: c.reached as f64 / n,
+                    by_approach: SECTORS
+                        .iter()
+                        .zip(&c.sectors)
+                        .map(|(name, (encounters, nmac, lowc))| {
+                            let counts = |[u, m]: [u64; 2]| SectorCounts {
+                                unmitigated: u,
+                                mitigated: m,
+                                ratio: (u > 0).then(|| m as f64 / u as f64),
+                            };
+                            SectorSummary {
+                                sector: (*name).to_owned(),
+                                encounters: *encounters,
+                                nmac: counts(*nmac),
+                                lowc_f3442: counts(*lowc),
+                            }
+                        })
+                        .collect(),
                 }
             })
             .collect();
@@ -206,6 +280,20 @@ impl Accumulator {
             config: config.clone(),
             replayed: false,
         }
+    }
+}
+
+fn median(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let mid = sorted.len() / 2;
+    if sorted.len() % 2 == 1 {
+        sorted[mid]
+    } else {
+        0.5 * (sorted[mid - 1] + sorted[mid])
     }
 }
 
@@ -230,7 +318,9 @@ fn empty_configuration() -> ConfigurationSummary {
         unnecessary_maneuver_rate: None,
         maneuver_rate: 0.0,
         mean_cost: 0.0,
+        median_cost: 0.0,
         reached_rate: 0.0,
+        by_approach: Vec::new(),
     }
 }
 
@@ -370,10 +460,27 @@ mod tests {
         // 6 unmitigated-clear encounters, 2 of which maneuvered.
         assert_eq!(s.primary.unnecessary_maneuver_rate, Some(2.0 / 6.0));
         assert_eq!(s.primary.mean_cost, 2.2);
+        assert_eq!(s.primary.median_cost, 3.0);
+        // All ten at approach 0°: the same-direction sector.
+        assert_eq!(s.primary.by_approach[2].encounters, 10);
+        assert_eq!(s.primary.by_approach[2].nmac.ratio, Some(0.5));
+        assert_eq!(s.primary.by_approach[0].encounters, 0);
         assert_eq!(s.worst_encounter.unwrap().index, 2);
         let [lo, hi] = s.primary.nmac.ci95.unwrap();
         assert!(lo <= 0.5 && 0.5 <= hi);
         assert_eq!(s.primary, s.configurations[0]);
+    }
+
+    #[test]
+    fn sectors_split_the_circle() {
+        assert_eq!(sector_of(180.0), 0);
+        assert_eq!(sector_of(-170.0), 0);
+        assert_eq!(sector_of(135.0), 0);
+        assert_eq!(sector_of(90.0), 1);
+        assert_eq!(sector_of(270.0), 1);
+        assert_eq!(sector_of(10.0), 2);
+        assert_eq!(sector_of(350.0), 2);
+        assert_eq!(sector_of(720.0), 2);
     }
 
     #[test]
