@@ -56,41 +56,20 @@ const NMAC: Volume = Volume::Cylinder(wellclear_core::wellclear::Cylinder::NMAC)
 const F3442: Volume = Volume::Cylinder(wellclear_core::wellclear::Cylinder::ASTM_F3442);
 const DO365: Volume = Volume::Do365(wellclear_core::wellclear::Do365Thresholds::PHASE_1);
 
-/// Running state of one obstacle (squared distances: no root per step).
-#[derive(Clone, Copy, Debug)]
-struct Running {
-    nmac: bool,
-    lowc_f3442: bool,
-    lowc_do365: bool,
-    first_lowc_f3442_s: Option<f64>,
-    min_horizontal_squared_m2: f64,
-    vertical_at_min_horizontal_m: f64,
-}
-
-impl Default for Running {
-    fn default() -> Self {
-        Self {
-            nmac: false,
-            lowc_f3442: false,
-            lowc_do365: false,
-            first_lowc_f3442_s: None,
-            min_horizontal_squared_m2: f64::INFINITY,
-            vertical_at_min_horizontal_m: f64::INFINITY,
-        }
-    }
-}
-
 /// A [`StepObserver`] that keeps [`SeparationMetrics`] per obstacle.
 #[derive(Clone, Debug, Default)]
 pub struct WellClearMonitor {
-    metrics: Vec<Running>,
+    metrics: Vec<SeparationMetrics>,
+    /// Squared minimum horizontal distances: no root per step.
+    min_horizontal_squared_m2: Vec<f64>,
 }
 
 impl WellClearMonitor {
     /// A monitor for a scenario with `obstacles` obstacles.
     pub fn new(obstacles: usize) -> Self {
         Self {
-            metrics: vec![Running::default(); obstacles],
+            metrics: vec![SeparationMetrics::default(); obstacles],
+            min_horizontal_squared_m2: vec![f64::INFINITY; obstacles],
         }
     }
 
@@ -98,13 +77,10 @@ impl WellClearMonitor {
     pub fn metrics(&self) -> Vec<SeparationMetrics> {
         self.metrics
             .iter()
-            .map(|m| SeparationMetrics {
-                nmac: m.nmac,
-                lowc_f3442: m.lowc_f3442,
-                lowc_do365: m.lowc_do365,
-                first_lowc_f3442_s: m.first_lowc_f3442_s,
-                min_horizontal_m: m.min_horizontal_squared_m2.sqrt(),
-                vertical_at_min_horizontal_m: m.vertical_at_min_horizontal_m,
+            .zip(&self.min_horizontal_squared_m2)
+            .map(|(m, h2)| SeparationMetrics {
+                min_horizontal_m: h2.sqrt(),
+                ..*m
             })
             .collect()
     }
@@ -122,9 +98,10 @@ impl WellClearMonitor {
         obstacle_positions_ned_m: &[Point3<f64>],
         obstacle_velocities_ned_mps: &[Vector3<f64>],
     ) {
-        for ((m, p), v) in self
+        for (((m, min_h2), p), v) in self
             .metrics
             .iter_mut()
+            .zip(&mut self.min_horizontal_squared_m2)
             .zip(obstacle_positions_ned_m)
             .zip(obstacle_velocities_ned_mps)
         {
@@ -136,8 +113,8 @@ impl WellClearMonitor {
             );
             let s = &relative.position_ned_m;
             let horizontal_squared = s.x * s.x + s.y * s.y;
-            if horizontal_squared < m.min_horizontal_squared_m2 {
-                m.min_horizontal_squared_m2 = horizontal_squared;
+            if horizontal_squared < *min_h2 {
+                *min_h2 = horizontal_squared;
                 m.vertical_at_min_horizontal_m = s.z.abs();
             }
             if !m.lowc_do365 && test_violation(&DO365, &relative) {
