@@ -39,30 +39,7 @@ fn field(origin: &str, key: impl Into<String>, reason: impl Into<String>) -> Inp
 /// assert!(e.to_string().starts_with("mc.toml:1:1: encounterz: unknown field"));
 /// ```
 pub fn parse_mc_config(text: &str, origin: &str) -> Result<McConfig, InputError> {
-    let deserializer = toml::de::Deserializer::parse(text).map_err(|e| {
-        let (line, column) = crate::scenario_file::line_column_of(text, e.span());
-        InputError::Syntax {
-            origin: origin.to_owned(),
-            line,
-            column,
-            message: crate::scenario_file::one_line(e.message()),
-        }
-    })?;
-    let config: McConfig = serde_path_to_error::deserialize(deserializer).map_err(|e| {
-        let key = e.path().to_string();
-        let inner = e.into_inner();
-        let location = inner.span().map_or_else(String::new, |s| {
-            let (line, column) = crate::scenario_file::line_column_of(text, Some(s));
-            format!(":{line}:{column}")
-        });
-        InputError::Field {
-            origin: origin.to_owned(),
-            location,
-            key,
-            reason: crate::scenario_file::one_line(inner.message()),
-        }
-    })?;
-    Ok(config)
+    crate::scenario_file::deserialize_toml(text, origin)
 }
 
 /// Reads a Monte Carlo configuration file.

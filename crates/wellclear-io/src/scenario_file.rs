@@ -238,9 +238,46 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// Line and column of an optional span's start (1, 1 without a span).
-pub(crate) fn line_column_of(text: &str, span: Option<std::ops::Range<usize>>) -> (usize, usize) {
-    span.map_or((1, 1), |s| line_column(text, s.start))
+/// A TOML syntax error as one line with its line and column.
+pub(crate) fn syntax_error(text: &str, origin: &str, error: &toml::de::Error) -> InputError {
+    let (line, column) = error.span().map_or((1, 1), |s| line_column(text, s.start));
+    InputError::Syntax {
+        origin: origin.to_owned(),
+        line,
+        column,
+        message: one_line(error.message()),
+    }
+}
+
+/// Deserializes TOML `text` into `T`: syntax errors carry line and column,
+/// field errors (unknown, missing, mistyped) the key path and, when known,
+/// the position.
+pub(crate) fn deserialize_toml<T: serde::de::DeserializeOwned>(
+    text: &str,
+    origin: &str,
+) -> Result<T, InputError> {
+    let deserializer =
+        toml::de::Deserializer::parse(text).map_err(|e| syntax_error(text, origin, &e))?;
+    serde_path_to_error::deserialize(deserializer).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let location = inner.span().map_or_else(String::new, |s| {
+            let (line, column) = line_column(text, s.start);
+            format!(":{line}:{column}")
+        });
+        // A missing top-level key is reported at the root.
+        let key = if path == "." || path.is_empty() {
+            "(top level)".to_owned()
+        } else {
+            path
+        };
+        InputError::Field {
+            origin: origin.to_owned(),
+            location,
+            key,
+            reason: one_line(inner.message()),
+        }
+    })
 }
 
 pub(crate) fn one_line(message: &str) -> String {
@@ -259,36 +296,7 @@ fn field_error(origin: &str, key: impl Into<String>, reason: impl Into<String>) 
 impl ScenarioFile {
     /// Parses TOML text; `origin` names the source in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Self, InputError> {
-        let deserializer = toml::de::Deserializer::parse(text).map_err(|e| {
-            let (line, column) = e.span().map_or((1, 1), |s| line_column(text, s.start));
-            InputError::Syntax {
-                origin: origin.to_owned(),
-                line,
-                column,
-                message: one_line(e.message()),
-            }
-        })?;
-        serde_path_to_error::deserialize(deserializer).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            let location = inner.span().map_or_else(String::new, |s| {
-                let (line, column) = line_column(text, s.start);
-                format!(":{line}:{column}")
-            });
-            let message = one_line(inner.message());
-            // Unknown fields are reported at their parent; name the key itself.
-            let key = if path == "." || path.is_empty() {
-                "(top level)".to_owned()
-            } else {
-                path
-            };
-            InputError::Field {
-                origin: origin.to_owned(),
-                location,
-                key,
-                reason: message,
-            }
-        })
+        deserialize_toml(text, origin)
     }
 
     /// Builds the simulation scenario, checking every value. Returns the
@@ -439,15 +447,8 @@ pub fn parse_scenario_with_overrides(
     if overrides.is_empty() {
         return parse_scenario(text, origin);
     }
-    let mut table: toml::Table = toml::from_str(text).map_err(|e| {
-        let (line, column) = e.span().map_or((1, 1), |s| line_column(text, s.start));
-        InputError::Syntax {
-            origin: origin.to_owned(),
-            line,
-            column,
-            message: one_line(e.message()),
-        }
-    })?;
+    let mut table: toml::Table =
+        toml::from_str(text).map_err(|e| syntax_error(text, origin, &e))?;
     for entry in overrides {
         apply_override(&mut table, entry)
             .map_err(|reason| field_error(origin, format!("--set {entry}"), reason))?;

@@ -17,6 +17,24 @@ fn check(text: &str) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// `text` with its `nth` number (a run of digits and dots) replaced by `value`.
+fn replace_nth_number(text: &str, nth: usize, value: &str) -> String {
+    let mut count = 0;
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(pos) = rest.find(|c: char| c.is_ascii_digit()) {
+        let end = rest[pos..]
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .map_or(rest.len(), |e| pos + e);
+        out.push_str(&rest[..pos]);
+        out.push_str(if count == nth { value } else { &rest[pos..end] });
+        count += 1;
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
 /// One edit of a valid file: delete, insert or replace a run of characters.
 fn mutation() -> impl Strategy<Value = (usize, usize, usize, String)> {
     (
@@ -67,18 +85,7 @@ proptest! {
         nth in 0usize..40,
     ) {
         // Replace the nth number of a valid file.
-        let text = BUILTINS[index].1;
-        let mut count = 0;
-        let mut out = String::new();
-        let mut rest = text;
-        while let Some(pos) = rest.find(|c: char| c.is_ascii_digit()) {
-            let end = rest[pos..].find(|c: char| !(c.is_ascii_digit() || c == '.')).map_or(rest.len(), |e| pos + e);
-            out.push_str(&rest[..pos]);
-            if count == nth { out.push_str(&value); } else { out.push_str(&rest[pos..end]); }
-            count += 1;
-            rest = &rest[end..];
-        }
-        out.push_str(rest);
+        let out = replace_nth_number(BUILTINS[index].1, nth, &value);
         check(&out)?;
     }
 }
@@ -97,18 +104,7 @@ proptest! {
         ],
         nth in 0usize..40,
     ) {
-        let text = BUILTINS[index].1;
-        let mut count = 0;
-        let mut out = String::new();
-        let mut rest = text;
-        while let Some(pos) = rest.find(|c: char| c.is_ascii_digit()) {
-            let end = rest[pos..].find(|c: char| !(c.is_ascii_digit() || c == '.')).map_or(rest.len(), |e| pos + e);
-            out.push_str(&rest[..pos]);
-            if count == nth { out.push_str(&value); } else { out.push_str(&rest[pos..end]); }
-            count += 1;
-            rest = &rest[end..];
-        }
-        out.push_str(rest);
+        let out = replace_nth_number(BUILTINS[index].1, nth, &value);
         if let Ok((mut scenario, _)) = parse_scenario(&out, "fuzz.toml") {
             // Bound the run time of the test, not the behaviour.
             scenario.simulation.max_time_s = Some(scenario.max_time_s().min(30.0));
