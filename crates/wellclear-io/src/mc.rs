@@ -377,46 +377,40 @@ pub fn markdown_report(summary: &McSummary) -> String {
         ("LoWC ASTM F3442", |k| &k.lowc_f3442),
         ("LoWC DO-365", |k| &k.lowc_do365),
     ];
-    for (name, pick) in metrics {
-        out.push_str(&format!("| P({name}) | {} |", fmt_rate(pick(first)).0));
+    // One row: a label, the unmitigated cell, then one cell per configuration.
+    let mut row = |label: &str,
+                   unmitigated: &str,
+                   cell: &dyn Fn(&wellclear_mc::ConfigurationSummary) -> String| {
+        out.push_str(&format!("| {label} | {unmitigated} |"));
         for k in &summary.configurations {
-            out.push_str(&format!(" {} |", fmt_rate(pick(k)).1));
-        }
-        out.push_str(&format!("\n| {name} risk ratio [95 % CI] | 1 |"));
-        for k in &summary.configurations {
-            out.push_str(&format!(" {} |", fmt_rate(pick(k)).2));
-        }
-        out.push_str(&format!("\n| induced {name} | 0 |"));
-        for k in &summary.configurations {
-            out.push_str(&format!(" {} |", fmt_rate(pick(k)).3));
+            out.push_str(&format!(" {} |", cell(k)));
         }
         out.push('\n');
+    };
+    for (name, pick) in metrics {
+        row(&format!("P({name})"), &fmt_rate(pick(first)).0, &|k| {
+            fmt_rate(pick(k)).1
+        });
+        row(&format!("{name} risk ratio [95 % CI]"), "1", &|k| {
+            fmt_rate(pick(k)).2
+        });
+        row(&format!("induced {name}"), "0", &|k| fmt_rate(pick(k)).3);
     }
-    out.push_str("| unnecessary-maneuver rate | 0 |");
-    for k in &summary.configurations {
-        out.push_str(&format!(
-            " {} |",
-            k.unnecessary_maneuver_rate
-                .map_or_else(|| "n/a".to_owned(), |r| format!("{r:.4}"))
-        ));
-    }
-    out.push_str("\n| maneuver rate | 0 |");
-    for k in &summary.configurations {
-        out.push_str(&format!(" {:.4} |", k.maneuver_rate));
-    }
-    out.push_str("\n| mean cost [m²/s³] | 0 |");
-    for k in &summary.configurations {
-        out.push_str(&format!(" {:.3} |", k.mean_cost));
-    }
-    out.push_str("\n| median cost [m²/s³] | 0 |");
-    for k in &summary.configurations {
-        out.push_str(&format!(" {:.3} |", k.median_cost));
-    }
-    out.push_str("\n| reached destination | 1 |");
-    for k in &summary.configurations {
-        out.push_str(&format!(" {:.4} |", k.reached_rate));
-    }
-    out.push_str("\n\nBy encounter geometry (approach angle; event counts unmitigated → mitigated, ratio):\n\n| geometry | encounters | event |");
+    row("unnecessary-maneuver rate", "0", &|k| {
+        k.unnecessary_maneuver_rate
+            .map_or_else(|| "n/a".to_owned(), |r| format!("{r:.4}"))
+    });
+    row("maneuver rate", "0", &|k| format!("{:.4}", k.maneuver_rate));
+    row("mean cost [m²/s³]", "0", &|k| {
+        format!("{:.3}", k.mean_cost)
+    });
+    row("median cost [m²/s³]", "0", &|k| {
+        format!("{:.3}", k.median_cost)
+    });
+    row("reached destination", "1", &|k| {
+        format!("{:.4}", k.reached_rate)
+    });
+    out.push_str("\nBy encounter geometry (approach angle; event counts unmitigated → mitigated, ratio):\n\n| geometry | encounters | event |");
     for k in &summary.configurations {
         out.push_str(&format!(" {} |", k.shape));
     }

@@ -492,8 +492,7 @@ pub fn run_encounter(
     let first = config.scenario(encounter, config.shapes.first().copied())?;
     let mut shadow = UnmitigatedShadow {
         monitor: WellClearMonitor::new(1),
-        safety: SafetyEllipsoid::try_new(Vector3::from(config.safe_distance_m))
-            .map_err(|e| config_error("safe_distance_m", e.to_string()))?,
+        safety: first.obstacles[0].safety,
         min_normalized_squared: f64::INFINITY,
     };
     let mut mitigated = vec![score_run(&first, &mut shadow, encounter.index)?];
