@@ -15,7 +15,7 @@
 use nalgebra::{Point3, Vector3};
 
 use crate::ellipsoid::{
-    AimingPoints, GeometryError, SafetyEllipsoid, aiming_points_from_encounter,
+    AimingPoints, EncounterMatrix, GeometryError, SafetyEllipsoid, aiming_points_from_encounter,
     aiming_points_in_plane, encounter_matrix,
 };
 use crate::{OwnshipState, Waypoint, all_finite};
@@ -116,15 +116,27 @@ impl AssessmentOptions {
         1.0 / ((1.0 + self.inflation) * (1.0 + self.inflation))
     }
 
+    /// The velocity of an aiming point of `obstacle`: the obstacle's, or zero
+    /// for [`MovingObstacleModel::Frozen`].
+    fn waypoint_velocity(&self, obstacle: &Obstacle) -> Vector3<f64> {
+        match self.moving_obstacles {
+            MovingObstacleModel::Relative => obstacle.velocity_ned_mps,
+            MovingObstacleModel::Frozen => Vector3::zeros(),
+        }
+    }
+
     /// Diagonal of the metric of [`Self::avoidance_volume`], given
     /// [`Self::metric_scale`].
+    ///
+    /// Selected per component: a `match` between two vectors made the
+    /// compiler pass the result through the stack, where reloading it
+    /// stalled every guidance step. (`min(dᵢ s) = min(dᵢ) s` for `s > 0`.)
     #[inline]
     fn scaled_metric(&self, safety: &SafetyEllipsoid, scale: f64) -> Vector3<f64> {
-        let d = safety.metric_diagonal_per_m2();
-        match self.shape {
-            AvoidanceShape::Ellipsoid => d * scale,
-            AvoidanceShape::Sphere => Vector3::repeat(d.min() * scale),
-        }
+        let d = safety.metric_diagonal_per_m2() * scale;
+        let sphere = self.shape == AvoidanceShape::Sphere;
+        let smallest = d.min();
+        d.map(|c| if sphere { smallest } else { c })
     }
 }
 
@@ -236,18 +248,18 @@ pub(crate) fn assess_with_scale(
     metric_scale: f64,
 ) -> Result<Option<Threat>, AssessmentError> {
     let p = obstacle.position_ned_m - ownship.position_ned_m;
-    let obstacle_velocity = match options.moving_obstacles {
-        MovingObstacleModel::Relative => obstacle.velocity_ned_mps,
-        MovingObstacleModel::Frozen => Vector3::zeros(),
-    };
-    let v = ownship.velocity_ned_mps - obstacle_velocity;
+    // Selected per component, as in `scaled_metric`.
+    let relative = options.moving_obstacles == MovingObstacleModel::Relative;
+    let v = ownship
+        .velocity_ned_mps
+        .zip_map(&obstacle.velocity_ned_mps, |own, other| {
+            if relative { own - other } else { own }
+        });
     let metric = options.scaled_metric(&obstacle.safety, metric_scale);
     let c = encounter_matrix(&metric, &p, &v);
     // A NaN or infinity anywhere in p or v reaches C (D > 0), so checking C
     // checks the inputs; the finer diagnosis is only made on failure.
-    if !(c.c11.is_finite() && c.c12.is_finite() && c.c22.is_finite())
-        || time_to_go_destination_s.is_nan()
-    {
+    if !crate::all_finite_values([c.c11, c.c12, c.c22]) || time_to_go_destination_s.is_nan() {
         return Err(
             if all_finite(&p) && all_finite(&v) && !time_to_go_destination_s.is_nan() {
                 GeometryError::Overflow.into()
@@ -256,27 +268,17 @@ pub(crate) fn assess_with_scale(
             },
         );
     }
-    let waypoint_at = |relative_m: Vector3<f64>| Waypoint {
-        position_ned_m: ownship.position_ned_m + relative_m,
-        velocity_ned_mps: obstacle_velocity,
-    };
     if c.c11 <= 1.0 {
-        // Inside: critical whether closing or not, unless the encounter lies
-        // beyond t_safe or after the destination.
-        let time_to_go_s = if c.c22 > 0.0 {
-            (c.c12 / c.c22).max(0.0)
-        } else {
-            0.0
-        };
-        if !(time_to_go_s < options.t_safe_s && time_to_go_s < time_to_go_destination_s) {
-            return Ok(None);
-        }
-        let ahead_x = v.x * options.escape_lead_time_s - p.x;
-        return Ok(Some(Threat {
-            time_to_go_s,
-            waypoint: waypoint_at(p + escape_offset(&metric, &(-p), ahead_x)),
-            kind: ThreatKind::Escape,
-        }));
+        return Ok(escape_threat(
+            ownship,
+            obstacle,
+            &metric,
+            &p,
+            &v,
+            &c,
+            time_to_go_destination_s,
+            options,
+        ));
     }
     // Receding (or no relative motion): not critical.
     if !(c.c12 > 0.0) {
@@ -289,21 +291,86 @@ pub(crate) fn assess_with_scale(
     if c.c12 * c.c12 < c.c22 * (c.c11 - 1.0) {
         return Ok(None);
     }
-    let (relative_m, kind) = match aiming_points_from_encounter(&metric, &p, &v, &c) {
+    aiming_threat(
+        ownship,
+        obstacle,
+        &metric,
+        &p,
+        &v,
+        &c,
+        time_to_go_s,
+        options,
+    )
+    .map(Some)
+}
+
+/// The critical case of [`assess_with_scale`] outside the volume: the aiming
+/// point of Eq. 28 (or the head-on fallback). Kept out of line so the common,
+/// non-critical path of every guidance step stays small.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn aiming_threat(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    metric: &Vector3<f64>,
+    p: &Vector3<f64>,
+    v: &Vector3<f64>,
+    c: &EncounterMatrix,
+    time_to_go_s: f64,
+    options: &AssessmentOptions,
+) -> Result<Threat, AssessmentError> {
+    let (relative_m, kind) = match aiming_points_from_encounter(metric, p, v, c) {
         Ok(points) => {
-            let index = points.select_index(&v);
+            let index = points.select_index(v);
             (points.relative_m[index], ThreatKind::AimingPoint { index })
         }
         Err(GeometryError::ParallelMotion) => {
-            (head_on_aiming_point(&metric, &p, &v)?, ThreatKind::HeadOn)
+            (head_on_aiming_point(metric, p, v)?, ThreatKind::HeadOn)
         }
         Err(e) => return Err(e.into()),
     };
-    Ok(Some(Threat {
+    Ok(Threat {
         time_to_go_s,
-        waypoint: waypoint_at(relative_m),
+        waypoint: Waypoint {
+            position_ned_m: ownship.position_ned_m + relative_m,
+            velocity_ned_mps: options.waypoint_velocity(obstacle),
+        },
         kind,
-    }))
+    })
+}
+
+/// The case of [`assess_with_scale`] inside the inflated volume: critical
+/// whether closing or not, unless the encounter lies beyond `t_safe` or
+/// after the destination. Out of line, as [`aiming_threat`].
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn escape_threat(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    metric: &Vector3<f64>,
+    p: &Vector3<f64>,
+    v: &Vector3<f64>,
+    c: &EncounterMatrix,
+    time_to_go_destination_s: f64,
+    options: &AssessmentOptions,
+) -> Option<Threat> {
+    let time_to_go_s = if c.c22 > 0.0 {
+        (c.c12 / c.c22).max(0.0)
+    } else {
+        0.0
+    };
+    if !(time_to_go_s < options.t_safe_s && time_to_go_s < time_to_go_destination_s) {
+        return None;
+    }
+    let ahead_x = v.x * options.escape_lead_time_s - p.x;
+    Some(Threat {
+        time_to_go_s,
+        waypoint: Waypoint {
+            position_ned_m: ownship.position_ned_m + (p + escape_offset(metric, &(-p), ahead_x)),
+            velocity_ned_mps: options.waypoint_velocity(obstacle),
+        },
+        kind: ThreatKind::Escape,
+    })
 }
 
 /// Candidate tangent planes for an exactly head-on geometry, in order of
@@ -485,6 +552,36 @@ mod tests {
             .unwrap()
             .unwrap();
         assert!(t.waypoint.position_ned_m.z < 0.0 && t.waypoint.position_ned_m.y == 0.0);
+    }
+
+    #[test]
+    fn scaled_metric_is_the_volume_metric_selected_per_component() {
+        // The per-component form must equal the plain one bit for bit.
+        for semi_axes in [[609.6, 609.6, 76.2], [300.0, 250.0, 250.0], [1.0, 2.0, 3.0]] {
+            let safety = SafetyEllipsoid::try_new(Vector3::from(semi_axes)).unwrap();
+            let d = safety.metric_diagonal_per_m2();
+            for inflation in [0.0, 0.01, 0.3] {
+                for shape in [AvoidanceShape::Ellipsoid, AvoidanceShape::Sphere] {
+                    let options = AssessmentOptions {
+                        inflation,
+                        shape,
+                        ..AssessmentOptions::default()
+                    };
+                    let scale = options.metric_scale();
+                    let expected = match shape {
+                        AvoidanceShape::Ellipsoid => d * scale,
+                        AvoidanceShape::Sphere => Vector3::repeat(d.min() * scale),
+                    };
+                    assert_eq!(options.scaled_metric(&safety, scale), expected);
+                    let volume = options.avoidance_volume(&safety).unwrap();
+                    assert_relative_eq!(
+                        options.scaled_metric(&safety, scale),
+                        volume.metric_diagonal_per_m2(),
+                        max_relative = 1e-12
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -343,6 +343,25 @@ pub fn compute_command(
     if time_to_go_s <= 0.0 {
         return Err(GuidanceError::NotAhead { time_to_go_s });
     }
+    command_with_time_to_go(
+        law,
+        &offset_m,
+        &relative_velocity_mps,
+        time_to_go_s,
+        options,
+    )
+}
+
+/// Eq. 24 given `time_to_go_s` (> 0, from [`time_to_go_s`] on the same
+/// offset and relative velocity), for callers that already hold it.
+#[inline]
+pub(crate) fn command_with_time_to_go(
+    law: &GuidanceLaw,
+    offset_m: &Vector3<f64>,
+    relative_velocity_mps: &Vector3<f64>,
+    time_to_go_s: f64,
+    options: &GuidanceOptions,
+) -> Result<GuidanceCommand, GuidanceError> {
     let gains = floored_gains(law, time_to_go_s, options.min_time_to_go_s);
     let kp = gains.position_per_s2;
     let kv = gains.velocity_per_s;
@@ -351,7 +370,7 @@ pub fn compute_command(
         kp * offset_m.y - kv * relative_velocity_mps.y,
         kp * offset_m.z - kv * relative_velocity_mps.z,
     );
-    if !acceleration_ned_mps2.iter().all(|c| c.is_finite()) {
+    if !crate::all_finite(&acceleration_ned_mps2) {
         return Err(GuidanceError::NonFinite);
     }
     Ok(GuidanceCommand {

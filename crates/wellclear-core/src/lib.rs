@@ -40,9 +40,10 @@ impl OwnshipState {
     }
 
     /// True when every component is finite.
+    #[inline]
     pub fn is_finite(&self) -> bool {
-        self.position_ned_m.iter().all(|c| c.is_finite())
-            && self.velocity_ned_mps.iter().all(|c| c.is_finite())
+        let (p, v) = (&self.position_ned_m, &self.velocity_ned_mps);
+        all_finite_values([p.x, p.y, p.z, v.x, v.y, v.z])
     }
 }
 
@@ -66,6 +67,51 @@ impl Waypoint {
     }
 }
 
+#[inline]
 pub(crate) fn all_finite(v: &Vector3<f64>) -> bool {
-    v.iter().all(|c| c.is_finite())
+    all_finite_values([v.x, v.y, v.z])
+}
+
+/// Whether every value is finite, without a branch per value (this runs
+/// several times per guidance step): `x · 0` is ±0 for a finite `x` and NaN
+/// for an infinity or a NaN, and a NaN survives the sum.
+#[inline]
+pub(crate) fn all_finite_values<const N: usize>(values: [f64; N]) -> bool {
+    values.iter().fold(0.0, |sum, x| sum + x * 0.0) == 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_finite_values_agrees_with_is_finite() {
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -3.5e300,
+            f64::MAX,
+            f64::MIN,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for &a in &specials {
+            for &b in &specials {
+                for &c in &specials {
+                    let expected = a.is_finite() && b.is_finite() && c.is_finite();
+                    assert_eq!(all_finite_values([a, b, c]), expected, "{a} {b} {c}");
+                    assert_eq!(all_finite(&Vector3::new(a, b, c)), expected);
+                }
+            }
+        }
+        let state = OwnshipState::new(Point3::new(1.0, 2.0, 3.0), Vector3::new(4.0, 5.0, 6.0));
+        assert!(state.is_finite());
+        let mut bad = state;
+        bad.velocity_ned_mps.z = f64::NAN;
+        assert!(!bad.is_finite());
+    }
 }

@@ -14,7 +14,10 @@ use nalgebra::{Point3, Vector3};
 use crate::assessment::{
     AssessmentError, AssessmentOptions, Obstacle, ThreatKind, assess_with_scale,
 };
-use crate::guidance::{GuidanceError, GuidanceLaw, GuidanceOptions, compute_command, time_to_go_s};
+use crate::guidance::{
+    GuidanceError, GuidanceLaw, GuidanceOptions, command_with_time_to_go, compute_command,
+    time_to_go_s,
+};
 use crate::{OwnshipState, Waypoint};
 
 /// When the planner goes back from an aiming point to the destination.
@@ -182,7 +185,7 @@ impl SequentialPlanner {
         destination_ned_m: &Point3<f64>,
         obstacles: &[Obstacle],
     ) -> Result<Plan, PlanError> {
-        if !(ownship.is_finite() && destination_ned_m.iter().all(|c| c.is_finite())) {
+        if !(ownship.is_finite() && crate::all_finite(&destination_ned_m.coords)) {
             return Err(PlanError::NonFinite);
         }
         let forward_speed = ownship.velocity_ned_mps.x;
@@ -190,11 +193,9 @@ impl SequentialPlanner {
             return Err(PlanError::ForwardSpeedNotPositive(forward_speed));
         }
         let destination = Waypoint::fixed(*destination_ned_m);
-        let to_destination_s = time_to_go_s(
-            destination_ned_m.x - ownship.position_ned_m.x,
-            forward_speed,
-        )
-        .unwrap_or(f64::NEG_INFINITY);
+        let to_destination_m = destination_ned_m - ownship.position_ned_m;
+        let to_destination_s =
+            time_to_go_s(to_destination_m.x, forward_speed).unwrap_or(f64::NEG_INFINITY);
         if to_destination_s <= 0.0 {
             self.latch = None;
             return Ok(Plan {
@@ -205,14 +206,13 @@ impl SequentialPlanner {
             });
         }
 
-        let options = self.options;
         let mut best: Option<(usize, crate::assessment::Threat)> = None;
         for (index, obstacle) in obstacles.iter().enumerate() {
             let threat = assess_with_scale(
                 ownship,
                 obstacle,
                 to_destination_s,
-                &options.assessment,
+                &self.options.assessment,
                 self.metric_scale,
             )
             .map_err(|source| PlanError::Assessment { index, source })?;
@@ -224,12 +224,13 @@ impl SequentialPlanner {
         }
 
         let mut chosen = best.map(|(index, threat)| (index, threat.kind, threat.waypoint));
-        if options.switching == Switching::Latched {
+        if self.options.switching == Switching::Latched {
             chosen = self.apply_latch(ownship, obstacles, best);
         }
+        let (law, guidance) = (&self.options.law, &self.options.guidance);
 
         if let Some((index, kind, waypoint)) = chosen {
-            match compute_command(&options.law, ownship, &waypoint, &options.guidance) {
+            match compute_command(law, ownship, &waypoint, guidance) {
                 Ok(command) => {
                     return Ok(Plan {
                         acceleration_ned_mps2: command.acceleration_ned_mps2,
@@ -244,7 +245,15 @@ impl SequentialPlanner {
                 Err(e) => return Err(e.into()),
             }
         }
-        let command = compute_command(&options.law, ownship, &destination, &options.guidance)?;
+        // The destination is fixed: its relative velocity is the ownship's,
+        // and its time to go the one computed above.
+        let command = command_with_time_to_go(
+            law,
+            &to_destination_m,
+            &ownship.velocity_ned_mps,
+            to_destination_s,
+            guidance,
+        )?;
         Ok(Plan {
             acceleration_ned_mps2: command.acceleration_ned_mps2,
             target: Target::Destination,

@@ -37,3 +37,23 @@ fn every_builtin_reaches_its_destination_well_clear() {
         }
     }
 }
+
+/// The noise-free costs of the README's reproduction table, bit for bit.
+/// These runs use only `+ − × ÷` and `√`, which IEEE 754 rounds exactly, so
+/// the values are the same on every platform. A speed change must keep them;
+/// a change of method that moves them must re-measure the README.
+#[test]
+fn noise_free_costs_of_the_readme_are_reproduced_exactly() {
+    let expected = [
+        ("S", GuidanceLaw::ProportionalNavigation, 1.8366635705182741),
+        ("S", GuidanceLaw::OptimalRendezvous, 3.259280907274821),
+        ("D", GuidanceLaw::ProportionalNavigation, 12.066250555041869),
+        ("D", GuidanceLaw::OptimalRendezvous, 50.62703913715925),
+    ];
+    for (name, law, cost) in expected {
+        let (mut scenario, _) = builtin(name).unwrap().unwrap();
+        scenario.planner.law = law;
+        let r = run(&scenario.without_noise(), &mut NullObserver).unwrap();
+        assert_eq!(r.cost, cost, "{name} {}", r.guidance);
+    }
+}

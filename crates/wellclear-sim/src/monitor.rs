@@ -89,7 +89,7 @@ impl WellClearMonitor {
 impl WellClearMonitor {
     /// Scores one instant: the ownship's state and each obstacle's true
     /// state (same order as the metrics).
-    #[inline]
+    #[inline(always)]
     pub fn observe(
         &mut self,
         time_s: f64,
@@ -133,6 +133,7 @@ impl WellClearMonitor {
 }
 
 impl StepObserver for WellClearMonitor {
+    #[inline(always)]
     fn on_step(&mut self, record: &StepRecord<'_>) {
         self.observe(
             record.time_s,

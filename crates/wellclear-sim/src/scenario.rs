@@ -104,10 +104,25 @@ pub struct SampledPath {
     inverse_time_step: f64,
     positions_ned_m: Vec<Point3<f64>>,
     velocities_ned_mps: Vec<Vector3<f64>>,
-    /// Per segment, the cubic `c0 + c1 u + c2 u² + c3 u³` in `u ∈ [0, 1]`
-    /// as `[c0, c1, c2, c3]` per axis, precomputed because each segment is
-    /// evaluated at every guidance step it spans.
-    segments: Vec<[[f64; 4]; 3]>,
+    /// Per segment, the cubic of each axis, precomputed because each segment
+    /// is evaluated at every guidance step it spans.
+    segments: Vec<HermiteSegment>,
+}
+
+/// The cubic `c0 + c1 u + c2 u² + c3 u³`, `u ∈ [0, 1]`, of one segment, with
+/// the coefficients of the derivative `c1 + 2 c2 u + 3 c3 u²`. Stored by power
+/// with the three axes together, so each evaluation step is one vector
+/// operation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct HermiteSegment {
+    c0: Vector3<f64>,
+    c1: Vector3<f64>,
+    c2: Vector3<f64>,
+    c3: Vector3<f64>,
+    /// `2 c2`.
+    d2: Vector3<f64>,
+    /// `3 c3`.
+    d3: Vector3<f64>,
 }
 
 impl SampledPath {
@@ -144,17 +159,19 @@ impl SampledPath {
             .windows(2)
             .zip(velocities_ned_mps.windows(2))
             .map(|(p, v)| {
-                // Hermite form expanded in powers of u, per axis.
-                std::array::from_fn(|axis| {
-                    let (p0, p1) = (p[0][axis], p[1][axis]);
-                    let (m0, m1) = (v[0][axis] * h, v[1][axis] * h);
-                    [
-                        p0,
-                        m0,
-                        3.0 * (p1 - p0) - 2.0 * m0 - m1,
-                        2.0 * (p0 - p1) + m0 + m1,
-                    ]
-                })
+                // Hermite form expanded in powers of u.
+                let (p0, p1) = (p[0].coords, p[1].coords);
+                let (m0, m1) = (v[0] * h, v[1] * h);
+                let c2 = (p1 - p0) * 3.0 - m0 * 2.0 - m1;
+                let c3 = (p0 - p1) * 2.0 + m0 + m1;
+                HermiteSegment {
+                    c0: p0,
+                    c1: m0,
+                    c2,
+                    c3,
+                    d2: c2 * 2.0,
+                    d3: c3 * 3.0,
+                }
             })
             .collect();
         Ok(Self {
@@ -198,6 +215,7 @@ impl SampledPath {
     /// let (p, v) = path.state_at(1.5);
     /// assert!((p.x - 2.25).abs() < 1e-12 && (v.x - 3.0).abs() < 1e-12);
     /// ```
+    #[inline(always)]
     pub fn state_at(&self, time_s: f64) -> (Point3<f64>, Vector3<f64>) {
         let last = self.positions_ned_m.len() - 1;
         let k_real = time_s * self.inverse_time_step;
@@ -209,20 +227,16 @@ impl SampledPath {
             let (p, v) = (self.positions_ned_m[last], self.velocities_ned_mps[last]);
             return (p + v * (time_s - self.end_time_s()), v);
         }
-        // Truncation is the floor here: k_real is finite, positive and below `last`.
-        let k = (k_real as usize).min(last - 1);
-        let u = k_real - k as f64;
-        let segment = &self.segments[k];
-        let axis = |[c0, c1, c2, c3]: [f64; 4]| {
-            (
-                c0 + (c1 + (c2 + c3 * u) * u) * u,
-                (c1 + (2.0 * c2 + 3.0 * c3 * u) * u) * self.inverse_time_step,
-            )
-        };
-        let (x, vx) = axis(segment[0]);
-        let (y, vy) = axis(segment[1]);
-        let (z, vz) = axis(segment[2]);
-        (Point3::new(x, y, z), Vector3::new(vx, vy, vz))
+        // Truncation is the floor here: k_real is finite, positive and below
+        // `last` (< 2⁶³). Through i64: one instruction each way, where usize
+        // takes several on x86-64.
+        let k_floor = k_real as i64;
+        let u = k_real - k_floor as f64;
+        let k = usize::try_from(k_floor).unwrap_or(0).min(last - 1);
+        let c = &self.segments[k];
+        let position = c.c0 + (c.c1 + (c.c2 + c.c3 * u) * u) * u;
+        let velocity = (c.c1 + (c.d2 + c.d3 * u) * u) * self.inverse_time_step;
+        (Point3::from(position), velocity)
     }
 }
 
@@ -271,6 +285,7 @@ impl ObstacleConfig {
     }
 
     /// True position (m) and velocity (m/s) at `time_s`.
+    #[inline(always)]
     pub fn state_at(&self, time_s: f64) -> (Point3<f64>, Vector3<f64>) {
         match &self.motion {
             ObstacleMotion::ConstantVelocity {
