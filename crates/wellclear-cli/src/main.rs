@@ -269,27 +269,22 @@ fn resolve_scenario(
 ) -> anyhow::Result<(Scenario, Vec<ScenarioWarning>, String)> {
     let path = Path::new(argument);
     if path.is_file() {
-        let origin = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
-            origin: origin.clone(),
-            source,
-        })?;
+        let (origin, text) = wellclear_io::scenario_file::read_input(path)?;
         let (scenario, warnings) = parse_scenario_with_overrides(&text, &origin, overrides)?;
         return Ok((scenario, warnings, origin));
     }
-    match builtin_text(argument) {
-        Some(text) => {
-            let origin = format!("built-in {}", argument.to_uppercase());
-            let (scenario, warnings) = parse_scenario_with_overrides(text, &origin, overrides)?;
-            Ok((scenario, warnings, origin))
-        }
-        None if path.exists() => Err(BadInput(format!("{argument}: not a regular file")).into()),
-        None => Err(BadInput(format!(
+    if builtin_text(argument).is_some() {
+        return resolve_builtin(argument, overrides);
+    }
+    Err(BadInput(if path.exists() {
+        format!("{argument}: not a regular file")
+    } else {
+        format!(
             "{argument}: no such file, and {}",
             unknown_builtin(argument)
-        ))
-        .into()),
-    }
+        )
+    })
+    .into())
 }
 
 fn resolve_builtin(
@@ -389,18 +384,16 @@ fn human_summary(s: &RunSummary) -> String {
     out
 }
 
-fn progress_bar(total: u64) -> ProgressBar {
-    let bar = ProgressBar::with_draw_target(
-        Some(total),
-        if std::io::stderr().is_terminal() {
-            ProgressDrawTarget::stderr()
-        } else {
-            ProgressDrawTarget::hidden()
-        },
-    );
-    if let Ok(style) =
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}")
-    {
+/// A progress bar on stderr with rate and ETA, drawn only when `visible`;
+/// `template` is indicatif's.
+fn progress_bar(total: u64, visible: bool, template: &str) -> ProgressBar {
+    let target = if visible {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let bar = ProgressBar::with_draw_target(Some(total), target);
+    if let Ok(style) = ProgressStyle::with_template(template) {
         bar.set_style(style.progress_chars("=> "));
     }
     bar
@@ -418,7 +411,11 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
         })
         .collect();
     let runs_per_combo = 1 + args.seeds + 1;
-    let bar = progress_bar(runs_per_combo * combos.len() as u64);
+    let bar = progress_bar(
+        runs_per_combo * combos.len() as u64,
+        std::io::stderr().is_terminal(),
+        "{msg} [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}",
+    );
     bar.set_message(format!("reproducing {}", args.scenarios.join(", ")));
     let mut rows: Vec<ReproductionRow> = Vec::new();
     for (name, guidance) in &combos {

@@ -4,7 +4,6 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wellclear_io::mc::{
     OutcomeWriter, load_mc_config, markdown_report, read_encounters, read_mc_summary,
     read_outcomes, run_labels, write_encounters, write_mc_plots, write_mc_summary,
@@ -177,22 +176,6 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     Ok(config)
 }
 
-fn progress_bar(total: u64) -> ProgressBar {
-    // Rate and ETA on a terminal; nothing when stdout is redirected.
-    let target = if std::io::stdout().is_terminal() {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    };
-    let bar = ProgressBar::with_draw_target(Some(total), target);
-    if let Ok(style) =
-        ProgressStyle::with_template("encounters [{bar:40}] {pos}/{len} {per_sec}, eta {eta}")
-    {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar
-}
-
 /// Everything collected while folding outcomes in index order.
 struct Fold {
     accumulator: Accumulator,
@@ -243,12 +226,13 @@ fn finish(
 ) -> anyhow::Result<McSummary> {
     let mut summary = fold.accumulator.finish(config);
     summary.replayed = replayed;
+    let report = markdown_report(&summary);
     if let Some(dir) = out {
         if let Some(w) = fold.writer {
             w.finish()?;
         }
         write_mc_summary(&dir.join("summary.json"), &summary)?;
-        std::fs::write(dir.join("report.md"), markdown_report(&summary))
+        std::fs::write(dir.join("report.md"), &report)
             .with_context(|| format!("writing {}", dir.join("report.md").display()))?;
         write_mc_plots(dir, &summary, &run_labels(config), &fold.separations)?;
         if let Some(worst) = summary.worst_encounter {
@@ -269,7 +253,7 @@ fn finish(
     if json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print!("{}", markdown_report(&summary));
+        print!("{report}");
         if let Some(dir) = out {
             println!("\noutputs written to {}", dir.display());
         }
@@ -281,13 +265,8 @@ fn replay_set(path: &Path, config: &mut McConfig) -> anyhow::Result<Vec<Encounte
     let set = read_encounters(path)?;
     config.encounters = set.len() as u64;
     let model = set.first().map_or("geometric", |e| e.model.as_str());
-    config.model = match model {
-        "geometric" => SourceName::Geometric,
-        "fwse" => SourceName::Fwse,
-        "rotorcraft" => SourceName::Rotorcraft,
-        "1200code" => SourceName::Code1200,
-        other => return Err(bad(format!("{}: unknown model {other:?}", path.display()))),
-    };
+    config.model = SourceName::from_name(model)
+        .ok_or_else(|| bad(format!("{}: unknown model {model:?}", path.display())))?;
     Ok(set)
 }
 
@@ -342,7 +321,12 @@ pub fn run(args: &McArgs) -> anyhow::Result<()> {
         }
         builder.build().context("starting the thread pool")?
     };
-    let bar = progress_bar(range.end - range.start);
+    // Rate and ETA on a terminal; nothing when stdout is redirected.
+    let bar = crate::progress_bar(
+        range.end - range.start,
+        std::io::stdout().is_terminal(),
+        "encounters [{bar:40}] {pos}/{len} {per_sec}, eta {eta}",
+    );
     let mut fold = Fold::new(&config, args.out.as_deref())?;
     // Chunks bound the memory and keep the CSV in index order.
     let chunk = 256 * pool.current_num_threads() as u64;

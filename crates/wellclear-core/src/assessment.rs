@@ -116,9 +116,16 @@ impl AssessmentOptions {
         1.0 / ((1.0 + self.inflation) * (1.0 + self.inflation))
     }
 
+    /// Whether an encounter `time_to_go_s` ahead is close enough to act on:
+    /// before `t_safe` and before the destination is reached.
+    #[inline]
+    fn is_within_horizon(&self, time_to_go_s: f64, time_to_go_destination_s: f64) -> bool {
+        time_to_go_s < self.t_safe_s && time_to_go_s < time_to_go_destination_s
+    }
+
     /// The velocity of an aiming point of `obstacle`: the obstacle's, or zero
     /// for [`MovingObstacleModel::Frozen`].
-    fn waypoint_velocity(&self, obstacle: &Obstacle) -> Vector3<f64> {
+    pub(crate) fn waypoint_velocity(&self, obstacle: &Obstacle) -> Vector3<f64> {
         match self.moving_obstacles {
             MovingObstacleModel::Relative => obstacle.velocity_ned_mps,
             MovingObstacleModel::Frozen => Vector3::zeros(),
@@ -268,14 +275,12 @@ pub(crate) fn assess_with_scale(
             },
         );
     }
+    let geometry = RelativeGeometry { metric, p, v, c };
     if c.c11 <= 1.0 {
         return Ok(escape_threat(
             ownship,
             obstacle,
-            &metric,
-            &p,
-            &v,
-            &c,
+            &geometry,
             time_to_go_destination_s,
             options,
         ));
@@ -285,48 +290,48 @@ pub(crate) fn assess_with_scale(
         return Ok(None);
     }
     let time_to_go_s = c.c12 / c.c22;
-    if !(time_to_go_s < options.t_safe_s && time_to_go_s < time_to_go_destination_s) {
+    if !options.is_within_horizon(time_to_go_s, time_to_go_destination_s) {
         return Ok(None);
     }
     if c.c12 * c.c12 < c.c22 * (c.c11 - 1.0) {
         return Ok(None);
     }
-    aiming_threat(
-        ownship,
-        obstacle,
-        &metric,
-        &p,
-        &v,
-        &c,
-        time_to_go_s,
-        options,
-    )
-    .map(Some)
+    aiming_threat(ownship, obstacle, &geometry, time_to_go_s, options).map(Some)
+}
+
+/// One obstacle relative to the ownship, in the avoided volume's metric: what
+/// the critical cases below are built from.
+struct RelativeGeometry {
+    /// Diagonal of the avoided volume's metric `D`, 1/m².
+    metric: Vector3<f64>,
+    /// Obstacle minus ownship position, m.
+    p: Vector3<f64>,
+    /// Ownship minus obstacle velocity (as the motion model sees it), m/s.
+    v: Vector3<f64>,
+    /// `C` of Eq. 26 from `metric`, `p`, `v`.
+    c: EncounterMatrix,
 }
 
 /// The critical case of [`assess_with_scale`] outside the volume: the aiming
 /// point of Eq. 28 (or the head-on fallback). Kept out of line so the common,
 /// non-critical path of every guidance step stays small.
 #[inline(never)]
-#[allow(clippy::too_many_arguments)]
 fn aiming_threat(
     ownship: &OwnshipState,
     obstacle: &Obstacle,
-    metric: &Vector3<f64>,
-    p: &Vector3<f64>,
-    v: &Vector3<f64>,
-    c: &EncounterMatrix,
+    g: &RelativeGeometry,
     time_to_go_s: f64,
     options: &AssessmentOptions,
 ) -> Result<Threat, AssessmentError> {
-    let (relative_m, kind) = match aiming_points_from_encounter(metric, p, v, c) {
+    let (relative_m, kind) = match aiming_points_from_encounter(&g.metric, &g.p, &g.v, &g.c) {
         Ok(points) => {
-            let index = points.select_index(v);
+            let index = points.select_index(&g.v);
             (points.relative_m[index], ThreatKind::AimingPoint { index })
         }
-        Err(GeometryError::ParallelMotion) => {
-            (head_on_aiming_point(metric, p, v)?, ThreatKind::HeadOn)
-        }
+        Err(GeometryError::ParallelMotion) => (
+            head_on_aiming_point(&g.metric, &g.p, &g.v)?,
+            ThreatKind::HeadOn,
+        ),
         Err(e) => return Err(e.into()),
     };
     Ok(Threat {
@@ -343,30 +348,27 @@ fn aiming_threat(
 /// whether closing or not, unless the encounter lies beyond `t_safe` or
 /// after the destination. Out of line, as [`aiming_threat`].
 #[inline(never)]
-#[allow(clippy::too_many_arguments)]
 fn escape_threat(
     ownship: &OwnshipState,
     obstacle: &Obstacle,
-    metric: &Vector3<f64>,
-    p: &Vector3<f64>,
-    v: &Vector3<f64>,
-    c: &EncounterMatrix,
+    g: &RelativeGeometry,
     time_to_go_destination_s: f64,
     options: &AssessmentOptions,
 ) -> Option<Threat> {
-    let time_to_go_s = if c.c22 > 0.0 {
-        (c.c12 / c.c22).max(0.0)
+    let time_to_go_s = if g.c.c22 > 0.0 {
+        (g.c.c12 / g.c.c22).max(0.0)
     } else {
         0.0
     };
-    if !(time_to_go_s < options.t_safe_s && time_to_go_s < time_to_go_destination_s) {
+    if !options.is_within_horizon(time_to_go_s, time_to_go_destination_s) {
         return None;
     }
-    let ahead_x = v.x * options.escape_lead_time_s - p.x;
+    let ahead_x = g.v.x * options.escape_lead_time_s - g.p.x;
     Some(Threat {
         time_to_go_s,
         waypoint: Waypoint {
-            position_ned_m: ownship.position_ned_m + (p + escape_offset(metric, &(-p), ahead_x)),
+            position_ned_m: ownship.position_ned_m
+                + (g.p + escape_offset(&g.metric, &(-g.p), ahead_x)),
             velocity_ned_mps: options.waypoint_velocity(obstacle),
         },
         kind: ThreatKind::Escape,

@@ -270,13 +270,10 @@ impl SequentialPlanner {
         best: Option<(usize, crate::assessment::Threat)>,
     ) -> Option<(usize, ThreatKind, Waypoint)> {
         let floor = self.options.guidance.min_time_to_go_s;
-        let moving = self.options.assessment.moving_obstacles;
+        let assessment = &self.options.assessment;
         let held = self.latch.and_then(|latch| {
             let obstacle = obstacles.get(latch.index)?;
-            let velocity = match moving {
-                crate::assessment::MovingObstacleModel::Relative => obstacle.velocity_ned_mps,
-                crate::assessment::MovingObstacleModel::Frozen => Vector3::zeros(),
-            };
+            let velocity = assessment.waypoint_velocity(obstacle);
             let waypoint = Waypoint {
                 position_ned_m: obstacle.position_ned_m + latch.offset_from_obstacle_m,
                 velocity_ned_mps: velocity,

@@ -29,10 +29,7 @@ pub fn write_run_outputs(
     rows: &[TrajectoryRow],
     summary: &RunSummary,
 ) -> Result<Vec<std::path::PathBuf>, OutputError> {
-    std::fs::create_dir_all(dir).map_err(|source| OutputError::Io {
-        path: dir.display().to_string(),
-        source,
-    })?;
+    std::fs::create_dir_all(dir).map_err(|e| OutputError::io(dir, e))?;
     let trajectory = dir.join("trajectory.csv");
     output::write_trajectory_file(&trajectory, scenario, rows)?;
     let summary_path = dir.join("summary.json");

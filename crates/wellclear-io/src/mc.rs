@@ -10,15 +10,8 @@ use wellclear_mc::runner::{EncounterOutcome, McConfig, RunOutcome};
 use wellclear_mc::{Encounter, McSummary, RateSummary};
 
 use crate::output::OutputError;
-use crate::plot::{PLOT_SIZE, ensure_font};
+use crate::plot::{Figure, ensure_font, write_figure};
 use crate::scenario_file::InputError;
-
-fn io_error(path: &Path, source: std::io::Error) -> OutputError {
-    OutputError::Io {
-        path: path.display().to_string(),
-        source,
-    }
-}
 
 fn field(origin: &str, key: impl Into<String>, reason: impl Into<String>) -> InputError {
     InputError::Field {
@@ -44,23 +37,19 @@ pub fn parse_mc_config(text: &str, origin: &str) -> Result<McConfig, InputError>
 
 /// Reads a Monte Carlo configuration file.
 pub fn load_mc_config(path: &Path) -> Result<McConfig, InputError> {
-    let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
-        origin: origin.clone(),
-        source,
-    })?;
+    let (origin, text) = crate::scenario_file::read_input(path)?;
     parse_mc_config(&text, &origin)
 }
 
 /// Writes an encounter set as JSON Lines (one encounter per line).
 pub fn write_encounters(path: &Path, encounters: &[Encounter]) -> Result<(), OutputError> {
-    let file = std::fs::File::create(path).map_err(|e| io_error(path, e))?;
+    let file = std::fs::File::create(path).map_err(|e| OutputError::io(path, e))?;
     let mut out = BufWriter::new(file);
     for e in encounters {
         serde_json::to_writer(&mut out, e)?;
-        out.write_all(b"\n").map_err(|e| io_error(path, e))?;
+        out.write_all(b"\n").map_err(|e| OutputError::io(path, e))?;
     }
-    out.flush().map_err(|e| io_error(path, e))
+    out.flush().map_err(|e| OutputError::io(path, e))
 }
 
 /// Reads an encounter set written by [`write_encounters`]; the encounters
@@ -174,7 +163,7 @@ pub struct OutcomeWriter {
 impl OutcomeWriter {
     /// Creates `path` and writes the header.
     pub fn create(path: &Path, config: &McConfig) -> Result<Self, OutputError> {
-        let file = std::fs::File::create(path).map_err(|e| io_error(path, e))?;
+        let file = std::fs::File::create(path).map_err(|e| OutputError::io(path, e))?;
         let mut csv = csv::Writer::from_writer(BufWriter::new(file));
         csv.write_record(outcome_header(config))
             .map_err(|source| OutputError::Csv {
@@ -218,7 +207,7 @@ impl OutcomeWriter {
 
     /// Flushes the file.
     pub fn finish(mut self) -> Result<(), OutputError> {
-        self.csv.flush().map_err(|e| io_error(&self.path, e))
+        self.csv.flush().map_err(|e| OutputError::io(&self.path, e))
     }
 }
 
@@ -311,16 +300,12 @@ pub fn read_outcomes(
 /// Writes `summary.json`.
 pub fn write_mc_summary(path: &Path, summary: &McSummary) -> Result<(), OutputError> {
     let text = serde_json::to_string_pretty(summary)?;
-    std::fs::write(path, text + "\n").map_err(|e| io_error(path, e))
+    std::fs::write(path, text + "\n").map_err(|e| OutputError::io(path, e))
 }
 
 /// Reads a `summary.json`.
 pub fn read_mc_summary(path: &Path) -> Result<McSummary, InputError> {
-    let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
-        origin: origin.clone(),
-        source,
-    })?;
+    let (origin, text) = crate::scenario_file::read_input(path)?;
     serde_json::from_str(&text).map_err(|e| InputError::Field {
         origin,
         location: format!(":{}:{}", e.line(), e.column()),
@@ -345,6 +330,18 @@ fn fmt_rate(r: &RateSummary) -> (String, String, String, String) {
     )
 }
 
+/// A markdown table header: the `leading` columns, then one per configuration.
+fn push_table_header(out: &mut String, leading: &[&str], summary: &McSummary) {
+    let shapes: Vec<&str> = summary
+        .configurations
+        .iter()
+        .map(|k| k.shape.as_str())
+        .collect();
+    let columns = [leading, &shapes[..]].concat();
+    out.push_str(&format!("| {} |\n", columns.join(" | ")));
+    out.push_str(&format!("|{}\n", "---|".repeat(columns.len())));
+}
+
 /// The side-by-side report: unmitigated, then each configuration.
 pub fn markdown_report(summary: &McSummary) -> String {
     let c = &summary.config;
@@ -359,15 +356,7 @@ pub fn markdown_report(summary: &McSummary) -> String {
         c.sensor.position_sigma_m,
         c.bootstrap_resamples
     );
-    out.push_str("| metric | unmitigated |");
-    for k in &summary.configurations {
-        out.push_str(&format!(" {} |", k.shape));
-    }
-    out.push_str("\n|---|---|");
-    for _ in &summary.configurations {
-        out.push_str("---|");
-    }
-    out.push('\n');
+    push_table_header(&mut out, &["metric", "unmitigated"], summary);
     let Some(first) = summary.configurations.first() else {
         return out;
     };
@@ -410,15 +399,8 @@ pub fn markdown_report(summary: &McSummary) -> String {
     row("reached destination", "1", &|k| {
         format!("{:.4}", k.reached_rate)
     });
-    out.push_str("\nBy encounter geometry (approach angle; event counts unmitigated → mitigated, ratio):\n\n| geometry | encounters | event |");
-    for k in &summary.configurations {
-        out.push_str(&format!(" {} |", k.shape));
-    }
-    out.push_str("\n|---|---|---|");
-    for _ in &summary.configurations {
-        out.push_str("---|");
-    }
-    out.push('\n');
+    out.push_str("\nBy encounter geometry (approach angle; event counts unmitigated → mitigated, ratio):\n\n");
+    push_table_header(&mut out, &["geometry", "encounters", "event"], summary);
     for (i, sector) in first.by_approach.iter().enumerate() {
         for (event, pick) in [
             (
@@ -463,38 +445,40 @@ pub fn write_mc_plots(
     separations: &[Vec<f64>],
 ) -> Result<Vec<PathBuf>, OutputError> {
     ensure_font()?;
-    let mut written = Vec::new();
-    for stem in ["separation_cdf", "risk_ratios"] {
-        for extension in ["svg", "png"] {
-            let path = dir.join(format!("{stem}.{extension}"));
-            let result = match (stem, extension) {
-                ("separation_cdf", "svg") => draw_cdf(
-                    &SVGBackend::new(&path, PLOT_SIZE).into_drawing_area(),
-                    labels,
-                    separations,
-                ),
-                ("separation_cdf", _) => draw_cdf(
-                    &BitMapBackend::new(&path, PLOT_SIZE).into_drawing_area(),
-                    labels,
-                    separations,
-                ),
-                (_, "svg") => draw_ratios(
-                    &SVGBackend::new(&path, PLOT_SIZE).into_drawing_area(),
-                    summary,
-                ),
-                _ => draw_ratios(
-                    &BitMapBackend::new(&path, PLOT_SIZE).into_drawing_area(),
-                    summary,
-                ),
-            };
-            result.map_err(|message| OutputError::Plot {
-                path: path.display().to_string(),
-                message,
-            })?;
-            written.push(path);
-        }
-    }
+    let cdf = SeparationCdf {
+        labels,
+        separations,
+    };
+    let mut written = Vec::from(write_figure(dir, "separation_cdf", &cdf)?);
+    written.extend(write_figure(dir, "risk_ratios", &RiskRatios(summary))?);
     Ok(written)
+}
+
+/// The empirical CDFs of [`write_mc_plots`].
+struct SeparationCdf<'a> {
+    labels: &'a [String],
+    separations: &'a [Vec<f64>],
+}
+
+impl Figure for SeparationCdf<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        draw_cdf(root, self.labels, self.separations)
+    }
+}
+
+/// The risk-ratio plot of [`write_mc_plots`].
+struct RiskRatios<'a>(&'a McSummary);
+
+impl Figure for RiskRatios<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        draw_ratios(root, self.0)
+    }
 }
 
 const COLORS: [RGBColor; 4] = [

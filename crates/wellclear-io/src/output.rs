@@ -39,6 +39,16 @@ pub enum OutputError {
     },
 }
 
+impl OutputError {
+    /// A file-system error on `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+}
+
 /// The summary as one pretty-printed JSON object.
 pub fn summary_json(summary: &RunSummary) -> Result<String, OutputError> {
     Ok(serde_json::to_string_pretty(summary)?)
@@ -47,10 +57,7 @@ pub fn summary_json(summary: &RunSummary) -> Result<String, OutputError> {
 /// Writes `summary` as JSON to `path`.
 pub fn write_summary_json(path: &Path, summary: &RunSummary) -> Result<(), OutputError> {
     let text = summary_json(summary)?;
-    std::fs::write(path, text + "\n").map_err(|source| OutputError::Io {
-        path: path.display().to_string(),
-        source,
-    })
+    std::fs::write(path, text + "\n").map_err(|e| OutputError::io(path, e))
 }
 
 /// The CSV header of a trajectory of `scenario`.
@@ -132,10 +139,7 @@ pub fn write_trajectory_file(
     scenario: &Scenario,
     rows: &[TrajectoryRow],
 ) -> Result<(), OutputError> {
-    let file = std::fs::File::create(path).map_err(|source| OutputError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let file = std::fs::File::create(path).map_err(|e| OutputError::io(path, e))?;
     write_trajectory_csv(std::io::BufWriter::new(file), scenario, rows).map_err(|source| {
         OutputError::Csv {
             path: path.display().to_string(),

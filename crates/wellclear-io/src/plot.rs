@@ -318,17 +318,47 @@ impl Plot {
     }
 }
 
-fn render<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
+/// A figure that can be drawn on any plotters backend, so one drawing gives
+/// both the SVG and the PNG.
+pub(crate) trait Figure {
+    /// Draws the figure on `root`; the error is the backend's message.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Writes `figure` as `dir/stem.svg` and `dir/stem.png`; returns both paths.
+pub(crate) fn write_figure(
+    dir: &Path,
+    stem: &str,
+    figure: &impl Figure,
+) -> Result<[PathBuf; 2], OutputError> {
+    let svg = dir.join(format!("{stem}.svg"));
+    figure
+        .draw(&SVGBackend::new(&svg, PLOT_SIZE).into_drawing_area())
+        .map_err(|e| plot_error(&svg, e))?;
+    let png = dir.join(format!("{stem}.png"));
+    figure
+        .draw(&BitMapBackend::new(&png, PLOT_SIZE).into_drawing_area())
+        .map_err(|e| plot_error(&png, e))?;
+    Ok([svg, png])
+}
+
+/// One of the plots of a run, with what it is drawn from.
+struct RunFigure<'a> {
     plot: Plot,
-    scenario: &Scenario,
-    rows: &[TrajectoryRow],
-    summary: &RunSummary,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    match plot {
-        Plot::Top => draw_view(root, scenario, rows, summary, View::Top),
-        Plot::Side => draw_view(root, scenario, rows, summary, View::Side),
-        Plot::Command => draw_command(root, scenario, rows, summary),
+    scenario: &'a Scenario,
+    rows: &'a [TrajectoryRow],
+    summary: &'a RunSummary,
+}
+
+impl Figure for RunFigure<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let (scenario, rows, summary) = (self.scenario, self.rows, self.summary);
+        match self.plot {
+            Plot::Top => draw_view(root, scenario, rows, summary, View::Top),
+            Plot::Side => draw_view(root, scenario, rows, summary, View::Side),
+            Plot::Command => draw_command(root, scenario, rows, summary),
+        }
+        .map_err(|e| e.to_string())
     }
 }
 
@@ -343,25 +373,13 @@ pub fn write_run_plots(
     ensure_font()?;
     let mut written = Vec::new();
     for plot in [Plot::Top, Plot::Side, Plot::Command] {
-        let svg = dir.join(format!("{}.svg", plot.stem()));
-        render(
-            &SVGBackend::new(&svg, PLOT_SIZE).into_drawing_area(),
+        let figure = RunFigure {
             plot,
             scenario,
             rows,
             summary,
-        )
-        .map_err(|e| plot_error(&svg, e))?;
-        let png = dir.join(format!("{}.png", plot.stem()));
-        render(
-            &BitMapBackend::new(&png, PLOT_SIZE).into_drawing_area(),
-            plot,
-            scenario,
-            rows,
-            summary,
-        )
-        .map_err(|e| plot_error(&png, e))?;
-        written.extend([svg, png]);
+        };
+        written.extend(write_figure(dir, plot.stem(), &figure)?);
     }
     Ok(written)
 }

@@ -544,13 +544,19 @@ pub fn parse_scenario(
     ScenarioFile::parse(text, origin)?.into_scenario(origin)
 }
 
+/// Reads a text input file: its name as errors give it (`origin`), and its
+/// text.
+pub fn read_input(path: &Path) -> Result<(String, String), InputError> {
+    let origin = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((origin, text)),
+        Err(source) => Err(InputError::Read { origin, source }),
+    }
+}
+
 /// Reads, parses and validates a scenario file.
 pub fn load_scenario(path: &Path) -> Result<(Scenario, Vec<ScenarioWarning>), InputError> {
-    let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| InputError::Read {
-        origin: origin.clone(),
-        source,
-    })?;
+    let (origin, text) = read_input(path)?;
     parse_scenario(&text, &origin)
 }
 

@@ -87,9 +87,22 @@ impl SourceName {
         }
     }
 
+    /// Every source.
+    pub const ALL: [SourceName; 4] = [
+        SourceName::Geometric,
+        SourceName::Fwse,
+        SourceName::Rotorcraft,
+        SourceName::Code1200,
+    ];
+
     /// Name as on the command line.
     pub fn name(self) -> &'static str {
         self.model().map_or("geometric", ModelKind::name)
+    }
+
+    /// The source called `name` (as [`Self::name`] gives it).
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
     }
 }
 
@@ -119,6 +132,14 @@ impl ShapeName {
         match self {
             ShapeName::Ellipsoid => "ellipsoid",
             ShapeName::Sphere => "sphere",
+        }
+    }
+
+    /// The planner's avoidance shape.
+    pub fn avoidance_shape(self) -> AvoidanceShape {
+        match self {
+            ShapeName::Ellipsoid => AvoidanceShape::Ellipsoid,
+            ShapeName::Sphere => AvoidanceShape::Sphere,
         }
     }
 }
@@ -352,10 +373,7 @@ impl McConfig {
                 assessment: AssessmentOptions {
                     t_safe_s: self.t_safe_s,
                     inflation: self.inflation,
-                    shape: match shape {
-                        Some(ShapeName::Sphere) => AvoidanceShape::Sphere,
-                        _ => AvoidanceShape::Ellipsoid,
-                    },
+                    shape: shape.map_or(AvoidanceShape::Ellipsoid, ShapeName::avoidance_shape),
                     ..AssessmentOptions::default()
                 },
                 ..PlannerOptions::default()
@@ -509,11 +527,14 @@ pub fn run_encounter(
         first_maneuver_s: None,
         reached: true,
     };
-    let mut none = wellclear_sim::NullObserver;
+    // The other shapes differ only in the avoided shape; the clone shares
+    // the intruder's path instead of building it again.
+    let mut other = first;
     for shape in &config.shapes[1..] {
+        other.planner.assessment.shape = shape.avoidance_shape();
         mitigated.push(score_run(
-            &config.scenario(encounter, Some(*shape))?,
-            &mut none,
+            &other,
+            &mut wellclear_sim::NullObserver,
             encounter.index,
         )?);
     }
