@@ -8,8 +8,11 @@ use wellclear_io::mc::{
     OutcomeWriter, load_mc_config, markdown_report, read_encounters, read_mc_summary,
     read_outcomes, run_labels, write_encounters, write_mc_plots, write_mc_summary,
 };
-use wellclear_mc::runner::{EncounterOutcome, Encounters, LawName, ShapeName, run_range};
-use wellclear_mc::{Accumulator, Encounter, McConfig, McError, McSummary, SourceName};
+use wellclear_mc::config::{LawName, ShapeName};
+use wellclear_mc::runner::{Encounters, run_range};
+use wellclear_mc::{
+    Accumulator, Encounter, EncounterOutcome, McConfig, McError, McSummary, SourceName,
+};
 use wellclear_sim::TrajectoryRecorder;
 
 use crate::BadInput;

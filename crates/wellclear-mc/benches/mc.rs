@@ -6,7 +6,8 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use wellclear_mc::runner::{Encounters, ShapeName, run_range};
+use wellclear_mc::config::ShapeName;
+use wellclear_mc::runner::{Encounters, run_range};
 use wellclear_mc::{McConfig, SourceName, run_encounter};
 
 fn config(model: SourceName) -> McConfig {

@@ -11,16 +11,26 @@
 //! Everything is a function of (master seed, encounter index): results do
 //! not depend on the thread count or on sharding.
 
+pub mod config;
 pub mod encounter;
 pub mod model;
+pub mod outcome;
 pub mod runner;
+pub mod scenario;
+pub mod score;
+pub mod shadow;
+pub mod source;
 pub mod stats;
 
+pub use config::{McConfig, McError};
 pub use encounter::{
     Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission, generate_encounter,
 };
 pub use model::{EncounterModel, ModelError, ModelKind};
-pub use runner::{EncounterOutcome, McConfig, McError, RunOutcome, SourceName, run_encounter};
+pub use outcome::{EncounterOutcome, RunOutcome};
+pub use runner::{Encounters, RunError, run_range};
+pub use score::{run_encounter, score_run};
+pub use source::SourceName;
 pub use stats::{Accumulator, ConfigurationSummary, McSummary, RateSummary};
 
 /// A uniform draw in [0, 1).

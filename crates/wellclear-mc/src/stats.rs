@@ -12,8 +12,9 @@ use rand_distr::{Binomial, Distribution};
 use serde::{Deserialize, Serialize};
 use wellclear_core::wellclear::Standard;
 
+use crate::config::McConfig;
 use crate::derive_seed;
-use crate::runner::{EncounterOutcome, McConfig, RunOutcome};
+use crate::outcome::{EncounterOutcome, RunOutcome};
 
 /// Probabilities of one event, unmitigated and mitigated, and their ratio.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -397,7 +398,7 @@ pub fn bootstrap_ratio_ci(e: &[[u64; 2]; 2], resamples: u64, seed: u64) -> Optio
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::runner::ShapeName;
+    use crate::config::ShapeName;
 
     fn run(nmac: bool, lowc: bool, maneuvered: bool, cost: f64) -> RunOutcome {
         RunOutcome {

@@ -1,0 +1,124 @@
+//! `report.md`: the side-by-side table of a Monte Carlo run.
+
+use wellclear_mc::{McSummary, RateSummary};
+
+fn fmt_rate(r: &RateSummary) -> (String, String, String, String) {
+    let ratio = r
+        .ratio
+        .map_or_else(|| "n/a".to_owned(), |v| format!("{v:.3}"));
+    let ci = r.ci95.map_or_else(
+        || "n/a".to_owned(),
+        |[lo, hi]| format!("[{lo:.3}, {hi:.3}]"),
+    );
+    (
+        format!("{:.4}", r.unmitigated),
+        format!("{:.4}", r.mitigated),
+        format!("{ratio} {ci}"),
+        r.induced.to_string(),
+    )
+}
+
+/// A markdown table header: the `leading` columns, then one per configuration.
+fn push_table_header(out: &mut String, leading: &[&str], summary: &McSummary) {
+    let shapes: Vec<&str> = summary
+        .configurations
+        .iter()
+        .map(|k| k.shape.as_str())
+        .collect();
+    let columns = [leading, &shapes[..]].concat();
+    out.push_str(&format!("| {} |\n", columns.join(" | ")));
+    out.push_str(&format!("|{}\n", "---|".repeat(columns.len())));
+}
+
+/// The side-by-side report: unmitigated, then each configuration.
+pub fn markdown_report(summary: &McSummary) -> String {
+    let c = &summary.config;
+    let mut out = format!(
+        "Monte Carlo: {} encounters, model {}, seed {}, guidance {:?}, safe distances {:?} m, sensor {} Hz σ = {} m, {} bootstrap resamples.\n\n",
+        summary.encounters,
+        summary.model,
+        summary.seed,
+        c.guidance,
+        c.safe_distance_m,
+        c.sensor.rate_hz,
+        c.sensor.position_sigma_m,
+        c.bootstrap_resamples
+    );
+    push_table_header(&mut out, &["metric", "unmitigated"], summary);
+    let Some(first) = summary.configurations.first() else {
+        return out;
+    };
+    type Pick = fn(&wellclear_mc::ConfigurationSummary) -> &RateSummary;
+    let metrics: [(&str, Pick); 3] = [
+        ("NMAC", |k| &k.nmac),
+        ("LoWC ASTM F3442", |k| &k.lowc_f3442),
+        ("LoWC DO-365", |k| &k.lowc_do365),
+    ];
+    // One row: a label, the unmitigated cell, then one cell per configuration.
+    let mut row = |label: &str,
+                   unmitigated: &str,
+                   cell: &dyn Fn(&wellclear_mc::ConfigurationSummary) -> String| {
+        out.push_str(&format!("| {label} | {unmitigated} |"));
+        for k in &summary.configurations {
+            out.push_str(&format!(" {} |", cell(k)));
+        }
+        out.push('\n');
+    };
+    for (name, pick) in metrics {
+        row(&format!("P({name})"), &fmt_rate(pick(first)).0, &|k| {
+            fmt_rate(pick(k)).1
+        });
+        row(&format!("{name} risk ratio [95 % CI]"), "1", &|k| {
+            fmt_rate(pick(k)).2
+        });
+        row(&format!("induced {name}"), "0", &|k| fmt_rate(pick(k)).3);
+    }
+    row("unnecessary-maneuver rate", "0", &|k| {
+        k.unnecessary_maneuver_rate
+            .map_or_else(|| "n/a".to_owned(), |r| format!("{r:.4}"))
+    });
+    row("maneuver rate", "0", &|k| format!("{:.4}", k.maneuver_rate));
+    row("mean cost [m²/s³]", "0", &|k| {
+        format!("{:.3}", k.mean_cost)
+    });
+    row("median cost [m²/s³]", "0", &|k| {
+        format!("{:.3}", k.median_cost)
+    });
+    row("reached destination", "1", &|k| {
+        format!("{:.4}", k.reached_rate)
+    });
+    out.push_str("\nBy encounter geometry (approach angle; event counts unmitigated → mitigated, ratio):\n\n");
+    push_table_header(&mut out, &["geometry", "encounters", "event"], summary);
+    for (i, sector) in first.by_approach.iter().enumerate() {
+        for (event, pick) in [
+            (
+                "NMAC",
+                (|s: &wellclear_mc::stats::SectorSummary| s.nmac)
+                    as fn(&wellclear_mc::stats::SectorSummary) -> wellclear_mc::stats::SectorCounts,
+            ),
+            ("LoWC F3442", |s| s.lowc_f3442),
+        ] {
+            out.push_str(&format!(
+                "| {} | {} | {event} |",
+                sector.sector, sector.encounters
+            ));
+            for k in &summary.configurations {
+                let c = k.by_approach.get(i).map(pick);
+                out.push_str(&c.map_or_else(
+                    || " n/a |".to_owned(),
+                    |c| {
+                        format!(
+                            " {} → {} ({}) |",
+                            c.unmitigated,
+                            c.mitigated,
+                            c.ratio
+                                .map_or_else(|| "n/a".to_owned(), |r| format!("{r:.3}"))
+                        )
+                    },
+                ));
+            }
+            out.push('\n');
+        }
+    }
+    out
+}

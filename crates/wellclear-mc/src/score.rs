@@ -1,0 +1,113 @@
+//! Scoring the runs of one encounter: the unmitigated run (shadowed) and one
+//! mitigated run per shape.
+
+use wellclear_sim::monitor::WellClearMonitor;
+use wellclear_sim::{Scenario, StepObserver, run};
+
+use crate::config::{McConfig, McError};
+use crate::encounter::Encounter;
+use crate::outcome::{EncounterOutcome, RunOutcome};
+use crate::shadow::UnmitigatedShadow;
+
+/// Runs one scenario with a well-clear monitor (and any extra observer).
+pub fn score_run<O: StepObserver>(
+    scenario: &Scenario,
+    extra: &mut O,
+    index: u64,
+) -> Result<RunOutcome, McError> {
+    let mut observers = (WellClearMonitor::new(scenario.obstacles.len()), extra);
+    let summary = run(scenario, &mut observers).map_err(|source| McError::Sim { index, source })?;
+    let m = observers.0.metrics().first().copied().unwrap_or_default();
+    Ok(RunOutcome {
+        nmac: m.nmac,
+        lowc_f3442: m.lowc_f3442,
+        lowc_do365: m.lowc_do365,
+        min_horizontal_m: m.min_horizontal_m,
+        vertical_at_min_horizontal_m: m.vertical_at_min_horizontal_m,
+        min_normalized_separation: summary.min_normalized_separation.unwrap_or(f64::INFINITY),
+        cost: summary.cost,
+        maneuvered: summary.maneuvered,
+        first_maneuver_s: summary.first_maneuver_time_s,
+        reached: summary.reached_destination,
+    })
+}
+
+/// Flies `encounter` unmitigated and then mitigated with each shape; truth
+/// and sensor noise are the same in every run.
+pub fn run_encounter(
+    config: &McConfig,
+    encounter: &Encounter,
+) -> Result<EncounterOutcome, McError> {
+    let first = config.scenario(encounter, config.shapes.first().copied())?;
+    let mut shadow = UnmitigatedShadow::new(first.obstacles[0].safety);
+    let mut mitigated = vec![score_run(&first, &mut shadow, encounter.index)?];
+    let unmitigated = shadow.outcome();
+    // The other shapes differ only in the avoided shape; the clone shares
+    // the intruder's path instead of building it again.
+    let mut other = first;
+    for shape in &config.shapes[1..] {
+        other.planner.assessment.shape = shape.avoidance_shape();
+        mitigated.push(score_run(
+            &other,
+            &mut wellclear_sim::NullObserver,
+            encounter.index,
+        )?);
+    }
+    Ok(EncounterOutcome {
+        index: encounter.index,
+        cpa_time_s: encounter.cpa_time_s,
+        hmd_m: encounter.hmd_m,
+        vmd_m: encounter.vmd_m,
+        approach_deg: encounter.approach_deg,
+        intruder_speed_mps: encounter.intruder_speed_mps,
+        unmitigated,
+        mitigated,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ShapeName;
+    use crate::config::small;
+    use crate::encounter::GeometryRanges;
+    use crate::runner::Encounters;
+
+    #[test]
+    fn unmitigated_and_mitigated_share_truth_and_noise() {
+        let config = small();
+        let source = config.source().unwrap();
+        let e = Encounters::Generated(&source).get(&config, 3).unwrap();
+        let unmitigated = config.scenario(&e, None).unwrap();
+        let mitigated = config.scenario(&e, Some(ShapeName::Ellipsoid)).unwrap();
+        assert_eq!(unmitigated.obstacles, mitigated.obstacles);
+        assert_eq!(unmitigated.sensor, mitigated.sensor);
+        assert_eq!(unmitigated.ownship, mitigated.ownship);
+        assert!(!unmitigated.simulation.avoidance && mitigated.simulation.avoidance);
+        let outcome = run_encounter(&config, &e).unwrap();
+        assert!(!outcome.unmitigated.maneuvered);
+        assert_eq!(outcome.mitigated.len(), 2);
+    }
+
+    #[test]
+    fn a_head_on_conflict_is_a_lowc_unmitigated_and_avoided_mitigated() {
+        let config = McConfig {
+            geometry: GeometryRanges {
+                hmd_m: [0.0, 0.0],
+                vmd_m: [0.0, 0.0],
+                approach_deg: [180.0, 180.0],
+                cpa_time_s: [100.0, 100.0],
+            },
+            ..small()
+        };
+        let source = config.source().unwrap();
+        let e = Encounters::Generated(&source).get(&config, 0).unwrap();
+        let o = run_encounter(&config, &e).unwrap();
+        assert!(o.unmitigated.nmac && o.unmitigated.lowc_f3442 && o.unmitigated.lowc_do365);
+        assert!(o.unmitigated.min_horizontal_m < 1.0);
+        let ellipsoid = o.mitigated[0];
+        assert!(!ellipsoid.nmac && !ellipsoid.lowc_f3442, "{ellipsoid:?}");
+        assert!(ellipsoid.maneuvered && ellipsoid.reached);
+        assert!(ellipsoid.min_normalized_separation >= 0.95);
+    }
+}
