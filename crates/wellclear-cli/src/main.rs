@@ -15,7 +15,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wellclear_core::guidance::GuidanceLaw;
-use wellclear_core::wellclear::Standard;
+use wellclear_core::volume::Standard;
 use wellclear_io::probe::ProbeError;
 use wellclear_io::scenario_file::parse_scenario_with_overrides;
 use wellclear_io::{BUILTINS, InputError, builtin, builtin_text};

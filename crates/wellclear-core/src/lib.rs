@@ -17,7 +17,7 @@ pub mod assessment;
 pub mod ellipsoid;
 pub mod guidance;
 pub mod planner;
-pub mod wellclear;
+pub mod volume;
 
 use nalgebra::{Point3, Vector3};
 

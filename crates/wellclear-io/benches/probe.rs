@@ -6,7 +6,7 @@ use std::fmt::Write;
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use wellclear_core::wellclear::Standard;
+use wellclear_core::volume::Standard;
 use wellclear_io::probe::{COLUMNS, probe};
 
 fn input(rows: usize) -> String {

@@ -11,9 +11,7 @@
 use std::io::{Read, Write};
 
 use nalgebra::Vector3;
-use wellclear_core::wellclear::{
-    RelativeState, Standard, compute_conflict_interval, test_violation,
-};
+use wellclear_core::volume::{RelativeState, Standard, compute_conflict_interval, test_violation};
 
 /// Input column names, in the documented order.
 pub const COLUMNS: [&str; 13] = [
@@ -76,7 +74,7 @@ pub enum ProbeError {
 /// let input = "id,own_n_m,own_e_m,own_d_m,own_vn_mps,own_ve_mps,own_vd_mps,int_n_m,int_e_m,int_d_m,int_vn_mps,int_ve_mps,int_vd_mps\n\
 ///              a,0,0,0,30,0,0,6000,0,0,-70,0,0\n";
 /// let mut out = Vec::new();
-/// wellclear_io::probe::probe(input.as_bytes(), "in.csv", wellclear_core::wellclear::Standard::AstmF3442, 180.0, &mut out).unwrap();
+/// wellclear_io::probe::probe(input.as_bytes(), "in.csv", wellclear_core::volume::Standard::AstmF3442, 180.0, &mut out).unwrap();
 /// assert_eq!(String::from_utf8(out).unwrap(),
 ///     "id,standard,violation_now,conflict,time_in_s,time_out_s\na,astm-f3442,false,true,53.904,66.096\n");
 /// ```

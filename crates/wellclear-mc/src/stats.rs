@@ -10,7 +10,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Binomial, Distribution};
 use serde::{Deserialize, Serialize};
-use wellclear_core::wellclear::Standard;
+use wellclear_core::volume::Standard;
 
 use crate::config::McConfig;
 use crate::derive_seed;

@@ -1,11 +1,11 @@
 //! Well-clear and NMAC monitoring of a run: at every step, the true relative
 //! state of each obstacle is tested against the NMAC, ASTM F3442 and DO-365
-//! volumes (`wellclear_core::wellclear`), and the horizontal and vertical
+//! volumes (`wellclear_core::volume`), and the horizontal and vertical
 //! miss distances are tracked.
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
-use wellclear_core::wellclear::{RelativeState, Standard, Volume, test_violation};
+use wellclear_core::volume::{RelativeState, Standard, Volume, test_violation};
 
 use crate::run::{StepObserver, StepRecord};
 
@@ -52,9 +52,9 @@ impl Default for SeparationMetrics {
     }
 }
 
-const NMAC: Volume = Volume::Cylinder(wellclear_core::wellclear::Cylinder::NMAC);
-const F3442: Volume = Volume::Cylinder(wellclear_core::wellclear::Cylinder::ASTM_F3442);
-const DO365: Volume = Volume::Do365(wellclear_core::wellclear::Do365Thresholds::PHASE_1);
+const NMAC: Volume = Volume::Cylinder(wellclear_core::volume::Cylinder::NMAC);
+const F3442: Volume = Volume::Cylinder(wellclear_core::volume::Cylinder::ASTM_F3442);
+const DO365: Volume = Volume::Do365(wellclear_core::volume::Do365Thresholds::PHASE_1);
 
 /// A [`StepObserver`] that keeps [`SeparationMetrics`] per obstacle.
 #[derive(Clone, Debug, Default)]

@@ -205,7 +205,7 @@ pub struct ConflictInterval {
 ///
 /// ```
 /// use nalgebra::Vector3;
-/// use wellclear_core::wellclear::{test_violation, RelativeState, Standard};
+/// use wellclear_core::volume::{test_violation, RelativeState, Standard};
 /// let r = RelativeState { position_ned_m: Vector3::new(100.0, 0.0, 20.0), velocity_ned_mps: Vector3::zeros() };
 /// assert!(test_violation(&Standard::Nmac.volume(), &r));
 /// let r = RelativeState { position_ned_m: Vector3::new(160.0, 0.0, 20.0), ..r };
@@ -365,7 +365,7 @@ fn do365_vertical_span(t: &Do365Thresholds, sz: f64, vz: f64) -> Option<Span> {
 ///
 /// ```
 /// use nalgebra::Vector3;
-/// use wellclear_core::wellclear::{compute_conflict_interval, RelativeState, Standard};
+/// use wellclear_core::volume::{compute_conflict_interval, RelativeState, Standard};
 /// // Head-on at 100 m/s closing, 6 km apart, co-altitude: inside the
 /// // 609.6 m F3442 cylinder from t = 53.904 s to t = 66.096 s.
 /// let r = RelativeState {
