@@ -1,14 +1,14 @@
 //! Obstacle criticality and aiming-point selection (paper §3.1–3.2).
 //!
 //! An obstacle is *critical* when all three conditions of §3.1 hold:
-//! 1. `v_rel` points inside the collision cone of its (inflated) safety
-//!    ellipsoid;
+//! 1. the closing velocity `v_rel = v_own − v_obs` points inside the
+//!    collision cone of its (inflated) safety ellipsoid;
 //! 2. its time to go is below `t_safe`;
 //! 3. its time to go is below the time to go to the destination.
 //!
 //! The time to go to an obstacle is the time of closest approach of the
 //! straight relative path in the ellipsoid metric, `C₁₂/C₂₂` (Eq. 26), with the
-//! relative velocity `v_own − v_obs`: for a head-on intruder this is the
+//! closing velocity `v_own − v_obs`: for a head-on intruder this is the
 //! closing-speed time, not the ownship-speed time of Eq. 23 (see
 //! [`MovingObstacleModel`]).
 
@@ -33,8 +33,8 @@ pub enum AvoidanceShape {
 /// How a moving obstacle enters the assessment.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum MovingObstacleModel {
-    /// Relative motion: `v_rel = v_own − v_obs`, time to go from the closing
-    /// speed, and the aiming point moves with the obstacle.
+    /// Relative motion: closing velocity `v_rel = v_own − v_obs`, time to go
+    /// from the closing speed, and the aiming point moves with the obstacle.
     #[default]
     Relative,
     /// The paper's literal simplification (end of §3.2): at each step the
@@ -181,7 +181,8 @@ pub enum ThreatKind {
         /// Which of the two points of Eq. 28.
         index: usize,
     },
-    /// `v_rel` was parallel to `p_rel` (exactly head-on): the tangent plane
+    /// The closing velocity `v_rel` was parallel to `p_rel` (exactly
+    /// head-on): the tangent plane
     /// was chosen as the one of least deflection, ties going right (+y, as
     /// the right-of-way rules ask head-on) and then up (−z).
     HeadOn,
@@ -254,28 +255,38 @@ pub(crate) fn assess_with_scale(
     options: &AssessmentOptions,
     metric_scale: f64,
 ) -> Result<Option<Threat>, AssessmentError> {
-    let p = obstacle.position_ned_m - ownship.position_ned_m;
+    let relative_position_m = obstacle.position_ned_m - ownship.position_ned_m;
     // Selected per component, as in `scaled_metric`.
     let relative = options.moving_obstacles == MovingObstacleModel::Relative;
-    let v = ownship
-        .velocity_ned_mps
-        .zip_map(&obstacle.velocity_ned_mps, |own, other| {
-            if relative { own - other } else { own }
-        });
+    let closing_velocity_mps =
+        ownship
+            .velocity_ned_mps
+            .zip_map(&obstacle.velocity_ned_mps, |own, other| {
+                if relative { own - other } else { own }
+            });
     let metric = options.scaled_metric(&obstacle.safety, metric_scale);
-    let c = encounter_matrix(&metric, &p, &v);
-    // A NaN or infinity anywhere in p or v reaches C (D > 0), so checking C
-    // checks the inputs; the finer diagnosis is only made on failure.
+    let c = encounter_matrix(&metric, &relative_position_m, &closing_velocity_mps);
+    // A NaN or infinity anywhere in the relative state reaches C (D > 0), so
+    // checking C checks the inputs; the finer diagnosis is only made on
+    // failure.
     if !crate::all_finite_values([c.c11, c.c12, c.c22]) || time_to_go_destination_s.is_nan() {
         return Err(
-            if all_finite(&p) && all_finite(&v) && !time_to_go_destination_s.is_nan() {
+            if all_finite(&relative_position_m)
+                && all_finite(&closing_velocity_mps)
+                && !time_to_go_destination_s.is_nan()
+            {
                 GeometryError::Overflow.into()
             } else {
                 AssessmentError::NonFinite
             },
         );
     }
-    let geometry = RelativeGeometry { metric, p, v, c };
+    let geometry = RelativeGeometry {
+        metric,
+        relative_position_m,
+        closing_velocity_mps,
+        c,
+    };
     if c.c11 <= 1.0 {
         return Ok(escape_threat(
             ownship,
@@ -304,11 +315,12 @@ pub(crate) fn assess_with_scale(
 struct RelativeGeometry {
     /// Diagonal of the avoided volume's metric `D`, 1/m².
     metric: Vector3<f64>,
-    /// Obstacle minus ownship position, m.
-    p: Vector3<f64>,
-    /// Ownship minus obstacle velocity (as the motion model sees it), m/s.
-    v: Vector3<f64>,
-    /// `C` of Eq. 26 from `metric`, `p`, `v`.
+    /// The obstacle's position relative to the ownship, `p_rel`, m.
+    relative_position_m: Vector3<f64>,
+    /// The closing velocity `v_rel = v_own − v_obs` (as the motion model
+    /// sees the obstacle), m/s.
+    closing_velocity_mps: Vector3<f64>,
+    /// `C` of Eq. 26 from the three above.
     c: EncounterMatrix,
 }
 
@@ -323,15 +335,15 @@ fn aiming_threat(
     time_to_go_s: f64,
     options: &AssessmentOptions,
 ) -> Result<Threat, AssessmentError> {
-    let (relative_m, kind) = match aiming_points_from_encounter(&g.metric, &g.p, &g.v, &g.c) {
+    let (p, v) = (&g.relative_position_m, &g.closing_velocity_mps);
+    let (relative_m, kind) = match aiming_points_from_encounter(&g.metric, p, v, &g.c) {
         Ok(points) => {
-            let index = points.select_index(&g.v);
+            let index = points.select_index(v);
             (points.relative_m[index], ThreatKind::AimingPoint { index })
         }
-        Err(GeometryError::ParallelMotion) => (
-            head_on_aiming_point(&g.metric, &g.p, &g.v)?,
-            ThreatKind::HeadOn,
-        ),
+        Err(GeometryError::ParallelMotion) => {
+            (head_on_aiming_point(&g.metric, p, v)?, ThreatKind::HeadOn)
+        }
         Err(e) => return Err(e.into()),
     };
     Ok(Threat {
@@ -363,12 +375,12 @@ fn escape_threat(
     if !options.is_within_horizon(time_to_go_s, time_to_go_destination_s) {
         return None;
     }
-    let ahead_x = g.v.x * options.escape_lead_time_s - g.p.x;
+    let p = &g.relative_position_m;
+    let ahead_x = g.closing_velocity_mps.x * options.escape_lead_time_s - p.x;
     Some(Threat {
         time_to_go_s,
         waypoint: Waypoint {
-            position_ned_m: ownship.position_ned_m
-                + (g.p + escape_offset(&g.metric, &(-g.p), ahead_x)),
+            position_ned_m: ownship.position_ned_m + (p + escape_offset(&g.metric, &(-p), ahead_x)),
             velocity_ned_mps: options.waypoint_velocity(obstacle),
         },
         kind: ThreatKind::Escape,
@@ -384,12 +396,14 @@ const HEAD_ON_DIRECTIONS: [Vector3<f64>; 3] = [
     Vector3::new(1.0, 0.0, 0.0),
 ];
 
-/// The tangent point of least deflection from `v` over the candidate planes.
+/// The tangent point of least deflection from the closing velocity over the
+/// candidate planes.
 fn head_on_aiming_point(
     metric: &Vector3<f64>,
-    p: &Vector3<f64>,
-    v: &Vector3<f64>,
+    relative_position_m: &Vector3<f64>,
+    closing_velocity_mps: &Vector3<f64>,
 ) -> Result<Vector3<f64>, GeometryError> {
+    let (p, v) = (relative_position_m, closing_velocity_mps);
     let mut best: Option<(f64, Vector3<f64>)> = None;
     for direction in &HEAD_ON_DIRECTIONS {
         let points: AimingPoints = match aiming_points_in_plane(metric, p, direction) {
@@ -411,9 +425,14 @@ fn head_on_aiming_point(
 /// Offset from the obstacle centre to the escape point of
 /// [`ThreatKind::Escape`]: at the x-offset the relative motion reaches in the
 /// lead time (`ahead_x`), on the surface, in the direction of the ownship's
-/// current lateral/vertical offset `now` (the predicted one could cross the
-/// centre line and flip the escape through the volume).
-fn escape_offset(metric: &Vector3<f64>, now: &Vector3<f64>, ahead_x: f64) -> Vector3<f64> {
+/// current lateral/vertical offset from the centre (the predicted one could
+/// cross the centre line and flip the escape through the volume).
+fn escape_offset(
+    metric: &Vector3<f64>,
+    ownship_from_centre_m: &Vector3<f64>,
+    ahead_x: f64,
+) -> Vector3<f64> {
+    let now = ownship_from_centre_m;
     let across = 1.0 - metric.x * ahead_x * ahead_x;
     if !(across > 0.0) {
         // The relative motion leaves the volume's x-extent within the lead time.

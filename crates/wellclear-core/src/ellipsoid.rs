@@ -1,9 +1,11 @@
 //! Safety-ellipsoid geometry (paper §3.2, Eqs. 25–29).
 //!
 //! An obstacle is surrounded by an axis-aligned ellipsoid with semi-axes
-//! `d_safe = [d_x, d_y, d_z]`. With `p_rel = p_obs − p_own` and
-//! `v_rel = v_own − v_obs`, the quadratic form `C` of Eq. 26 decides whether
-//! the straight relative path enters the ellipsoid (the generalised collision
+//! `d_safe = [d_x, d_y, d_z]`. With the obstacle's position relative to the
+//! ownship `p_rel = p_obs − p_own` and the closing velocity
+//! `v_rel = v_own − v_obs` (the paper's symbols; see the crate's
+//! conventions), the quadratic form `C` of Eq. 26 decides whether the
+//! straight relative path enters the ellipsoid (the generalised collision
 //! cone) and gives the two tangent ("aiming") points of Eq. 28 in the plane of
 //! `p_rel` and `v_rel`.
 //!
@@ -39,7 +41,8 @@ pub enum GeometryError {
         /// `√(p_relᵀ D p_rel)`; ≤ 1.
         normalized_distance: f64,
     },
-    /// The relative velocity (or in-plane direction) is zero.
+    /// The closing velocity (or in-plane direction) is zero: there is no
+    /// relative motion.
     #[error("relative velocity is zero")]
     ZeroRelativeVelocity,
     /// `v_rel` is parallel to `p_rel` (`K = 0` in Eq. 27): the plane of Eq. 28
@@ -148,7 +151,8 @@ pub(crate) fn quadratic(metric: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64
 pub struct EncounterMatrix {
     /// `C₁₁ = p_relᵀ D p_rel`: squared normalized distance now.
     pub c11: f64,
-    /// `C₁₂ = v_relᵀ D p_rel`, 1/s: > 0 while closing in the ellipsoid metric.
+    /// `C₁₂ = v_relᵀ D p_rel` (`v_rel` the closing velocity), 1/s: > 0 while
+    /// closing in the ellipsoid metric.
     pub c12: f64,
     /// `C₂₂ = v_relᵀ D v_rel`, 1/s².
     pub c22: f64,
@@ -196,25 +200,28 @@ impl EncounterMatrix {
     }
 }
 
-/// `C` of Eq. 26 for a relative position (m) and velocity (m/s).
+/// `C` of Eq. 26 for the obstacle's position relative to the ownship
+/// `p_rel` (m) and the closing velocity `v_rel = v_own − v_obs` (m/s).
 pub fn compute_encounter_matrix(
     relative_position_m: &Vector3<f64>,
-    relative_velocity_mps: &Vector3<f64>,
+    closing_velocity_mps: &Vector3<f64>,
     ellipsoid: &SafetyEllipsoid,
 ) -> EncounterMatrix {
     encounter_matrix(
         &ellipsoid.metric_diagonal_per_m2,
         relative_position_m,
-        relative_velocity_mps,
+        closing_velocity_mps,
     )
 }
 
+/// [`compute_encounter_matrix`] with the metric's diagonal.
 #[inline]
 pub(crate) fn encounter_matrix(
     metric: &Vector3<f64>,
-    p: &Vector3<f64>,
-    v: &Vector3<f64>,
+    relative_position_m: &Vector3<f64>,
+    closing_velocity_mps: &Vector3<f64>,
 ) -> EncounterMatrix {
+    let (p, v) = (relative_position_m, closing_velocity_mps);
     EncounterMatrix {
         c11: quadratic(metric, p, p),
         c12: quadratic(metric, v, p),
@@ -233,20 +240,21 @@ pub struct AimingPoints {
 }
 
 impl AimingPoints {
-    /// Index of the point whose `r_ap` makes the smaller angle with `v_rel`
-    /// (§3.2); ties go to index 0.
-    pub fn select_index(&self, relative_velocity_mps: &Vector3<f64>) -> usize {
+    /// Index of the point whose `r_ap` makes the smaller angle with the
+    /// closing velocity `v_rel` (§3.2); ties go to index 0.
+    pub fn select_index(&self, closing_velocity_mps: &Vector3<f64>) -> usize {
         let [a, b] = &self.relative_m;
         // cos_b > cos_a ⇔ (b·v)|a| > (a·v)|b|, compared through signed squares
         // so that no square root is needed.
         let signed = |dot: f64, other_norm_squared: f64| dot * dot.abs() * other_norm_squared;
-        let lhs = signed(b.dot(relative_velocity_mps), a.norm_squared());
-        let rhs = signed(a.dot(relative_velocity_mps), b.norm_squared());
+        let lhs = signed(b.dot(closing_velocity_mps), a.norm_squared());
+        let rhs = signed(a.dot(closing_velocity_mps), b.norm_squared());
         usize::from(lhs > rhs)
     }
 }
 
-/// The aiming points of Eq. 28 for `p_rel` (m) and `v_rel` (m/s).
+/// The aiming points of Eq. 28 for the obstacle's relative position `p_rel`
+/// (m) and the closing velocity `v_rel = v_own − v_obs` (m/s).
 ///
 /// Evaluated in an equivalent, well-conditioned form. Eq. 28 writes
 /// `r_ap = α p_rel + β v_rel` in the basis `(p_rel, v_rel)`. The tangent points
@@ -274,13 +282,13 @@ impl AimingPoints {
 /// ```
 pub fn compute_aiming_points(
     relative_position_m: &Vector3<f64>,
-    relative_velocity_mps: &Vector3<f64>,
+    closing_velocity_mps: &Vector3<f64>,
     ellipsoid: &SafetyEllipsoid,
 ) -> Result<AimingPoints, GeometryError> {
     aiming_points_in_plane(
         &ellipsoid.metric_diagonal_per_m2,
         relative_position_m,
-        relative_velocity_mps,
+        closing_velocity_mps,
     )
 }
 
@@ -315,10 +323,11 @@ const WELL_CONDITIONED_SINE_SQUARED: f64 = 1e-6;
 /// falling back to the twice-orthogonalised form when nearly parallel.
 pub(crate) fn aiming_points_from_encounter(
     metric: &Vector3<f64>,
-    p: &Vector3<f64>,
-    v: &Vector3<f64>,
+    relative_position_m: &Vector3<f64>,
+    closing_velocity_mps: &Vector3<f64>,
     c: &EncounterMatrix,
 ) -> Result<AimingPoints, GeometryError> {
+    let (p, v) = (relative_position_m, closing_velocity_mps);
     let det = c.determinant();
     if c.c11 > 1.0 && det > WELL_CONDITIONED_SINE_SQUARED * c.c11 * c.c22 {
         let inverse_c11 = 1.0 / c.c11;
@@ -334,11 +343,13 @@ pub(crate) fn aiming_points_from_encounter(
     aiming_points_in_plane(metric, p, v)
 }
 
+/// [`compute_aiming_points_in_plane`] with the metric's diagonal.
 pub(crate) fn aiming_points_in_plane(
     metric: &Vector3<f64>,
-    p: &Vector3<f64>,
+    relative_position_m: &Vector3<f64>,
     direction: &Vector3<f64>,
 ) -> Result<AimingPoints, GeometryError> {
+    let p = relative_position_m;
     if !(all_finite(p) && all_finite(direction)) {
         return Err(GeometryError::NonFinite);
     }

@@ -324,14 +324,14 @@ pub fn compute_command(
     waypoint: &Waypoint,
     options: &GuidanceOptions,
 ) -> Result<GuidanceCommand, GuidanceError> {
-    let offset_m = waypoint.position_ned_m - ownship.position_ned_m;
-    let relative_velocity_mps = ownship.velocity_ned_mps - waypoint.velocity_ned_mps;
+    let relative_position_m = waypoint.position_ned_m - ownship.position_ned_m;
+    let closing_velocity_mps = ownship.velocity_ned_mps - waypoint.velocity_ned_mps;
     let not_finite = || {
-        !(offset_m.iter().all(|c| c.is_finite())
-            && relative_velocity_mps.iter().all(|c| c.is_finite()))
+        !(relative_position_m.iter().all(|c| c.is_finite())
+            && closing_velocity_mps.iter().all(|c| c.is_finite()))
     };
     // Inputs are only diagnosed on failure; the output is always checked.
-    let Some(time_to_go_s) = time_to_go_s(offset_m.x, relative_velocity_mps.x) else {
+    let Some(time_to_go_s) = time_to_go_s(relative_position_m.x, closing_velocity_mps.x) else {
         return Err(if not_finite() {
             GuidanceError::NonFinite
         } else {
@@ -345,20 +345,23 @@ pub fn compute_command(
     }
     command_with_time_to_go(
         law,
-        &offset_m,
-        &relative_velocity_mps,
+        &relative_position_m,
+        &closing_velocity_mps,
         time_to_go_s,
         options,
     )
 }
 
 /// Eq. 24 given `time_to_go_s` (> 0, from [`time_to_go_s`] on the same
-/// offset and relative velocity), for callers that already hold it.
+/// relative position and closing velocity), for callers that already hold
+/// it. `relative_position_m` is the waypoint's position relative to the
+/// ownship, `closing_velocity_mps` the ownship's velocity minus the
+/// waypoint's.
 #[inline]
 pub(crate) fn command_with_time_to_go(
     law: &GuidanceLaw,
-    offset_m: &Vector3<f64>,
-    relative_velocity_mps: &Vector3<f64>,
+    relative_position_m: &Vector3<f64>,
+    closing_velocity_mps: &Vector3<f64>,
     time_to_go_s: f64,
     options: &GuidanceOptions,
 ) -> Result<GuidanceCommand, GuidanceError> {
@@ -367,8 +370,8 @@ pub(crate) fn command_with_time_to_go(
     let kv = gains.velocity_per_s;
     let acceleration_ned_mps2 = Vector3::new(
         0.0,
-        kp * offset_m.y - kv * relative_velocity_mps.y,
-        kp * offset_m.z - kv * relative_velocity_mps.z,
+        kp * relative_position_m.y - kv * closing_velocity_mps.y,
+        kp * relative_position_m.z - kv * closing_velocity_mps.z,
     );
     if !crate::all_finite(&acceleration_ned_mps2) {
         return Err(GuidanceError::NonFinite);

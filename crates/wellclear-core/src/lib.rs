@@ -10,6 +10,14 @@
 //! Frame and units everywhere: the paper's NED frame — x forward (north),
 //! y right (east), z down — in metres, seconds, m/s and m/s².
 //!
+//! Relative states are always those of the obstacle (or intruder, or
+//! waypoint) relative to the ownship: `relative_position_m = p_obs − p_own`
+//! and, in [`volume::RelativeState`], the relative velocity `v_obs − v_own`.
+//! The paper's `v_rel` of Eqs. 26–28 is the opposite, `v_own − v_obs`: the
+//! velocity at which the ownship closes on the obstacle. It is called the
+//! *closing velocity* (`closing_velocity_mps`) wherever an equation uses it,
+//! and keeps the paper's symbol `v_rel` in formulas.
+//!
 //! Equation numbers refer to the specification paper, "Optimal Intruder
 //! Collision Avoidance for UAVs via Waypoint Tracking".
 

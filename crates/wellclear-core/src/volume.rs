@@ -12,8 +12,8 @@
 //!   `τ_mod = (DTHR² − ‖s‖²) / (s·v)` for converging `s·v < 0`.
 //!
 //! `s`, `v` are the horizontal (north, east) relative position and velocity
-//! of the intruder with respect to the ownship; `s_z`, `v_z` the vertical
-//! ones. Conflict intervals are computed in closed form from quadratics: each
+//! of the intruder with respect to the ownship (intruder − ownship for both,
+//! the crate's convention); `s_z`, `v_z` the vertical ones. Conflict intervals are computed in closed form from quadratics: each
 //! volume's horizontal and vertical violation sets along a straight line are
 //! single intervals, and the conflict is their intersection with
 //! `[0, lookahead]`.

@@ -61,7 +61,7 @@ impl StepObserver for UnmitigatedShadow {
             record.obstacle_velocities_ned_mps,
         );
         if let Some(p) = record.obstacle_positions_ned_m.first() {
-            let q = self.safety.normalized_distance_squared(&(own - p.coords));
+            let q = self.safety.normalized_distance_squared(&(p.coords - own));
             self.min_normalized_squared = self.min_normalized_squared.min(q);
         }
     }

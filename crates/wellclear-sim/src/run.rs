@@ -255,12 +255,16 @@ pub fn run<O: StepObserver + ?Sized>(
             .plan(&own, &destination, seen)
             .map_err(|source| SimError::Plan { time_s, source })?;
         for (i, obstacle) in scenario.obstacles.iter().enumerate() {
-            let offset = own.position_ned_m - truth[i];
+            let relative_position_m = truth[i] - own.position_ned_m;
             // Squares here; roots once, at the end.
-            let normalized_squared = obstacle.safety.normalized_distance_squared(&offset);
+            let normalized_squared = obstacle
+                .safety
+                .normalized_distance_squared(&relative_position_m);
             separation[i] = normalized_squared;
             let s = &mut stats[i];
-            s.min_distance_squared_m2 = s.min_distance_squared_m2.min(offset.norm_squared());
+            s.min_distance_squared_m2 = s
+                .min_distance_squared_m2
+                .min(relative_position_m.norm_squared());
             if normalized_squared < s.min_normalized_squared {
                 s.min_normalized_squared = normalized_squared;
                 s.time_of_min_s = time_s;

@@ -596,8 +596,8 @@ impl Scenario {
                     format!("\"{}\" is already used by obstacle[{j}]", obstacle.id),
                 ));
             }
-            let offset = self.ownship.position_ned_m - obstacle.position_at(0.0);
-            let normalized = obstacle.safety.normalized_distance(&offset);
+            let relative_position_m = obstacle.position_at(0.0) - self.ownship.position_ned_m;
+            let normalized = obstacle.safety.normalized_distance(&relative_position_m);
             if normalized < 1.0 {
                 warnings.push(ScenarioWarning {
                     field: format!("obstacle[{i}]"),
