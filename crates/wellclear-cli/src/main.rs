@@ -6,13 +6,14 @@
 #![allow(clippy::print_stdout)]
 
 mod mc;
+mod names;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wellclear_core::guidance::GuidanceLaw;
 use wellclear_core::volume::Standard;
@@ -64,22 +65,12 @@ enum McAction {
     Merge(mc::MergeArgs),
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum StandardName {
-    /// ASTM F3442 sUAS well clear (2000 ft / 250 ft).
-    #[value(name = "astm-f3442")]
-    AstmF3442,
-    /// DO-365 DWC, Phase I.
-    Do365,
-    /// Near mid-air collision (500 ft / 100 ft).
-    Nmac,
-}
-
 #[derive(Debug, clap::Args)]
 struct ProbeArgs {
-    /// Well-clear standard.
-    #[arg(long, value_enum)]
-    standard: StandardName,
+    /// Well-clear standard: nmac (500 ft / 100 ft), astm-f3442 (sUAS well
+    /// clear, 2000 ft / 250 ft) or do365 (DWC, Phase I).
+    #[arg(long, value_parser = names::named::<Standard>())]
+    standard: Standard,
     /// Lookahead of the conflict interval, s.
     #[arg(long, default_value_t = 180.0)]
     lookahead_s: f64,
@@ -96,30 +87,13 @@ enum ScenariosAction {
     },
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum GuidanceName {
-    /// Sequential proportional navigation.
-    Spn,
-    /// Sequential optimal rendezvous.
-    Sor,
-}
-
-impl GuidanceName {
-    fn law(self) -> GuidanceLaw {
-        match self {
-            GuidanceName::Spn => GuidanceLaw::ProportionalNavigation,
-            GuidanceName::Sor => GuidanceLaw::OptimalRendezvous,
-        }
-    }
-}
-
 #[derive(Debug, clap::Args)]
 struct RunArgs {
     /// Scenario: a TOML file, or a built-in name (see `wellclear scenarios`).
     scenario: String,
     /// Override the scenario's guidance law.
-    #[arg(long, value_enum)]
-    guidance: Option<GuidanceName>,
+    #[arg(long, value_parser = names::guidance_law())]
+    guidance: Option<GuidanceLaw>,
     /// Override the sensor noise seed.
     #[arg(long)]
     seed: Option<u64>,
@@ -177,11 +151,7 @@ fn is_bad_input(error: &anyhow::Error) -> bool {
 }
 
 fn probe(args: &ProbeArgs) -> anyhow::Result<()> {
-    let standard = match args.standard {
-        StandardName::AstmF3442 => Standard::AstmF3442,
-        StandardName::Do365 => Standard::Do365,
-        StandardName::Nmac => Standard::Nmac,
-    };
+    let standard = args.standard;
     let stdout = std::io::stdout().lock();
     if args.states.as_os_str() == "-" {
         wellclear_io::probe::probe(
@@ -307,7 +277,7 @@ fn run_command(args: &RunArgs) -> anyhow::Result<()> {
     let (mut scenario, warnings, origin) = resolve_scenario(&args.scenario, &args.overrides)?;
     print_warnings(&origin, &warnings);
     if let Some(guidance) = args.guidance {
-        scenario.planner.law = guidance.law();
+        scenario.planner.law = guidance;
     }
     if let Some(seed) = args.seed {
         scenario.sensor.seed = seed;
@@ -400,13 +370,13 @@ fn progress_bar(total: u64, visible: bool, template: &str) -> ProgressBar {
 }
 
 fn demo(args: &DemoArgs) -> anyhow::Result<()> {
-    let combos: Vec<(&str, GuidanceName)> = args
+    let combos: Vec<(&str, GuidanceLaw)> = args
         .scenarios
         .iter()
         .flat_map(|s| {
             [
-                (s.as_str(), GuidanceName::Spn),
-                (s.as_str(), GuidanceName::Sor),
+                (s.as_str(), GuidanceLaw::ProportionalNavigation),
+                (s.as_str(), GuidanceLaw::OptimalRendezvous),
             ]
         })
         .collect();
@@ -421,7 +391,7 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     for (name, guidance) in &combos {
         let (mut scenario, warnings, origin) = resolve_builtin(name, &args.overrides)?;
         print_warnings(&origin, &warnings);
-        scenario.planner.law = guidance.law();
+        scenario.planner.law = *guidance;
         let (row, _) = reproduce(&scenario, args.seeds, &|| bar.inc(1))
             .with_context(|| format!("reproducing {name}"))?;
         rows.push(row);

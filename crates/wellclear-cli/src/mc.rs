@@ -4,18 +4,19 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
+use wellclear_core::assessment::AvoidanceShape;
+use wellclear_core::guidance::GuidanceLaw;
 use wellclear_io::mc::{
     OutcomeWriter, load_mc_config, markdown_report, read_encounters, read_mc_summary,
     read_outcomes, run_labels, write_encounters, write_mc_plots, write_mc_summary,
 };
-use wellclear_mc::config::{LawName, ShapeName};
 use wellclear_mc::runner::{Encounters, run_range};
 use wellclear_mc::{
     Accumulator, Encounter, EncounterOutcome, McConfig, McError, McSummary, SourceName,
 };
 use wellclear_sim::TrajectoryRecorder;
 
-use crate::BadInput;
+use crate::{BadInput, names};
 
 /// Options of `wellclear mc`; each overrides the `--config` file.
 #[derive(Debug, clap::Args)]
@@ -27,18 +28,18 @@ pub struct McArgs {
     #[arg(long)]
     encounters: Option<u64>,
     /// Intruder source.
-    #[arg(long, value_enum)]
-    model: Option<ModelArg>,
+    #[arg(long, value_parser = names::named::<SourceName>())]
+    model: Option<SourceName>,
     /// Master seed.
     #[arg(long)]
     seed: Option<u64>,
     /// Guidance law.
-    #[arg(long, value_enum)]
-    guidance: Option<GuidanceArg>,
+    #[arg(long, value_parser = names::guidance_law())]
+    guidance: Option<GuidanceLaw>,
     /// Avoidance shapes, comma-separated; each is flown on every encounter,
     /// the first is the primary result.
-    #[arg(long, value_enum, value_delimiter = ',')]
-    shape: Vec<ShapeArg>,
+    #[arg(long, value_parser = names::named::<AvoidanceShape>(), value_delimiter = ',')]
+    shape: Vec<AvoidanceShape>,
     /// Intruder safe distances X,Y,Z in m.
     #[arg(long, value_name = "X,Y,Z", value_delimiter = ',', num_args = 1)]
     safe_distance_m: Vec<f64>,
@@ -83,27 +84,6 @@ pub struct MergeArgs {
     json: bool,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum ModelArg {
-    Geometric,
-    Fwse,
-    Rotorcraft,
-    #[value(name = "1200code")]
-    Code1200,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum GuidanceArg {
-    Spn,
-    Sor,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum ShapeArg {
-    Ellipsoid,
-    Sphere,
-}
-
 fn bad(message: impl Into<String>) -> anyhow::Error {
     BadInput(message.into()).into()
 }
@@ -140,32 +120,17 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     if let Some(n) = args.encounters {
         config.encounters = n;
     }
-    if let Some(m) = args.model {
-        config.model = match m {
-            ModelArg::Geometric => SourceName::Geometric,
-            ModelArg::Fwse => SourceName::Fwse,
-            ModelArg::Rotorcraft => SourceName::Rotorcraft,
-            ModelArg::Code1200 => SourceName::Code1200,
-        };
+    if let Some(model) = args.model {
+        config.model = model;
     }
     if let Some(seed) = args.seed {
         config.seed = seed;
     }
-    if let Some(g) = args.guidance {
-        config.guidance = match g {
-            GuidanceArg::Spn => LawName::Spn,
-            GuidanceArg::Sor => LawName::Sor,
-        };
+    if let Some(guidance) = args.guidance {
+        config.guidance = guidance;
     }
     if !args.shape.is_empty() {
-        config.shapes = args
-            .shape
-            .iter()
-            .map(|s| match s {
-                ShapeArg::Ellipsoid => ShapeName::Ellipsoid,
-                ShapeArg::Sphere => ShapeName::Sphere,
-            })
-            .collect();
+        config.shapes = args.shape.clone();
     }
     if !args.safe_distance_m.is_empty() {
         let [x, y, z] = args.safe_distance_m[..] else {
@@ -267,9 +232,7 @@ fn finish(
 fn replay_set(path: &Path, config: &mut McConfig) -> anyhow::Result<Vec<Encounter>> {
     let set = read_encounters(path)?;
     config.encounters = set.len() as u64;
-    let model = set.first().map_or("geometric", |e| e.model.as_str());
-    config.model = SourceName::from_name(model)
-        .ok_or_else(|| bad(format!("{}: unknown model {model:?}", path.display())))?;
+    config.model = set.first().map_or(SourceName::Geometric, |e| e.model);
     Ok(set)
 }
 

@@ -308,3 +308,79 @@ fn demo_prints_the_reproduction_table_and_writes_plots() {
     // No progress bar when stderr is not a terminal.
     assert!(stderr(&out).is_empty(), "{}", stderr(&out));
 }
+
+/// Every enum argument is read by its library name: `--help` lists the
+/// names, a bad one exits 2 listing them, and any guidance law the library
+/// can name is accepted (clap's own enums knew only `spn` and `sor`).
+#[test]
+fn enum_arguments_use_the_library_names() {
+    let help = stdout(&wellclear(&["mc", "--help"]));
+    for listed in [
+        "[possible values: geometric, fwse, rotorcraft, 1200code]",
+        "[possible values: ellipsoid, sphere]",
+        "[possible values: spn, sor, \"optimal(m=M, n=N)\"]",
+    ] {
+        assert!(help.contains(listed), "{listed}: {help}");
+    }
+    let help = stdout(&wellclear(&["probe", "--help"]));
+    assert!(
+        help.contains("[possible values: nmac, astm-f3442, do365]"),
+        "{help}"
+    );
+    for (args, names) in [
+        (
+            &["mc", "--model", "glider"][..],
+            "geometric, fwse, rotorcraft, 1200code",
+        ),
+        (&["mc", "--shape", "ellipsoid,cube"], "ellipsoid, sphere"),
+        (
+            &["probe", "--standard", "nmax", "x.csv"],
+            "nmac, astm-f3442, do365",
+        ),
+        (
+            &["run", "S", "--guidance", "optimal(m=-1, n=0)"],
+            "terminal weight m = -1",
+        ),
+    ] {
+        let out = wellclear(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&out).contains(names), "{args:?}: {}", stderr(&out));
+    }
+    let out = wellclear(&[
+        "run",
+        "S",
+        "--no-noise",
+        "--json",
+        "--guidance",
+        "optimal(m=inf, n=inf)",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(json(&out)["guidance"], "optimal(m=inf, n=inf)");
+    let out = wellclear(&[
+        "mc",
+        "--model",
+        "geometric",
+        "--encounters",
+        "4",
+        "--shape",
+        "sphere",
+        "--guidance",
+        "optimal(m=1e3,n=0.5)",
+        "--json",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(json(&out)["config"]["guidance"], "optimal(m=1000, n=0.5)");
+}
+
+/// The Monte Carlo report names the guidance as every other output does
+/// ("guidance spn", not the Rust variant "Spn").
+#[test]
+fn mc_report_names_the_guidance_law() {
+    let out = wellclear(&["mc", "--model", "geometric", "--encounters", "4"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains(", guidance spn, "),
+        "{}",
+        stdout(&out)
+    );
+}

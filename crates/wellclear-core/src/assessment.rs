@@ -18,6 +18,7 @@ use crate::ellipsoid::{
     AimingPoints, EncounterMatrix, GeometryError, SafetyEllipsoid, aiming_points_from_encounter,
     aiming_points_in_plane, encounter_matrix,
 };
+use crate::named::{Named, name_traits};
 use crate::{OwnshipState, Waypoint, all_finite};
 
 /// Shape of the avoidance volume built from an obstacle's safe distances.
@@ -29,6 +30,24 @@ pub enum AvoidanceShape {
     /// The collision cone's sphere of §3.1, radius = the largest safe distance.
     Sphere,
 }
+
+impl Named for AvoidanceShape {
+    const KIND: &'static str = "avoidance shape";
+    const ALL: &'static [Self] = &[Self::Ellipsoid, Self::Sphere];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Ellipsoid => "ellipsoid",
+            Self::Sphere => "sphere",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+name_traits!(AvoidanceShape);
 
 /// How a moving obstacle enters the assessment.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -42,6 +61,24 @@ pub enum MovingObstacleModel {
     /// the ownship's own speed and the aiming point is fixed in space.
     Frozen,
 }
+
+impl Named for MovingObstacleModel {
+    const KIND: &'static str = "moving-obstacle model";
+    const ALL: &'static [Self] = &[Self::Relative, Self::Frozen];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Relative => "relative",
+            Self::Frozen => "frozen",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+name_traits!(MovingObstacleModel);
 
 /// Errors of the assessment.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -466,6 +503,14 @@ mod tests {
 
     fn own(position: [f64; 3], velocity: [f64; 3]) -> OwnshipState {
         OwnshipState::new(Point3::from(position), Vector3::from(velocity))
+    }
+
+    #[test]
+    fn shapes_and_motion_models_have_one_name_each() {
+        crate::named::tests::check_names::<AvoidanceShape>();
+        crate::named::tests::check_names::<MovingObstacleModel>();
+        assert_eq!(AvoidanceShape::Sphere.to_string(), "sphere");
+        assert_eq!("frozen".parse(), Ok(MovingObstacleModel::Frozen));
     }
 
     #[test]

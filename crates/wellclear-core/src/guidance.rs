@@ -12,6 +12,7 @@
 
 use nalgebra::Vector3;
 
+use crate::named::ParseNameError;
 use crate::{OwnshipState, Waypoint};
 
 /// Errors of the guidance law.
@@ -127,14 +128,78 @@ impl GuidanceLaw {
             Self::Optimal(weights) => optimal_gains(*weights, t),
         }
     }
+}
 
-    /// Short name: `"spn"`, `"sor"` or `"optimal(m=…, n=…)"`, as used in reports.
-    pub fn label(&self) -> String {
+/// `spn`, `sor` or `optimal(m=…, n=…)`, the weights in Rust's shortest
+/// round-trip form (`inf` for infinity): the name files, reports and the
+/// command line use.
+impl std::fmt::Display for GuidanceLaw {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::ProportionalNavigation => "spn".to_owned(),
-            Self::OptimalRendezvous => "sor".to_owned(),
-            Self::Optimal(w) => format!("optimal(m={}, n={})", w.m, w.n),
+            Self::ProportionalNavigation => f.write_str("spn"),
+            Self::OptimalRendezvous => f.write_str("sor"),
+            Self::Optimal(w) => write!(f, "optimal(m={}, n={})", w.m, w.n),
         }
+    }
+}
+
+/// Parses what `Display` prints (spaces after the comma optional), so every
+/// law round-trips exactly.
+///
+/// ```
+/// use wellclear_core::guidance::{GuidanceLaw, TerminalWeights};
+/// assert_eq!("sor".parse(), Ok(GuidanceLaw::OptimalRendezvous));
+/// let law: GuidanceLaw = "optimal(m=inf, n=0.5)".parse().unwrap();
+/// assert_eq!(law, GuidanceLaw::Optimal(TerminalWeights::try_new(f64::INFINITY, 0.5).unwrap()));
+/// assert_eq!(law.to_string(), "optimal(m=inf, n=0.5)");
+/// assert!("optimal(m=-1, n=0)".parse::<GuidanceLaw>().is_err());
+/// ```
+impl std::str::FromStr for GuidanceLaw {
+    type Err = ParseNameError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let error = |reason: String| ParseNameError {
+            kind: "guidance law",
+            value: text.to_owned(),
+            reason,
+        };
+        match text {
+            "spn" => return Ok(Self::ProportionalNavigation),
+            "sor" => return Ok(Self::OptimalRendezvous),
+            _ => {}
+        }
+        let weights = text
+            .strip_prefix("optimal(")
+            .and_then(|rest| rest.strip_suffix(')'))
+            .and_then(|inner| inner.split_once(','))
+            .and_then(|(m, n)| {
+                let m = m.trim().strip_prefix("m=")?.parse::<f64>().ok()?;
+                let n = n.trim().strip_prefix("n=")?.parse::<f64>().ok()?;
+                Some((m, n))
+            })
+            .ok_or_else(|| error(format!("expected {}", Self::FORMS)))?;
+        TerminalWeights::try_new(weights.0, weights.1)
+            .map(Self::Optimal)
+            .map_err(|e| error(e.to_string()))
+    }
+}
+
+impl GuidanceLaw {
+    /// The accepted forms, in words, for messages and help.
+    pub const FORMS: &'static str = "spn, sor or optimal(m=M, n=N)";
+}
+
+#[cfg(feature = "serde")]
+impl serde::Serialize for GuidanceLaw {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_str(self)
+    }
+}
+
+#[cfg(feature = "serde")]
+impl<'de> serde::Deserialize<'de> for GuidanceLaw {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        crate::named::deserialize_from_str(deserializer)
     }
 }
 
@@ -448,6 +513,41 @@ mod tests {
     }
 
     #[test]
+    fn law_names_are_parsed_strictly() {
+        assert_eq!(
+            GuidanceLaw::Optimal(weights(3.0, 0.5)).to_string(),
+            "optimal(m=3, n=0.5)"
+        );
+        assert_eq!(
+            "optimal(m=3,n=0.5)".parse(),
+            Ok(GuidanceLaw::Optimal(weights(3.0, 0.5)))
+        );
+        for bad in [
+            "",
+            "SPN",
+            "spn ",
+            "pn",
+            "optimal",
+            "optimal()",
+            "optimal(m=1)",
+            "optimal(n=1, m=1)",
+            "optimal(m=x, n=1)",
+            "optimal(m=1, n=1",
+            "optimal(m=nan, n=1)",
+        ] {
+            let e = bad.parse::<GuidanceLaw>().unwrap_err();
+            assert_eq!(e.kind, "guidance law", "{bad:?}");
+        }
+        let e = "optimal(m=0, n=1)".parse::<GuidanceLaw>().unwrap_err();
+        assert!(e.reason.contains("terminal weight m = 0"), "{e}");
+        let e = "rendezvous".parse::<GuidanceLaw>().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "invalid guidance law \"rendezvous\": expected spn, sor or optimal(m=M, n=N)"
+        );
+    }
+
+    #[test]
     fn weights_outside_domain_are_rejected() {
         assert!(TerminalWeights::try_new(0.0, 1.0).is_err());
         assert!(TerminalWeights::try_new(f64::NAN, 1.0).is_err());
@@ -560,6 +660,32 @@ mod tests {
                 let g = optimal_gains(weights(m, n), t);
                 prop_assert!(g.position_per_s2.is_finite() && g.position_per_s2 > 0.0);
                 prop_assert!(g.velocity_per_s.is_finite() && g.velocity_per_s > 0.0);
+            }
+        }
+
+        #[test]
+        fn every_law_round_trips_through_its_name(
+            log_m in -300.0f64..300.0, log_n in -300.0f64..300.0,
+            m_inf in any::<bool>(), n_special in 0u8..4,
+        ) {
+            let m = if m_inf { f64::INFINITY } else { 10f64.powf(log_m) };
+            let n = match n_special {
+                0 => 0.0,
+                1 => f64::INFINITY,
+                _ => 10f64.powf(log_n),
+            };
+            for law in [
+                GuidanceLaw::ProportionalNavigation,
+                GuidanceLaw::OptimalRendezvous,
+                GuidanceLaw::Optimal(weights(m, n)),
+            ] {
+                let text = law.to_string();
+                let back: GuidanceLaw = text.parse().unwrap();
+                prop_assert_eq!(back, law, "{}", text);
+                if let (GuidanceLaw::Optimal(a), GuidanceLaw::Optimal(b)) = (back, law) {
+                    prop_assert_eq!(a.m().to_bits(), b.m().to_bits());
+                    prop_assert_eq!(a.n().to_bits(), b.n().to_bits());
+                }
             }
         }
 

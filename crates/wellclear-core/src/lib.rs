@@ -23,9 +23,13 @@
 
 pub mod assessment;
 pub mod ellipsoid;
+pub mod enum_map;
 pub mod guidance;
+pub mod named;
 pub mod planner;
 pub mod volume;
+
+pub use named::{Named, ParseNameError};
 
 use nalgebra::{Point3, Vector3};
 

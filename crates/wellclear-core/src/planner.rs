@@ -1,7 +1,7 @@
 //! Sequential guidance, SPN and SOR (paper §3.1).
 //!
 //! Each guidance step:
-//! 1. assesses every obstacle ([`assess_obstacle`]);
+//! 1. assesses every obstacle ([`assess_obstacle`](crate::assessment::assess_obstacle));
 //! 2. takes the critical one with the least time to go (ties: lowest index);
 //! 3. steers to its aiming point, or to the destination when none is critical,
 //!    with the configured law ([`compute_command`], Eq. 24).
@@ -18,6 +18,7 @@ use crate::guidance::{
     GuidanceError, GuidanceLaw, GuidanceOptions, command_with_time_to_go, compute_command,
     time_to_go_s,
 };
+use crate::named::{Named, name_traits};
 use crate::{OwnshipState, Waypoint};
 
 /// When the planner goes back from an aiming point to the destination.
@@ -32,6 +33,24 @@ pub enum Switching {
     /// the floor), unless another obstacle becomes critical sooner.
     Latched,
 }
+
+impl Named for Switching {
+    const KIND: &'static str = "switching";
+    const ALL: &'static [Self] = &[Self::EveryStep, Self::Latched];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::EveryStep => "every-step",
+            Self::Latched => "latched",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+name_traits!(Switching);
 
 /// Options of the sequential planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -326,6 +345,12 @@ mod tests {
             velocity_ned_mps: Vector3::zeros(),
             safety: SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),
         }
+    }
+
+    #[test]
+    fn switching_policies_have_one_name_each() {
+        crate::named::tests::check_names::<Switching>();
+        assert_eq!("every-step".parse(), Ok(Switching::EveryStep));
     }
 
     #[test]

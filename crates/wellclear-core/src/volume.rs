@@ -20,6 +20,9 @@
 
 use nalgebra::{Vector2, Vector3};
 
+use crate::enum_map::EnumMap;
+use crate::named::{Named, name_traits};
+
 /// Feet to metres.
 pub const FT_M: f64 = 0.3048;
 
@@ -158,7 +161,9 @@ pub enum Volume {
     Do365(Do365Thresholds),
 }
 
-/// The standards wellclear knows.
+/// The standards wellclear knows. Adding one is a variant here, its name,
+/// event and volume below; every result per standard ([`PerStandard`]) gets
+/// its slot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Standard {
     /// Near mid-air collision.
@@ -169,28 +174,62 @@ pub enum Standard {
     Do365,
 }
 
-impl Standard {
-    /// All three, in report order.
-    pub const ALL: [Standard; 3] = [Standard::Nmac, Standard::AstmF3442, Standard::Do365];
+impl Named for Standard {
+    const KIND: &'static str = "standard";
+    /// In report order, smallest volume first.
+    const ALL: &'static [Self] = &[Self::Nmac, Self::AstmF3442, Self::Do365];
 
-    /// The standard's volume.
-    pub fn volume(self) -> Volume {
+    /// Command-line, file and report name: `nmac`, `astm-f3442`, `do365`.
+    fn name(self) -> &'static str {
         match self {
-            Standard::Nmac => Volume::Cylinder(Cylinder::NMAC),
-            Standard::AstmF3442 => Volume::Cylinder(Cylinder::ASTM_F3442),
-            Standard::Do365 => Volume::Do365(Do365Thresholds::PHASE_1),
+            Self::Nmac => "nmac",
+            Self::AstmF3442 => "astm-f3442",
+            Self::Do365 => "do365",
         }
     }
 
-    /// Command-line and report name: `nmac`, `astm-f3442`, `do365`.
-    pub fn name(self) -> &'static str {
+    #[inline(always)]
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+name_traits!(Standard);
+
+impl Standard {
+    /// The standard's volume.
+    #[inline(always)]
+    pub fn volume(self) -> Volume {
         match self {
-            Standard::Nmac => "nmac",
-            Standard::AstmF3442 => "astm-f3442",
-            Standard::Do365 => "do365",
+            Self::Nmac => Volume::Cylinder(Cylinder::NMAC),
+            Self::AstmF3442 => Volume::Cylinder(Cylinder::ASTM_F3442),
+            Self::Do365 => Volume::Do365(Do365Thresholds::PHASE_1),
+        }
+    }
+
+    /// The event of entering the volume, as reports print it.
+    pub fn event(self) -> &'static str {
+        match self {
+            Self::Nmac => "NMAC",
+            Self::AstmF3442 => "LoWC ASTM F3442",
+            Self::Do365 => "LoWC DO-365",
+        }
+    }
+
+    /// A standard whose volume contains this one's (NMAC lies inside the
+    /// F3442 cylinder): a monitor that tests the outer volume first need
+    /// only test this one while the outer one is violated.
+    #[inline(always)]
+    pub fn inside(self) -> Option<Standard> {
+        match self {
+            Self::Nmac => Some(Self::AstmF3442),
+            Self::AstmF3442 | Self::Do365 => None,
         }
     }
 }
+
+/// One `T` per [`Standard`], e.g. whether a run violated each volume.
+pub type PerStandard<T> = EnumMap<Standard, T, { <Standard as Named>::ALL.len() }>;
 
 /// A closed time interval `[time_in_s, time_out_s]`, s from now.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -431,6 +470,27 @@ mod tests {
     const NMAC: Volume = Volume::Cylinder(Cylinder::NMAC);
     const F3442: Volume = Volume::Cylinder(Cylinder::ASTM_F3442);
     const DO365: Volume = Volume::Do365(Do365Thresholds::PHASE_1);
+
+    #[test]
+    fn standards_have_one_name_each_and_nest_as_declared() {
+        crate::named::tests::check_names::<Standard>();
+        assert_eq!("astm-f3442".parse(), Ok(Standard::AstmF3442));
+        assert_eq!(Standard::Do365.to_string(), "do365");
+        // `inside`: every point of the inner volume is in the outer one.
+        for standard in Standard::ALL {
+            let Some(outer) = standard.inside() else {
+                continue;
+            };
+            for i in 0..=40 {
+                for j in 0..=40 {
+                    let r = rel([f64::from(i) * 20.0, 0.0, f64::from(j) * 5.0], [0.0; 3]);
+                    if test_violation(&standard.volume(), &r) {
+                        assert!(test_violation(&outer.volume(), &r), "{standard} {r:?}");
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn thresholds_in_si() {

@@ -6,6 +6,7 @@ use std::fmt::Write;
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use wellclear_core::Named;
 use wellclear_core::volume::Standard;
 use wellclear_io::probe::{COLUMNS, probe};
 
@@ -35,7 +36,7 @@ fn bench_probe(c: &mut Criterion) {
     let text = input(rows);
     let mut group = c.benchmark_group("probe_10k_rows");
     group.throughput(Throughput::Elements(rows as u64));
-    for standard in Standard::ALL {
+    for &standard in Standard::ALL {
         group.bench_function(standard.name(), |b| {
             b.iter(|| {
                 let mut out = Vec::with_capacity(1 << 20);

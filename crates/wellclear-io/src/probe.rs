@@ -11,6 +11,7 @@
 use std::io::{Read, Write};
 
 use nalgebra::Vector3;
+use wellclear_core::Named;
 use wellclear_core::volume::{RelativeState, Standard, compute_conflict_interval, test_violation};
 
 /// Input column names, in the documented order.

@@ -10,9 +10,10 @@ fn fmt_opt(value: Option<f64>, digits: usize) -> String {
 /// The table as GitHub-flavoured Markdown, one row per scenario and law.
 ///
 /// ```
+/// use wellclear_core::guidance::GuidanceLaw;
 /// use wellclear_sim::reproduction::ReproductionRow;
 /// let row = ReproductionRow {
-///     scenario: "S".into(), guidance: "spn".into(), seeds: 20,
+///     scenario: "S".into(), guidance: GuidanceLaw::ProportionalNavigation, seeds: 20,
 ///     cost_mean: 17.2, cost_std: 3.1, cost_noise_free: 1.84, paper_cost: Some(26.211),
 ///     min_normalized_separation_noise_free: Some(1.01),
 ///     min_normalized_separation_noisy: Some(1.02),

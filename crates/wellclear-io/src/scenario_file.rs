@@ -57,26 +57,48 @@ pub enum InputError {
     },
 }
 
-/// Guidance law names of `[guidance] law`.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum LawName {
-    /// Sequential proportional navigation.
-    #[default]
-    Spn,
-    /// Sequential optimal rendezvous.
-    Sor,
-    /// The general optimal law with weights `m`, `n`.
-    Optimal,
+/// The `law` key: a guidance law by its name (`spn`, `sor`,
+/// `optimal(m=…, n=…)`), or the bare word `optimal`, whose weights are the
+/// section's `m` and `n` keys (the documented form).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LawKey {
+    /// A complete law.
+    Law(GuidanceLaw),
+    /// `optimal`, weights from `m` and `n`.
+    OptimalWithWeightKeys,
+}
+
+impl Default for LawKey {
+    fn default() -> Self {
+        Self::Law(GuidanceLaw::ProportionalNavigation)
+    }
+}
+
+impl std::str::FromStr for LawKey {
+    type Err = wellclear_core::ParseNameError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        if text == "optimal" {
+            Ok(Self::OptimalWithWeightKeys)
+        } else {
+            text.parse().map(Self::Law)
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for LawKey {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        wellclear_core::named::deserialize_from_str(deserializer)
+    }
 }
 
 /// `[guidance]`.
 #[derive(Clone, Debug, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct GuidanceSection {
-    /// `spn` (default), `sor` or `optimal`.
+    /// `spn` (default), `sor` or `optimal` (with `m` and `n`).
     #[serde(default)]
-    pub law: LawName,
+    pub law: LawKey,
     /// Terminal position weight (only with `law = "optimal"`), may be `inf`.
     pub m: Option<f64>,
     /// Terminal velocity weight (only with `law = "optimal"`), may be `inf`.
@@ -94,43 +116,13 @@ pub struct AvoidanceSection {
     /// Inflation of `d_safe`, fraction in [0, 1) (default 0.01).
     pub inflation: Option<f64>,
     /// `ellipsoid` (default) or `sphere`.
-    pub shape: Option<ShapeName>,
+    pub shape: Option<AvoidanceShape>,
     /// `relative` (default) or `frozen`.
-    pub moving_obstacles: Option<MovingName>,
+    pub moving_obstacles: Option<MovingObstacleModel>,
     /// `every-step` (default) or `latched`.
-    pub switching: Option<SwitchingName>,
+    pub switching: Option<Switching>,
     /// Lead time of escape waypoints, s (default 1).
     pub escape_lead_time_s: Option<f64>,
-}
-
-/// `shape` values.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum ShapeName {
-    /// Safety ellipsoid.
-    Ellipsoid,
-    /// Collision-cone sphere.
-    Sphere,
-}
-
-/// `moving_obstacles` values.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum MovingName {
-    /// Relative motion.
-    Relative,
-    /// Frozen at each step (the paper's simplification).
-    Frozen,
-}
-
-/// `switching` values.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum SwitchingName {
-    /// Re-assess every step.
-    EveryStep,
-    /// Hold an aiming point until reached.
-    Latched,
 }
 
 /// `[simulation]`.
@@ -306,13 +298,12 @@ impl ScenarioFile {
         origin: &str,
     ) -> Result<(Scenario, Vec<ScenarioWarning>), InputError> {
         let law = match (self.guidance.law, self.guidance.m, self.guidance.n) {
-            (LawName::Spn, None, None) => GuidanceLaw::ProportionalNavigation,
-            (LawName::Sor, None, None) => GuidanceLaw::OptimalRendezvous,
-            (LawName::Optimal, Some(m), Some(n)) => GuidanceLaw::Optimal(
+            (LawKey::Law(law), None, None) => law,
+            (LawKey::OptimalWithWeightKeys, Some(m), Some(n)) => GuidanceLaw::Optimal(
                 TerminalWeights::try_new(m, n)
                     .map_err(|e| field_error(origin, "guidance", e.to_string()))?,
             ),
-            (LawName::Optimal, _, _) => {
+            (LawKey::OptimalWithWeightKeys, _, _) => {
                 return Err(field_error(
                     origin,
                     "guidance",
@@ -332,14 +323,10 @@ impl ScenarioFile {
         let assessment = AssessmentOptions {
             t_safe_s: avoidance.t_safe_s.unwrap_or(defaults.t_safe_s),
             inflation: avoidance.inflation.unwrap_or(defaults.inflation),
-            shape: match avoidance.shape {
-                None | Some(ShapeName::Ellipsoid) => AvoidanceShape::Ellipsoid,
-                Some(ShapeName::Sphere) => AvoidanceShape::Sphere,
-            },
-            moving_obstacles: match avoidance.moving_obstacles {
-                None | Some(MovingName::Relative) => MovingObstacleModel::Relative,
-                Some(MovingName::Frozen) => MovingObstacleModel::Frozen,
-            },
+            shape: avoidance.shape.unwrap_or(defaults.shape),
+            moving_obstacles: avoidance
+                .moving_obstacles
+                .unwrap_or(defaults.moving_obstacles),
             escape_lead_time_s: avoidance
                 .escape_lead_time_s
                 .unwrap_or(defaults.escape_lead_time_s),
@@ -353,10 +340,7 @@ impl ScenarioFile {
                     .unwrap_or(GuidanceOptions::DEFAULT_MIN_TIME_TO_GO_S),
             },
             assessment,
-            switching: match avoidance.switching {
-                None | Some(SwitchingName::EveryStep) => Switching::EveryStep,
-                Some(SwitchingName::Latched) => Switching::Latched,
-            },
+            switching: avoidance.switching.unwrap_or_default(),
         };
         let sim_defaults = SimulationConfig::default();
         let sensor_defaults = SensorConfig::default();
@@ -665,7 +649,7 @@ safe_distance_m = [300.0, 250.0, 250.0]
             (
                 "shape = \"ellipsoid\"",
                 "shape = \"cube\"",
-                "avoidance.shape: unknown variant `cube`, expected `ellipsoid` or `sphere`",
+                "f.toml:9:9: avoidance.shape: invalid avoidance shape \"cube\": expected ellipsoid or sphere",
             ),
             (
                 "law = \"spn\"",
@@ -715,6 +699,43 @@ safe_distance_m = [300.0, 250.0, 250.0]
         let message = error("name = \"x\"\n[ownship\n");
         assert!(message.starts_with("f.toml:2:"), "{message}");
         assert!(message.contains("TOML syntax error"), "{message}");
+    }
+
+    #[test]
+    fn every_law_and_policy_is_read_by_its_core_name() {
+        let set = |from: &str, to: &str| parse_scenario(&VALID.replacen(from, to, 1), "f.toml");
+        let (s, _) = set("law = \"spn\"", "law = \"sor\"").unwrap();
+        assert_eq!(s.planner.law, GuidanceLaw::OptimalRendezvous);
+        let (s, _) = set("law = \"spn\"", "law = \"optimal(m=inf, n=0)\"").unwrap();
+        assert_eq!(
+            s.planner.law,
+            GuidanceLaw::Optimal(TerminalWeights::try_new(f64::INFINITY, 0.0).unwrap())
+        );
+        let message = set("law = \"spn\"", "law = \"pn\"")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.starts_with("f.toml:5:7: guidance.law: invalid guidance law \"pn\""),
+            "{message}"
+        );
+        let (s, _) = set(
+            "shape = \"ellipsoid\"",
+            "shape = \"sphere\"\nmoving_obstacles = \"frozen\"\nswitching = \"latched\"",
+        )
+        .unwrap();
+        assert_eq!(s.planner.assessment.shape, AvoidanceShape::Sphere);
+        assert_eq!(
+            s.planner.assessment.moving_obstacles,
+            MovingObstacleModel::Frozen
+        );
+        assert_eq!(s.planner.switching, Switching::Latched);
+        let message = set("shape = \"ellipsoid\"", "switching = \"sometimes\"")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("invalid switching \"sometimes\": expected every-step or latched"),
+            "{message}"
+        );
     }
 
     #[test]

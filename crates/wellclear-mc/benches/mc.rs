@@ -6,21 +6,22 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use wellclear_mc::config::ShapeName;
+use wellclear_core::Named;
+use wellclear_core::assessment::AvoidanceShape;
 use wellclear_mc::runner::{Encounters, run_range};
-use wellclear_mc::{McConfig, SourceName, run_encounter};
+use wellclear_mc::{McConfig, ModelKind, SourceName, run_encounter};
 
 fn config(model: SourceName) -> McConfig {
     McConfig {
         model,
-        shapes: vec![ShapeName::Ellipsoid],
+        shapes: vec![AvoidanceShape::Ellipsoid],
         ..McConfig::default()
     }
 }
 
 fn bench_encounter(c: &mut Criterion) {
     let mut group = c.benchmark_group("encounter");
-    for model in [SourceName::Geometric, SourceName::Fwse] {
+    for model in [SourceName::Geometric, SourceName::Model(ModelKind::Fwse)] {
         let config = config(model);
         let source = config.source().unwrap();
         let encounters: Vec<_> = (0..32)
@@ -40,7 +41,7 @@ fn bench_encounter(c: &mut Criterion) {
 fn bench_batch(c: &mut Criterion) {
     let mut group = c.benchmark_group("batch_64_fwse_encounters");
     group.sample_size(10);
-    let config = config(SourceName::Fwse);
+    let config = config(SourceName::Model(ModelKind::Fwse));
     let source = config.source().unwrap();
     for threads in [1usize, 2] {
         let pool = rayon::ThreadPoolBuilder::new()

@@ -5,12 +5,12 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use wellclear_core::assessment::AvoidanceShape;
 use wellclear_core::ellipsoid::SafetyEllipsoid;
-use wellclear_core::guidance::GuidanceOptions;
+use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
 use wellclear_sim::SimError;
 use wellclear_sim::scenario::PathError;
 
 use crate::encounter::{Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission};
-use crate::model::{EncounterModel, ModelError};
+use crate::model::{EncounterModel, ModelError, ModelKind};
 use crate::source::SourceName;
 
 /// Errors of a Monte Carlo run.
@@ -52,44 +52,6 @@ pub(crate) fn config_error(key: &str, reason: impl Into<String>) -> McError {
     }
 }
 
-/// Guidance laws of the runner.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum LawName {
-    /// SPN.
-    Spn,
-    /// SOR.
-    Sor,
-}
-
-/// Avoidance shapes of the runner.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ShapeName {
-    /// Safety ellipsoid.
-    Ellipsoid,
-    /// Collision-cone sphere.
-    Sphere,
-}
-
-impl ShapeName {
-    /// Report name.
-    pub fn name(self) -> &'static str {
-        match self {
-            ShapeName::Ellipsoid => "ellipsoid",
-            ShapeName::Sphere => "sphere",
-        }
-    }
-
-    /// The planner's avoidance shape.
-    pub fn avoidance_shape(self) -> AvoidanceShape {
-        match self {
-            ShapeName::Ellipsoid => AvoidanceShape::Ellipsoid,
-            ShapeName::Sphere => AvoidanceShape::Sphere,
-        }
-    }
-}
-
 /// The sensor of the mitigated runs.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -124,11 +86,12 @@ pub struct McConfig {
     pub model: SourceName,
     /// Master seed.
     pub seed: u64,
-    /// Guidance law of the mitigated runs.
-    pub guidance: LawName,
+    /// Guidance law of the mitigated runs (any law: `spn`, `sor` or
+    /// `optimal(m=…, n=…)`).
+    pub guidance: GuidanceLaw,
     /// Avoidance shapes, each flown as its own mitigated run of every
     /// encounter; the first is the primary result.
-    pub shapes: Vec<ShapeName>,
+    pub shapes: Vec<AvoidanceShape>,
     /// Safe distances `[d_x, d_y, d_z]` of the intruder, m.
     pub safe_distance_m: [f64; 3],
     /// `t_safe`, s.
@@ -157,10 +120,10 @@ impl Default for McConfig {
     fn default() -> Self {
         Self {
             encounters: 1000,
-            model: SourceName::Fwse,
+            model: SourceName::Model(ModelKind::Fwse),
             seed: 1,
-            guidance: LawName::Spn,
-            shapes: vec![ShapeName::Ellipsoid, ShapeName::Sphere],
+            guidance: GuidanceLaw::ProportionalNavigation,
+            shapes: vec![AvoidanceShape::Ellipsoid, AvoidanceShape::Sphere],
             safe_distance_m: [609.6, 609.6, 76.2],
             t_safe_s: 60.0,
             inflation: 0.01,
@@ -251,7 +214,7 @@ impl McConfig {
         // The remaining values are checked by building one scenario.
         let probe = Encounter {
             index: 0,
-            model: "probe".into(),
+            model: SourceName::Geometric,
             mission: self.mission,
             cpa_time_s: t0,
             hmd_m: 0.0,
@@ -324,7 +287,7 @@ mod tests {
             (
                 "shapes",
                 McConfig {
-                    shapes: vec![ShapeName::Sphere, ShapeName::Sphere],
+                    shapes: vec![AvoidanceShape::Sphere, AvoidanceShape::Sphere],
                     ..small()
                 },
             ),

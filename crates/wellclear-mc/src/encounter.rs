@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 use wellclear_sim::scenario::{ObstacleMotion, PathError, SampledPath};
 
 use crate::model::{EncounterModel, ModelKind};
+use crate::source::SourceName;
 use crate::{derive_seed, uniform};
 
 /// Ranges of the sampled encounter geometry (uniform in each).
@@ -161,7 +162,7 @@ pub struct Encounter {
     /// Index within its set.
     pub index: u64,
     /// Source: `geometric`, `fwse`, `rotorcraft` or `1200code`.
-    pub model: String,
+    pub model: SourceName,
     /// The ownship's mission.
     pub mission: Mission,
     /// Sampled time of closest approach, s.
@@ -191,11 +192,11 @@ pub enum IntruderSource {
 }
 
 impl IntruderSource {
-    /// Name written in encounter files.
-    pub fn name(&self) -> &'static str {
+    /// Its name, as encounter files give it.
+    pub fn name(&self) -> SourceName {
         match self {
-            IntruderSource::Geometric(_) => "geometric",
-            IntruderSource::Model(kind, _) => kind.name(),
+            IntruderSource::Geometric(_) => SourceName::Geometric,
+            IntruderSource::Model(kind, _) => SourceName::Model(*kind),
         }
     }
 }
@@ -287,7 +288,7 @@ pub fn generate_encounter(
     };
     Ok(Encounter {
         index,
-        model: source.name().to_owned(),
+        model: source.name(),
         mission: *mission,
         cpa_time_s,
         hmd_m,
@@ -368,7 +369,7 @@ mod tests {
             )
             .unwrap();
             check_geometry(&e);
-            assert_eq!(e.model, "fwse");
+            assert_eq!(e.model, SourceName::Model(ModelKind::Fwse));
         }
     }
 

@@ -14,6 +14,7 @@
 
 use nalgebra::{Point3, Vector3};
 use rand::Rng;
+use wellclear_core::{Named, ParseNameError};
 
 use crate::uniform;
 
@@ -138,21 +139,22 @@ impl Network {
 }
 
 /// Which model file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ModelKind {
     /// Fixed-wing single-engine, VFR (1200 code), OpenSky-trained, v1.2.
     Fwse,
     /// Rotorcraft, VFR, OpenSky-trained, v1.2.
     Rotorcraft,
     /// The classic radar-trained 1200-code model, v2.1.
-    #[serde(rename = "1200code")]
     Code1200,
 }
 
-impl ModelKind {
-    /// Command-line name.
-    pub fn name(self) -> &'static str {
+impl Named for ModelKind {
+    const KIND: &'static str = "encounter model";
+    const ALL: &'static [Self] = &[Self::Fwse, Self::Rotorcraft, Self::Code1200];
+
+    /// Command-line and file name: `fwse`, `rotorcraft`, `1200code`.
+    fn name(self) -> &'static str {
         match self {
             ModelKind::Fwse => "fwse",
             ModelKind::Rotorcraft => "rotorcraft",
@@ -160,6 +162,26 @@ impl ModelKind {
         }
     }
 
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+impl std::fmt::Display for ModelKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for ModelKind {
+    type Err = ParseNameError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        Self::from_name(text)
+    }
+}
+
+impl ModelKind {
     /// The parameter file's name.
     pub fn file_name(self) -> &'static str {
         match self {

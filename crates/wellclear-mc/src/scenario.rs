@@ -5,12 +5,12 @@ use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::{AssessmentOptions, AvoidanceShape};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
-use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
+use wellclear_core::guidance::GuidanceOptions;
 use wellclear_core::planner::PlannerOptions;
 use wellclear_sim::Scenario;
 use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensorConfig, SimulationConfig};
 
-use crate::config::{LawName, McConfig, McError, ShapeName, config_error};
+use crate::config::{McConfig, McError, config_error};
 use crate::encounter::Encounter;
 
 impl McConfig {
@@ -19,7 +19,7 @@ impl McConfig {
     pub fn scenario(
         &self,
         encounter: &Encounter,
-        shape: Option<ShapeName>,
+        shape: Option<AvoidanceShape>,
     ) -> Result<Scenario, McError> {
         let safety = SafetyEllipsoid::try_new(Vector3::from(self.safe_distance_m))
             .map_err(|e| config_error("safe_distance_m", e.to_string()))?;
@@ -35,17 +35,15 @@ impl McConfig {
             name: format!("encounter-{}", encounter.index),
             description: String::new(),
             planner: PlannerOptions {
-                law: match self.guidance {
-                    LawName::Spn => GuidanceLaw::ProportionalNavigation,
-                    LawName::Sor => GuidanceLaw::OptimalRendezvous,
-                },
+                law: self.guidance,
                 guidance: GuidanceOptions {
                     min_time_to_go_s: self.min_time_to_go_s,
                 },
                 assessment: AssessmentOptions {
                     t_safe_s: self.t_safe_s,
                     inflation: self.inflation,
-                    shape: shape.map_or(AvoidanceShape::Ellipsoid, ShapeName::avoidance_shape),
+                    // The unmitigated run avoids nothing; its shape is unused.
+                    shape: shape.unwrap_or_default(),
                     ..AssessmentOptions::default()
                 },
                 ..PlannerOptions::default()

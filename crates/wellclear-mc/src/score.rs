@@ -46,7 +46,7 @@ pub fn run_encounter(
     // the intruder's path instead of building it again.
     let mut other = first;
     for shape in &config.shapes[1..] {
-        other.planner.assessment.shape = shape.avoidance_shape();
+        other.planner.assessment.shape = *shape;
         mitigated.push(score_run(
             &other,
             &mut wellclear_sim::NullObserver,
@@ -68,10 +68,10 @@ pub fn run_encounter(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::ShapeName;
     use crate::config::small;
     use crate::encounter::GeometryRanges;
     use crate::runner::Encounters;
+    use wellclear_core::assessment::AvoidanceShape;
 
     #[test]
     fn unmitigated_and_mitigated_share_truth_and_noise() {
@@ -79,7 +79,9 @@ mod tests {
         let source = config.source().unwrap();
         let e = Encounters::Generated(&source).get(&config, 3).unwrap();
         let unmitigated = config.scenario(&e, None).unwrap();
-        let mitigated = config.scenario(&e, Some(ShapeName::Ellipsoid)).unwrap();
+        let mitigated = config
+            .scenario(&e, Some(AvoidanceShape::Ellipsoid))
+            .unwrap();
         assert_eq!(unmitigated.obstacles, mitigated.obstacles);
         assert_eq!(unmitigated.sensor, mitigated.sensor);
         assert_eq!(unmitigated.ownship, mitigated.ownship);

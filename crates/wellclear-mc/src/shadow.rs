@@ -71,13 +71,14 @@ impl StepObserver for UnmitigatedShadow {
 mod tests {
     use crate::config::McConfig;
     use crate::config::small;
+    use crate::model::ModelKind;
     use crate::runner::Encounters;
     use crate::score::{run_encounter, score_run};
     use crate::source::SourceName;
 
     #[test]
     fn the_shadowed_unmitigated_run_equals_the_simulated_one() {
-        for model in [SourceName::Geometric, SourceName::Fwse] {
+        for model in [SourceName::Geometric, SourceName::Model(ModelKind::Fwse)] {
             let config = McConfig { model, ..small() };
             let source = config.source().unwrap();
             for index in 0..25 {

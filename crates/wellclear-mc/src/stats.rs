@@ -10,11 +10,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Binomial, Distribution};
 use serde::{Deserialize, Serialize};
+use wellclear_core::Named;
+use wellclear_core::assessment::AvoidanceShape;
 use wellclear_core::volume::Standard;
 
 use crate::config::McConfig;
 use crate::derive_seed;
 use crate::outcome::{EncounterOutcome, RunOutcome};
+use crate::source::SourceName;
 
 /// Probabilities of one event, unmitigated and mitigated, and their ratio.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,7 +43,7 @@ pub struct RateSummary {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ConfigurationSummary {
     /// Avoidance shape.
-    pub shape: String,
+    pub shape: AvoidanceShape,
     /// Near mid-air collisions.
     pub nmac: RateSummary,
     /// Losses of ASTM F3442 well clear.
@@ -123,7 +126,7 @@ pub struct McSummary {
     /// Master seed.
     pub seed: u64,
     /// Intruder source.
-    pub model: String,
+    pub model: SourceName,
     /// The primary (first) configuration.
     #[serde(flatten)]
     pub primary: ConfigurationSummary,
@@ -189,7 +192,7 @@ impl Accumulator {
     pub fn add(&mut self, outcome: &EncounterOutcome) {
         self.encounters += 1;
         for (c, mitigated) in self.counts.iter_mut().zip(&outcome.mitigated) {
-            for (k, standard) in Standard::ALL.into_iter().enumerate() {
+            for (k, &standard) in Standard::ALL.iter().enumerate() {
                 c.events[k][event(&outcome.unmitigated, standard)][event(mitigated, standard)] += 1;
             }
             if !outcome.unmitigated.lowc_f3442 {
@@ -238,7 +241,7 @@ impl Accumulator {
                     )
                 };
                 ConfigurationSummary {
-                    shape: config.shapes.get(i).map_or("?", |s| s.name()).to_owned(),
+                    shape: config.shapes.get(i).copied().unwrap_or_default(),
                     nmac: rate(0),
                     lowc_f3442: rate(1),
                     lowc_do365: rate(2),
@@ -271,7 +274,7 @@ impl Accumulator {
         McSummary {
             encounters: self.encounters,
             seed: config.seed,
-            model: config.model.name().to_owned(),
+            model: config.model,
             primary: configurations
                 .first()
                 .cloned()
@@ -312,7 +315,7 @@ fn empty_rate() -> RateSummary {
 
 fn empty_configuration() -> ConfigurationSummary {
     ConfigurationSummary {
-        shape: String::new(),
+        shape: AvoidanceShape::default(),
         nmac: empty_rate(),
         lowc_f3442: empty_rate(),
         lowc_do365: empty_rate(),
@@ -398,7 +401,6 @@ pub fn bootstrap_ratio_ci(e: &[[u64; 2]; 2], resamples: u64, seed: u64) -> Optio
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::ShapeName;
 
     fn run(nmac: bool, lowc: bool, maneuvered: bool, cost: f64) -> RunOutcome {
         RunOutcome {
@@ -431,7 +433,7 @@ mod tests {
     #[test]
     fn hand_counted_summary() {
         let config = McConfig {
-            shapes: vec![ShapeName::Ellipsoid],
+            shapes: vec![AvoidanceShape::Ellipsoid],
             ..McConfig::default()
         };
         let mut acc = Accumulator::new(1);

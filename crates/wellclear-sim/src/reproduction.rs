@@ -4,6 +4,7 @@
 
 use rayon::prelude::*;
 use serde::Serialize;
+use wellclear_core::guidance::GuidanceLaw;
 
 use crate::run::{NullObserver, RunSummary, SimError, run};
 use crate::scenario::Scenario;
@@ -11,16 +12,18 @@ use crate::scenario::Scenario;
 /// The paper's reported cost for a scenario and law (§4.1.1, §4.1.2).
 ///
 /// ```
+/// use wellclear_core::guidance::GuidanceLaw;
 /// use wellclear_sim::reproduction::paper_cost;
-/// assert_eq!(paper_cost("S", "spn"), Some(26.211));
-/// assert_eq!(paper_cost("H", "spn"), None);
+/// assert_eq!(paper_cost("S", &GuidanceLaw::ProportionalNavigation), Some(26.211));
+/// assert_eq!(paper_cost("H", &GuidanceLaw::ProportionalNavigation), None);
 /// ```
-pub fn paper_cost(scenario: &str, guidance: &str) -> Option<f64> {
-    match (scenario, guidance) {
-        ("S", "spn") => Some(26.211),
-        ("S", "sor") => Some(63.384),
-        ("D", "spn") => Some(30.615),
-        ("D", "sor") => Some(28.443),
+pub fn paper_cost(scenario: &str, law: &GuidanceLaw) -> Option<f64> {
+    use GuidanceLaw::{OptimalRendezvous as Sor, ProportionalNavigation as Spn};
+    match (scenario, law) {
+        ("S", Spn) => Some(26.211),
+        ("S", Sor) => Some(63.384),
+        ("D", Spn) => Some(30.615),
+        ("D", Sor) => Some(28.443),
         _ => None,
     }
 }
@@ -44,8 +47,8 @@ pub fn mean_std(values: &[f64]) -> (f64, f64) {
 pub struct ReproductionRow {
     /// Scenario name.
     pub scenario: String,
-    /// Guidance label.
-    pub guidance: String,
+    /// Guidance law.
+    pub guidance: GuidanceLaw,
     /// Number of noise seeds.
     pub seeds: usize,
     /// Mean cost over the noise seeds.
@@ -98,7 +101,7 @@ pub fn reproduce(
         .map(|r| r.arrival_error_m.unwrap_or(f64::INFINITY))
         .reduce(f64::max);
     let all_reached = noise_free.reached_destination && noisy.iter().all(|r| r.reached_destination);
-    let guidance = noise_free.guidance.clone();
+    let guidance = noise_free.guidance;
     Ok((
         ReproductionRow {
             scenario: scenario.name.clone(),

@@ -15,7 +15,8 @@
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 use wellclear_core::OwnshipState;
-use wellclear_core::assessment::Obstacle;
+use wellclear_core::assessment::{AvoidanceShape, Obstacle};
+use wellclear_core::guidance::GuidanceLaw;
 use wellclear_core::planner::{Plan, PlanError, SequentialPlanner, Target};
 
 use crate::scenario::{Scenario, ScenarioError, ScenarioWarning};
@@ -110,10 +111,10 @@ pub struct ObstacleSummary {
 pub struct RunSummary {
     /// Scenario name.
     pub scenario: String,
-    /// Guidance label (`spn`, `sor`, `optimal(m=…, n=…)`).
-    pub guidance: String,
-    /// Avoidance shape (`ellipsoid` or `sphere`).
-    pub shape: String,
+    /// Guidance law (written `spn`, `sor`, `optimal(m=…, n=…)`).
+    pub guidance: GuidanceLaw,
+    /// Avoidance shape (written `ellipsoid` or `sphere`).
+    pub shape: AvoidanceShape,
     /// Sensor seed.
     pub seed: u64,
     /// Whether sensor noise was applied.
@@ -333,11 +334,8 @@ pub fn run<O: StepObserver + ?Sized>(
     let arrival_error_m = arrival.map(|(_, e)| e);
     Ok(RunSummary {
         scenario: scenario.name.clone(),
-        guidance: scenario.planner.law.label(),
-        shape: match scenario.planner.assessment.shape {
-            wellclear_core::assessment::AvoidanceShape::Ellipsoid => "ellipsoid".to_owned(),
-            wellclear_core::assessment::AvoidanceShape::Sphere => "sphere".to_owned(),
-        },
+        guidance: scenario.planner.law,
+        shape: scenario.planner.assessment.shape,
         seed: scenario.sensor.seed,
         noise: scenario.sensor.is_noisy(),
         steps: step,

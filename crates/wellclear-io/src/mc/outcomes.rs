@@ -13,7 +13,7 @@ use crate::scenario_file::InputError;
 /// Names of the runs of each encounter: `unmitigated`, then one per shape.
 pub fn run_labels(config: &McConfig) -> Vec<String> {
     std::iter::once("unmitigated".to_owned())
-        .chain(config.shapes.iter().map(|s| s.name().to_owned()))
+        .chain(config.shapes.iter().map(ToString::to_string))
         .collect()
 }
 

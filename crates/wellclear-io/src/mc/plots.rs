@@ -177,7 +177,7 @@ fn draw_ratios<DB: DrawingBackend>(
                 ErrorBar::new_vertical(*x, *lo, *y, *hi, color.stroke_width(2), 12)
             }))
             .map_err(e)?
-            .label(k.shape.clone())
+            .label(k.shape.to_string())
             .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
         chart
             .draw_series(

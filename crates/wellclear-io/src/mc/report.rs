@@ -1,5 +1,6 @@
 //! `report.md`: the side-by-side table of a Monte Carlo run.
 
+use wellclear_core::Named;
 use wellclear_mc::{McSummary, RateSummary};
 
 fn fmt_rate(r: &RateSummary) -> (String, String, String, String) {
@@ -23,7 +24,7 @@ fn push_table_header(out: &mut String, leading: &[&str], summary: &McSummary) {
     let shapes: Vec<&str> = summary
         .configurations
         .iter()
-        .map(|k| k.shape.as_str())
+        .map(|k| k.shape.name())
         .collect();
     let columns = [leading, &shapes[..]].concat();
     out.push_str(&format!("| {} |\n", columns.join(" | ")));
@@ -34,7 +35,7 @@ fn push_table_header(out: &mut String, leading: &[&str], summary: &McSummary) {
 pub fn markdown_report(summary: &McSummary) -> String {
     let c = &summary.config;
     let mut out = format!(
-        "Monte Carlo: {} encounters, model {}, seed {}, guidance {:?}, safe distances {:?} m, sensor {} Hz σ = {} m, {} bootstrap resamples.\n\n",
+        "Monte Carlo: {} encounters, model {}, seed {}, guidance {}, safe distances {:?} m, sensor {} Hz σ = {} m, {} bootstrap resamples.\n\n",
         summary.encounters,
         summary.model,
         summary.seed,
