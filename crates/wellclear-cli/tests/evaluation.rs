@@ -137,12 +137,18 @@ fn mc_json_summary_has_every_field() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["encounters"], 24);
     assert_eq!(v["seed"], 1);
-    for metric in ["nmac", "lowc_f3442", "lowc_do365"] {
+    for standard in ["nmac", "astm-f3442", "do365"] {
+        let rate = &v["by_standard"][standard];
         for key in ["unmitigated", "mitigated", "induced"] {
-            assert!(v[metric][key].is_number(), "{metric}.{key}: {v}");
+            assert!(rate[key].is_number(), "{standard}.{key}: {v}");
         }
-        assert!(v[metric].get("ratio").is_some() && v[metric].get("ci95").is_some());
+        assert!(rate.get("ratio").is_some() && rate.get("ci95").is_some());
+        for sector in ["head-on", "crossing", "same-direction"] {
+            let counts = &v["by_approach"][sector]["by_standard"][standard];
+            assert!(counts["mitigated"].is_number(), "{sector}.{standard}: {v}");
+        }
     }
+    assert_eq!(v["by_standard"], v["configurations"][0]["by_standard"]);
     assert!(v["unnecessary_maneuver_rate"].is_number() || v["unnecessary_maneuver_rate"].is_null());
     assert!(v["mean_cost"].is_number());
     assert_eq!(v["config"]["model"], "geometric");
@@ -171,6 +177,16 @@ fn mc_results_do_not_depend_on_threads_or_shards() {
         read(&whole.join("encounters.csv")),
         read(&two.join("encounters.csv"))
     );
+    let header = read(&whole.join("encounters.csv"));
+    let header = header.lines().next().unwrap();
+    for column in [
+        "unmitigated_violated_nmac",
+        "ellipsoid_violated_astm-f3442",
+        "ellipsoid_violated_do365",
+        "ellipsoid_min_normalized_separation",
+    ] {
+        assert!(header.split(',').any(|c| c == column), "{column}: {header}");
+    }
     let mut shards = Vec::new();
     for k in 1..=3 {
         let dir = base.join(format!("shard-{k}"));

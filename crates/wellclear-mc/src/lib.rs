@@ -18,6 +18,7 @@ pub mod outcome;
 pub mod runner;
 pub mod scenario;
 pub mod score;
+pub mod sector;
 pub mod shadow;
 pub mod source;
 pub mod stats;

@@ -1,16 +1,14 @@
 //! The score of an encounter: one outcome per run.
 
 use serde::{Deserialize, Serialize};
+use wellclear_core::volume::PerStandard;
 
 /// The score of one run of an encounter.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunOutcome {
-    /// NMAC occurred.
-    pub nmac: bool,
-    /// ASTM F3442 well clear lost.
-    pub lowc_f3442: bool,
-    /// DO-365 DWC lost.
-    pub lowc_do365: bool,
+    /// Whether each standard's volume was entered (NMAC, loss of F3442 or
+    /// DO-365 well clear).
+    pub violated: PerStandard<bool>,
     /// Smallest horizontal distance, m.
     pub min_horizontal_m: f64,
     /// Vertical distance at the smallest horizontal distance, m.

@@ -19,9 +19,7 @@ pub fn score_run<O: StepObserver>(
     let summary = run(scenario, &mut observers).map_err(|source| McError::Sim { index, source })?;
     let m = observers.0.metrics().first().copied().unwrap_or_default();
     Ok(RunOutcome {
-        nmac: m.nmac,
-        lowc_f3442: m.lowc_f3442,
-        lowc_do365: m.lowc_do365,
+        violated: m.violated,
         min_horizontal_m: m.min_horizontal_m,
         vertical_at_min_horizontal_m: m.vertical_at_min_horizontal_m,
         min_normalized_separation: summary.min_normalized_separation.unwrap_or(f64::INFINITY),
@@ -72,6 +70,7 @@ mod tests {
     use crate::encounter::GeometryRanges;
     use crate::runner::Encounters;
     use wellclear_core::assessment::AvoidanceShape;
+    use wellclear_core::volume::Standard;
 
     #[test]
     fn unmitigated_and_mitigated_share_truth_and_noise() {
@@ -105,10 +104,13 @@ mod tests {
         let source = config.source().unwrap();
         let e = Encounters::Generated(&source).get(&config, 0).unwrap();
         let o = run_encounter(&config, &e).unwrap();
-        assert!(o.unmitigated.nmac && o.unmitigated.lowc_f3442 && o.unmitigated.lowc_do365);
+        assert!(o.unmitigated.violated.values().iter().all(|v| *v));
         assert!(o.unmitigated.min_horizontal_m < 1.0);
         let ellipsoid = o.mitigated[0];
-        assert!(!ellipsoid.nmac && !ellipsoid.lowc_f3442, "{ellipsoid:?}");
+        assert!(
+            !ellipsoid.violated[Standard::Nmac] && !ellipsoid.violated[Standard::AstmF3442],
+            "{ellipsoid:?}"
+        );
         assert!(ellipsoid.maneuvered && ellipsoid.reached);
         assert!(ellipsoid.min_normalized_separation >= 0.95);
     }

@@ -35,9 +35,7 @@ impl UnmitigatedShadow {
     pub(crate) fn outcome(&self) -> RunOutcome {
         let m = self.monitor.metrics()[0];
         RunOutcome {
-            nmac: m.nmac,
-            lowc_f3442: m.lowc_f3442,
-            lowc_do365: m.lowc_do365,
+            violated: m.violated,
             min_horizontal_m: m.min_horizontal_m,
             vertical_at_min_horizontal_m: m.vertical_at_min_horizontal_m,
             min_normalized_separation: self.min_normalized_squared.sqrt(),
@@ -91,20 +89,8 @@ mod tests {
                 )
                 .unwrap();
                 assert_eq!(
-                    (
-                        direct.nmac,
-                        direct.lowc_f3442,
-                        direct.lowc_do365,
-                        direct.maneuvered,
-                        direct.reached
-                    ),
-                    (
-                        simulated.nmac,
-                        simulated.lowc_f3442,
-                        simulated.lowc_do365,
-                        simulated.maneuvered,
-                        simulated.reached
-                    ),
+                    (direct.violated, direct.maneuvered, direct.reached),
+                    (simulated.violated, simulated.maneuvered, simulated.reached),
                     "{model:?} {index}"
                 );
                 assert_eq!(direct.cost, simulated.cost);

@@ -12,11 +12,12 @@ use rand_distr::{Binomial, Distribution};
 use serde::{Deserialize, Serialize};
 use wellclear_core::Named;
 use wellclear_core::assessment::AvoidanceShape;
-use wellclear_core::volume::Standard;
+use wellclear_core::volume::{PerStandard, Standard};
 
 use crate::config::McConfig;
 use crate::derive_seed;
-use crate::outcome::{EncounterOutcome, RunOutcome};
+use crate::outcome::EncounterOutcome;
+use crate::sector::{PerSector, Sector};
 use crate::source::SourceName;
 
 /// Probabilities of one event, unmitigated and mitigated, and their ratio.
@@ -44,12 +45,9 @@ pub struct RateSummary {
 pub struct ConfigurationSummary {
     /// Avoidance shape.
     pub shape: AvoidanceShape,
-    /// Near mid-air collisions.
-    pub nmac: RateSummary,
-    /// Losses of ASTM F3442 well clear.
-    pub lowc_f3442: RateSummary,
-    /// Losses of DO-365 DWC.
-    pub lowc_do365: RateSummary,
+    /// Each standard's event (NMAC, loss of well clear): probabilities,
+    /// ratio and interval.
+    pub by_standard: PerStandard<RateSummary>,
     /// Among encounters whose unmitigated run kept F3442 well clear, the
     /// fraction in which the mitigated run maneuvered anyway; `None` if there
     /// were none.
@@ -63,26 +61,21 @@ pub struct ConfigurationSummary {
     pub median_cost: f64,
     /// Fraction of mitigated runs that reached the destination.
     pub reached_rate: f64,
-    /// Event counts by encounter geometry: head-on (approach angle within
-    /// 45° of 180°), crossing, and same direction (within 45° of 0°).
-    pub by_approach: Vec<SectorSummary>,
+    /// Event counts by encounter geometry ([`Sector`]).
+    pub by_approach: PerSector<SectorSummary>,
 }
 
 /// Event counts of one approach-angle sector.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SectorSummary {
-    /// `head-on`, `crossing` or `same-direction`.
-    pub sector: String,
     /// Encounters in the sector.
     pub encounters: u64,
-    /// NMACs unmitigated / mitigated and their ratio.
-    pub nmac: SectorCounts,
-    /// F3442 losses of well clear unmitigated / mitigated and their ratio.
-    pub lowc_f3442: SectorCounts,
+    /// Each standard's events unmitigated / mitigated and their ratio.
+    pub by_standard: PerStandard<SectorCounts>,
 }
 
 /// Event counts in a sector.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SectorCounts {
     /// Events without avoidance.
     pub unmitigated: u64,
@@ -90,21 +83,6 @@ pub struct SectorCounts {
     pub mitigated: u64,
     /// mitigated / unmitigated (null without unmitigated events).
     pub ratio: Option<f64>,
-}
-
-/// The approach-angle sectors of [`SectorSummary`].
-pub const SECTORS: [&str; 3] = ["head-on", "crossing", "same-direction"];
-
-/// The sector of an approach angle (degrees).
-pub fn sector_of(approach_deg: f64) -> usize {
-    let from_head_on = (approach_deg.rem_euclid(360.0) - 180.0).abs();
-    if from_head_on <= 45.0 {
-        0
-    } else if from_head_on < 135.0 {
-        1
-    } else {
-        2
-    }
 }
 
 /// The encounter with the smallest mitigated normalized separation (primary
@@ -141,11 +119,13 @@ pub struct McSummary {
     pub replayed: bool,
 }
 
+/// A 2×2 table of paired events: `[unmitigated event][mitigated event]`.
+type Paired = [[u64; 2]; 2];
+
 /// Counts of one configuration.
 #[derive(Clone, Debug, Default, PartialEq)]
 struct Counts {
-    /// `[standard][unmitigated event][mitigated event]`.
-    events: [[[u64; 2]; 2]; 3],
+    events: PerStandard<Paired>,
     clear_unmitigated: u64,
     unnecessary: u64,
     maneuvered: u64,
@@ -153,8 +133,8 @@ struct Counts {
     cost_sum: f64,
     /// Every mitigated cost, for the median (8 bytes per encounter).
     costs: Vec<f64>,
-    /// `[sector] → (encounters, [NMAC u, m], [F3442 u, m])`.
-    sectors: [(u64, [u64; 2], [u64; 2]); 3],
+    /// Per sector: encounters, and per standard the events `[u, m]`.
+    sectors: PerSector<(u64, PerStandard<[u64; 2]>)>,
 }
 
 /// Folds outcomes into the summary. Feed it in index order.
@@ -163,14 +143,6 @@ pub struct Accumulator {
     encounters: u64,
     counts: Vec<Counts>,
     worst: Option<WorstEncounter>,
-}
-
-fn event(run: &RunOutcome, standard: Standard) -> usize {
-    usize::from(match standard {
-        Standard::Nmac => run.nmac,
-        Standard::AstmF3442 => run.lowc_f3442,
-        Standard::Do365 => run.lowc_do365,
-    })
 }
 
 impl Accumulator {
@@ -191,11 +163,18 @@ impl Accumulator {
     /// Adds one encounter.
     pub fn add(&mut self, outcome: &EncounterOutcome) {
         self.encounters += 1;
+        let unmitigated = &outcome.unmitigated.violated;
+        let sector = Sector::of(outcome.approach_deg);
         for (c, mitigated) in self.counts.iter_mut().zip(&outcome.mitigated) {
-            for (k, &standard) in Standard::ALL.iter().enumerate() {
-                c.events[k][event(&outcome.unmitigated, standard)][event(mitigated, standard)] += 1;
+            let (in_sector, sector_events) = &mut c.sectors[sector];
+            *in_sector += 1;
+            for (standard, events) in c.events.iter_mut() {
+                let (u, m) = (unmitigated[standard], mitigated.violated[standard]);
+                events[usize::from(u)][usize::from(m)] += 1;
+                sector_events[standard][0] += u64::from(u);
+                sector_events[standard][1] += u64::from(m);
             }
-            if !outcome.unmitigated.lowc_f3442 {
+            if !unmitigated[Standard::AstmF3442] {
                 c.clear_unmitigated += 1;
                 c.unnecessary += u64::from(mitigated.maneuvered);
             }
@@ -203,12 +182,6 @@ impl Accumulator {
             c.reached += u64::from(mitigated.reached);
             c.cost_sum += mitigated.cost;
             c.costs.push(mitigated.cost);
-            let sector = &mut c.sectors[sector_of(outcome.approach_deg)];
-            sector.0 += 1;
-            sector.1[0] += u64::from(outcome.unmitigated.nmac);
-            sector.1[1] += u64::from(mitigated.nmac);
-            sector.2[0] += u64::from(outcome.unmitigated.lowc_f3442);
-            sector.2[1] += u64::from(mitigated.lowc_f3442);
         }
         if let Some(primary) = outcome.mitigated.first()
             && self
@@ -229,47 +202,7 @@ impl Accumulator {
             .counts
             .iter()
             .enumerate()
-            .map(|(i, c)| {
-                let rate = |k: usize| {
-                    let e = &c.events[k];
-                    let stream = 2 + 3 * i as u64 + k as u64;
-                    rate_summary(
-                        e,
-                        n,
-                        config.bootstrap_resamples,
-                        derive_seed(config.seed, u64::MAX, stream),
-                    )
-                };
-                ConfigurationSummary {
-                    shape: config.shapes.get(i).copied().unwrap_or_default(),
-                    nmac: rate(0),
-                    lowc_f3442: rate(1),
-                    lowc_do365: rate(2),
-                    unnecessary_maneuver_rate: (c.clear_unmitigated > 0)
-                        .then(|| c.unnecessary as f64 / c.clear_unmitigated as f64),
-                    maneuver_rate: c.maneuvered as f64 / n,
-                    mean_cost: c.cost_sum / n,
-                    median_cost: median(&c.costs),
-                    reached_rate: c.reached as f64 / n,
-                    by_approach: SECTORS
-                        .iter()
-                        .zip(&c.sectors)
-                        .map(|(name, (encounters, nmac, lowc))| {
-                            let counts = |[u, m]: [u64; 2]| SectorCounts {
-                                unmitigated: u,
-                                mitigated: m,
-                                ratio: (u > 0).then(|| m as f64 / u as f64),
-                            };
-                            SectorSummary {
-                                sector: (*name).to_owned(),
-                                encounters: *encounters,
-                                nmac: counts(*nmac),
-                                lowc_f3442: counts(*lowc),
-                            }
-                        })
-                        .collect(),
-                }
-            })
+            .map(|(i, c)| summarize(c, i, config.shapes.get(i).copied(), n, config))
             .collect();
         McSummary {
             encounters: self.encounters,
@@ -287,6 +220,46 @@ impl Accumulator {
     }
 }
 
+/// The summary of configuration `i` (of `shape`) from its counts over `n`
+/// encounters. Each (configuration, standard) has its own bootstrap stream.
+fn summarize(
+    c: &Counts,
+    i: usize,
+    shape: Option<AvoidanceShape>,
+    n: f64,
+    config: &McConfig,
+) -> ConfigurationSummary {
+    let standards = Standard::ALL.len() as u64;
+    let by_standard = c.events.map(|standard, events| {
+        let stream = 2 + standards * i as u64 + standard.index() as u64;
+        rate_summary(
+            events,
+            n,
+            config.bootstrap_resamples,
+            derive_seed(config.seed, u64::MAX, stream),
+        )
+    });
+    let by_approach = c.sectors.map(|_, (encounters, events)| SectorSummary {
+        encounters: *encounters,
+        by_standard: events.map(|_, &[u, m]| SectorCounts {
+            unmitigated: u,
+            mitigated: m,
+            ratio: (u > 0).then(|| m as f64 / u as f64),
+        }),
+    });
+    ConfigurationSummary {
+        shape: shape.unwrap_or_default(),
+        by_standard,
+        unnecessary_maneuver_rate: (c.clear_unmitigated > 0)
+            .then(|| c.unnecessary as f64 / c.clear_unmitigated as f64),
+        maneuver_rate: c.maneuvered as f64 / n,
+        mean_cost: c.cost_sum / n,
+        median_cost: median(&c.costs),
+        reached_rate: c.reached as f64 / n,
+        by_approach,
+    }
+}
+
 fn median(values: &[f64]) -> f64 {
     if values.is_empty() {
         return 0.0;
@@ -301,36 +274,37 @@ fn median(values: &[f64]) -> f64 {
     }
 }
 
-fn empty_rate() -> RateSummary {
-    RateSummary {
-        unmitigated: 0.0,
-        mitigated: 0.0,
-        ratio: None,
-        ci95: None,
-        induced: 0,
-        unmitigated_count: 0,
-        mitigated_count: 0,
+impl Default for RateSummary {
+    /// No encounter: no probability, no ratio.
+    fn default() -> Self {
+        Self {
+            unmitigated: 0.0,
+            mitigated: 0.0,
+            ratio: None,
+            ci95: None,
+            induced: 0,
+            unmitigated_count: 0,
+            mitigated_count: 0,
+        }
     }
 }
 
 fn empty_configuration() -> ConfigurationSummary {
     ConfigurationSummary {
         shape: AvoidanceShape::default(),
-        nmac: empty_rate(),
-        lowc_f3442: empty_rate(),
-        lowc_do365: empty_rate(),
+        by_standard: PerStandard::default(),
         unnecessary_maneuver_rate: None,
         maneuver_rate: 0.0,
         mean_cost: 0.0,
         median_cost: 0.0,
         reached_rate: 0.0,
-        by_approach: Vec::new(),
+        by_approach: PerSector::default(),
     }
 }
 
 /// Probabilities, ratio and its bootstrap interval from the paired counts
 /// `e[unmitigated][mitigated]`.
-fn rate_summary(e: &[[u64; 2]; 2], n: f64, resamples: u64, seed: u64) -> RateSummary {
+fn rate_summary(e: &Paired, n: f64, resamples: u64, seed: u64) -> RateSummary {
     let unmitigated_count = e[1][0] + e[1][1];
     let mitigated_count = e[0][1] + e[1][1];
     let ratio = (unmitigated_count > 0).then(|| mitigated_count as f64 / unmitigated_count as f64);
@@ -359,7 +333,7 @@ fn rate_summary(e: &[[u64; 2]; 2], n: f64, resamples: u64, seed: u64) -> RateSum
 /// assert!(ci[0] < 0.3 && 0.3 < ci[1]);
 /// assert!(ci[0] > 0.1 && ci[1] < 0.6);
 /// ```
-pub fn bootstrap_ratio_ci(e: &[[u64; 2]; 2], resamples: u64, seed: u64) -> Option<[f64; 2]> {
+pub fn bootstrap_ratio_ci(e: &Paired, resamples: u64, seed: u64) -> Option<[f64; 2]> {
     let cells = [e[0][0], e[0][1], e[1][0], e[1][1]];
     let total: u64 = cells.iter().sum();
     if total == 0 {
@@ -401,12 +375,11 @@ pub fn bootstrap_ratio_ci(e: &[[u64; 2]; 2], resamples: u64, seed: u64) -> Optio
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::outcome::RunOutcome;
 
     fn run(nmac: bool, lowc: bool, maneuvered: bool, cost: f64) -> RunOutcome {
         RunOutcome {
-            nmac,
-            lowc_f3442: lowc,
-            lowc_do365: lowc,
+            violated: PerStandard::from_fn(|s| if s == Standard::Nmac { nmac } else { lowc }),
             min_horizontal_m: 0.0,
             vertical_at_min_horizontal_m: 0.0,
             min_normalized_separation: if lowc { 0.5 } else { 1.5 },
@@ -455,35 +428,26 @@ mod tests {
         }
         let s = acc.finish(&config);
         assert_eq!(s.encounters, 10);
-        assert_eq!(s.primary.nmac.unmitigated, 0.4);
-        assert_eq!(s.primary.nmac.mitigated, 0.2);
-        assert_eq!(s.primary.nmac.ratio, Some(0.5));
-        assert_eq!(s.primary.nmac.induced, 1);
-        assert_eq!(s.primary.lowc_f3442.ratio, Some(0.75));
+        let nmac = &s.primary.by_standard[Standard::Nmac];
+        assert_eq!(nmac.unmitigated, 0.4);
+        assert_eq!(nmac.mitigated, 0.2);
+        assert_eq!(nmac.ratio, Some(0.5));
+        assert_eq!(nmac.induced, 1);
+        assert_eq!(s.primary.by_standard[Standard::AstmF3442].ratio, Some(0.75));
         // 6 unmitigated-clear encounters, 2 of which maneuvered.
         assert_eq!(s.primary.unnecessary_maneuver_rate, Some(2.0 / 6.0));
         assert_eq!(s.primary.mean_cost, 2.2);
         assert_eq!(s.primary.median_cost, 3.0);
         // All ten at approach 0°: the same-direction sector.
-        assert_eq!(s.primary.by_approach[2].encounters, 10);
-        assert_eq!(s.primary.by_approach[2].nmac.ratio, Some(0.5));
-        assert_eq!(s.primary.by_approach[0].encounters, 0);
+        let same = &s.primary.by_approach[Sector::SameDirection];
+        assert_eq!(same.encounters, 10);
+        assert_eq!(same.by_standard[Standard::Nmac].ratio, Some(0.5));
+        assert_eq!(same.by_standard[Standard::Do365].ratio, Some(0.75));
+        assert_eq!(s.primary.by_approach[Sector::HeadOn].encounters, 0);
         assert_eq!(s.worst_encounter.unwrap().index, 2);
-        let [lo, hi] = s.primary.nmac.ci95.unwrap();
+        let [lo, hi] = nmac.ci95.unwrap();
         assert!(lo <= 0.5 && 0.5 <= hi);
         assert_eq!(s.primary, s.configurations[0]);
-    }
-
-    #[test]
-    fn sectors_split_the_circle() {
-        assert_eq!(sector_of(180.0), 0);
-        assert_eq!(sector_of(-170.0), 0);
-        assert_eq!(sector_of(135.0), 0);
-        assert_eq!(sector_of(90.0), 1);
-        assert_eq!(sector_of(270.0), 1);
-        assert_eq!(sector_of(10.0), 2);
-        assert_eq!(sector_of(350.0), 2);
-        assert_eq!(sector_of(720.0), 2);
     }
 
     #[test]

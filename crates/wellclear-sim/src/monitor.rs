@@ -1,25 +1,24 @@
 //! Well-clear and NMAC monitoring of a run: at every step, the true relative
-//! state of each obstacle is tested against the NMAC, ASTM F3442 and DO-365
-//! volumes (`wellclear_core::volume`), and the horizontal and vertical
-//! miss distances are tracked.
+//! state of each obstacle is tested against the volume of every standard
+//! (`wellclear_core::volume`: NMAC, ASTM F3442, DO-365), and the horizontal
+//! and vertical miss distances are tracked.
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
-use wellclear_core::volume::{RelativeState, Standard, Volume, test_violation};
+use wellclear_core::Named;
+use wellclear_core::volume::{PerStandard, RelativeState, Standard, test_violation};
 
 use crate::run::{StepObserver, StepRecord};
 
 /// What happened between the ownship and one obstacle over a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SeparationMetrics {
-    /// A near mid-air collision occurred (500 ft / 100 ft).
-    pub nmac: bool,
-    /// ASTM F3442 well clear was lost (2000 ft / 250 ft).
-    pub lowc_f3442: bool,
-    /// DO-365 DWC was lost (Phase I, modified tau).
-    pub lowc_do365: bool,
-    /// First time F3442 well clear was lost, s.
-    pub first_lowc_f3442_s: Option<f64>,
+    /// Whether each standard's volume was entered (for NMAC: a near mid-air
+    /// collision occurred; for the well-clear standards: well clear was
+    /// lost).
+    pub violated: PerStandard<bool>,
+    /// First time each standard's volume was entered, s.
+    pub first_violation_s: PerStandard<Option<f64>>,
     /// Smallest horizontal distance over the run (horizontal miss
     /// distance), m.
     pub min_horizontal_m: f64,
@@ -28,33 +27,16 @@ pub struct SeparationMetrics {
     pub vertical_at_min_horizontal_m: f64,
 }
 
-impl SeparationMetrics {
-    /// Whether the given standard's volume was violated.
-    pub fn violated(&self, standard: Standard) -> bool {
-        match standard {
-            Standard::Nmac => self.nmac,
-            Standard::AstmF3442 => self.lowc_f3442,
-            Standard::Do365 => self.lowc_do365,
-        }
-    }
-}
-
 impl Default for SeparationMetrics {
     fn default() -> Self {
         Self {
-            nmac: false,
-            lowc_f3442: false,
-            lowc_do365: false,
-            first_lowc_f3442_s: None,
+            violated: PerStandard::default(),
+            first_violation_s: PerStandard::default(),
             min_horizontal_m: f64::INFINITY,
             vertical_at_min_horizontal_m: f64::INFINITY,
         }
     }
 }
-
-const NMAC: Volume = Volume::Cylinder(wellclear_core::volume::Cylinder::NMAC);
-const F3442: Volume = Volume::Cylinder(wellclear_core::volume::Cylinder::ASTM_F3442);
-const DO365: Volume = Volume::Do365(wellclear_core::volume::Do365Thresholds::PHASE_1);
 
 /// A [`StepObserver`] that keeps [`SeparationMetrics`] per obstacle.
 #[derive(Clone, Debug, Default)]
@@ -117,16 +99,19 @@ impl WellClearMonitor {
                 *min_h2 = horizontal_squared;
                 m.vertical_at_min_horizontal_m = s.z.abs();
             }
-            if !m.lowc_do365 && test_violation(&DO365, &relative) {
-                m.lowc_do365 = true;
-            }
-            if !m.lowc_f3442 && test_violation(&F3442, &relative) {
-                m.lowc_f3442 = true;
-                m.first_lowc_f3442_s = Some(time_s);
-            }
-            // An NMAC is inside the F3442 cylinder: only test it there.
-            if m.lowc_f3442 && !m.nmac && test_violation(&NMAC, &relative) {
-                m.nmac = true;
+            // Largest volume first, so that a volume inside another (NMAC in
+            // the F3442 cylinder) is tested after it in the same step, and
+            // only while the outer one is violated. The loop over the
+            // constant list unrolls; each volume is a constant.
+            for &standard in Standard::ALL.iter().rev() {
+                let outer_violated = standard.inside().is_none_or(|outer| m.violated[outer]);
+                if !m.violated[standard]
+                    && outer_violated
+                    && test_violation(&standard.volume(), &relative)
+                {
+                    m.violated[standard] = true;
+                    m.first_violation_s[standard] = Some(time_s);
+                }
             }
         }
     }

@@ -4,6 +4,8 @@
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
+use wellclear_core::Named;
+use wellclear_core::volume::{PerStandard, Standard};
 use wellclear_mc::{EncounterOutcome, McConfig, RunOutcome};
 
 use super::field;
@@ -17,10 +19,8 @@ pub fn run_labels(config: &McConfig) -> Vec<String> {
         .collect()
 }
 
-const RUN_FIELDS: [&str; 10] = [
-    "nmac",
-    "lowc_f3442",
-    "lowc_do365",
+/// The columns of each run after its `violated_<standard>` ones.
+const RUN_FIELDS: [&str; 7] = [
     "min_horizontal_m",
     "vertical_at_min_horizontal_m",
     "min_normalized_separation",
@@ -39,10 +39,18 @@ const ENCOUNTER_FIELDS: [&str; 6] = [
     "intruder_speed_mps",
 ];
 
-/// The header of `encounters.csv`.
+/// Columns per run: one per standard, then [`RUN_FIELDS`].
+const COLUMNS_PER_RUN: usize = Standard::ALL.len() + RUN_FIELDS.len();
+
+/// The header of `encounters.csv`: the encounter's columns, then for each
+/// run (`unmitigated`, then each shape) `<run>_violated_<standard>` for
+/// every standard and `<run>_<field>` for the other fields.
 pub fn outcome_header(config: &McConfig) -> Vec<String> {
     let mut header: Vec<String> = ENCOUNTER_FIELDS.iter().map(|s| (*s).to_owned()).collect();
     for label in run_labels(config) {
+        for standard in Standard::ALL {
+            header.push(format!("{label}_violated_{standard}"));
+        }
         for f in RUN_FIELDS {
             header.push(format!("{label}_{f}"));
         }
@@ -53,9 +61,7 @@ pub fn outcome_header(config: &McConfig) -> Vec<String> {
 fn push_run(record: &mut Vec<String>, r: &RunOutcome) {
     // `{}` on f64 is the shortest text that parses back to the same bits, so
     // a merge recomputes exactly the same summary.
-    record.push(r.nmac.to_string());
-    record.push(r.lowc_f3442.to_string());
-    record.push(r.lowc_do365.to_string());
+    record.extend(r.violated.values().iter().map(ToString::to_string));
     record.push(r.min_horizontal_m.to_string());
     record.push(r.vertical_at_min_horizontal_m.to_string());
     record.push(r.min_normalized_separation.to_string());
@@ -179,18 +185,21 @@ pub fn read_outcomes(
             }
         };
         let run_at = |k: usize| -> Result<RunOutcome, InputError> {
-            let b = ENCOUNTER_FIELDS.len() + k * RUN_FIELDS.len();
+            let first = ENCOUNTER_FIELDS.len() + k * COLUMNS_PER_RUN;
+            let mut violated = PerStandard::default();
+            for (standard, v) in violated.iter_mut() {
+                *v = boolean(first + standard.index())?;
+            }
+            let b = first + Standard::ALL.len();
             Ok(RunOutcome {
-                nmac: boolean(b)?,
-                lowc_f3442: boolean(b + 1)?,
-                lowc_do365: boolean(b + 2)?,
-                min_horizontal_m: number(b + 3)?,
-                vertical_at_min_horizontal_m: number(b + 4)?,
-                min_normalized_separation: number(b + 5)?,
-                cost: number(b + 6)?,
-                maneuvered: boolean(b + 7)?,
-                first_maneuver_s: optional(b + 8)?,
-                reached: boolean(b + 9)?,
+                violated,
+                min_horizontal_m: number(b)?,
+                vertical_at_min_horizontal_m: number(b + 1)?,
+                min_normalized_separation: number(b + 2)?,
+                cost: number(b + 3)?,
+                maneuvered: boolean(b + 4)?,
+                first_maneuver_s: optional(b + 5)?,
+                reached: boolean(b + 6)?,
             })
         };
         let index = record

@@ -3,6 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
+use wellclear_core::Named;
+use wellclear_core::volume::Standard;
 use wellclear_mc::McSummary;
 
 use crate::output::OutputError;
@@ -118,21 +120,28 @@ fn draw_cdf<DB: DrawingBackend>(
     root.present().map_err(e)
 }
 
+/// The accepted non-cooperative risk-ratio target of a standard's event:
+/// NMAC ≤ 0.3, loss of well clear ≤ 0.5.
+fn risk_ratio_target(standard: Standard) -> f64 {
+    match standard {
+        Standard::Nmac => 0.3,
+        _ => 0.5,
+    }
+}
+
 fn draw_ratios<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     summary: &McSummary,
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
-    let mut top: f64 = 1.0;
-    for k in &summary.configurations {
-        for r in [&k.nmac, &k.lowc_f3442, &k.lowc_do365] {
-            if let Some([_, hi]) = r.ci95 {
-                top = top.max(hi);
-            }
-        }
-    }
-    let groups = ["NMAC", "LoWC F3442", "LoWC DO-365"];
+    let top = summary
+        .configurations
+        .iter()
+        .flat_map(|k| k.by_standard.values().iter().filter_map(|r| r.ci95))
+        .fold(1.0f64, |top, [_, hi]| top.max(hi));
+    // One group of error bars per standard, at x = its index.
+    let groups = Standard::ALL.len();
     let n_configs = summary.configurations.len().max(1) as f64;
     let mut chart = ChartBuilder::on(root)
         .caption(
@@ -142,18 +151,17 @@ fn draw_ratios<DB: DrawingBackend>(
         .margin(15)
         .x_label_area_size(50)
         .y_label_area_size(70)
-        .build_cartesian_2d(-0.5..2.5, 0.0..top * 1.1)
+        .build_cartesian_2d(-0.5..groups as f64 - 0.5, 0.0..top * 1.1)
         .map_err(e)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_labels(3)
+        .x_labels(groups)
         .x_label_formatter(&|x: &f64| {
             let i = x.round();
-            if (x - i).abs() < 1e-6 && (0.0..=2.0).contains(&i) {
-                groups[i as usize].to_owned()
-            } else {
-                String::new()
+            match Standard::ALL.get(i as usize) {
+                Some(standard) if (x - i).abs() < 1e-6 && i >= 0.0 => standard.event().to_owned(),
+                _ => String::new(),
             }
         })
         .y_desc("risk ratio")
@@ -163,13 +171,13 @@ fn draw_ratios<DB: DrawingBackend>(
     for (c, k) in summary.configurations.iter().enumerate() {
         let color = COLORS[(c + 1) % COLORS.len()];
         let offset = (c as f64 - (n_configs - 1.0) / 2.0) * 0.2;
-        let points: Vec<(f64, f64, f64, f64)> = [&k.nmac, &k.lowc_f3442, &k.lowc_do365]
+        let points: Vec<(f64, f64, f64, f64)> = k
+            .by_standard
             .iter()
-            .enumerate()
-            .filter_map(|(g, r)| {
+            .filter_map(|(standard, r)| {
                 let ratio = r.ratio?;
                 let [lo, hi] = r.ci95.unwrap_or([ratio, ratio]);
-                Some((g as f64 + offset, ratio, lo, hi))
+                Some((standard.index() as f64 + offset, ratio, lo, hi))
             })
             .collect();
         chart
@@ -187,11 +195,11 @@ fn draw_ratios<DB: DrawingBackend>(
             )
             .map_err(e)?;
     }
-    // The accepted targets: non-cooperative NMAC ≤ 0.3, LoWC ≤ 0.5.
-    for (x0, x1, target) in [(-0.5, 0.5, 0.3), (0.5, 2.5, 0.5)] {
+    for &standard in Standard::ALL {
+        let (x, target) = (standard.index() as f64, risk_ratio_target(standard));
         chart
             .draw_series(LineSeries::new(
-                [(x0, target), (x1, target)],
+                [(x - 0.5, target), (x + 0.5, target)],
                 BLACK.mix(0.5),
             ))
             .map_err(e)?;

@@ -1,7 +1,8 @@
 //! `report.md`: the side-by-side table of a Monte Carlo run.
 
 use wellclear_core::Named;
-use wellclear_mc::{McSummary, RateSummary};
+use wellclear_core::volume::Standard;
+use wellclear_mc::{ConfigurationSummary, McSummary, RateSummary};
 
 fn fmt_rate(r: &RateSummary) -> (String, String, String, String) {
     let ratio = r
@@ -31,7 +32,8 @@ fn push_table_header(out: &mut String, leading: &[&str], summary: &McSummary) {
     out.push_str(&format!("|{}\n", "---|".repeat(columns.len())));
 }
 
-/// The side-by-side report: unmitigated, then each configuration.
+/// The side-by-side report: unmitigated, then each configuration; then the
+/// events by encounter geometry.
 pub fn markdown_report(summary: &McSummary) -> String {
     let c = &summary.config;
     let mut out = format!(
@@ -49,30 +51,33 @@ pub fn markdown_report(summary: &McSummary) -> String {
     let Some(first) = summary.configurations.first() else {
         return out;
     };
-    type Pick = fn(&wellclear_mc::ConfigurationSummary) -> &RateSummary;
-    let metrics: [(&str, Pick); 3] = [
-        ("NMAC", |k| &k.nmac),
-        ("LoWC ASTM F3442", |k| &k.lowc_f3442),
-        ("LoWC DO-365", |k| &k.lowc_do365),
-    ];
+    push_metrics(&mut out, summary, first);
+    out.push_str("\nBy encounter geometry (approach angle; event counts unmitigated → mitigated, ratio):\n\n");
+    push_table_header(&mut out, &["geometry", "encounters", "event"], summary);
+    push_sectors(&mut out, summary, first);
+    out
+}
+
+/// The rows of the main table: each standard's event, then the maneuvers,
+/// costs and arrivals.
+fn push_metrics(out: &mut String, summary: &McSummary, first: &ConfigurationSummary) {
     // One row: a label, the unmitigated cell, then one cell per configuration.
-    let mut row = |label: &str,
-                   unmitigated: &str,
-                   cell: &dyn Fn(&wellclear_mc::ConfigurationSummary) -> String| {
-        out.push_str(&format!("| {label} | {unmitigated} |"));
-        for k in &summary.configurations {
-            out.push_str(&format!(" {} |", cell(k)));
-        }
-        out.push('\n');
-    };
-    for (name, pick) in metrics {
-        row(&format!("P({name})"), &fmt_rate(pick(first)).0, &|k| {
-            fmt_rate(pick(k)).1
+    let mut row =
+        |label: &str, unmitigated: &str, cell: &dyn Fn(&ConfigurationSummary) -> String| {
+            out.push_str(&format!("| {label} | {unmitigated} |"));
+            for k in &summary.configurations {
+                out.push_str(&format!(" {} |", cell(k)));
+            }
+            out.push('\n');
+        };
+    for &standard in Standard::ALL {
+        let event = standard.event();
+        let rate = |k: &ConfigurationSummary| fmt_rate(&k.by_standard[standard]);
+        row(&format!("P({event})"), &rate(first).0, &|k| rate(k).1);
+        row(&format!("{event} risk ratio [95 % CI]"), "1", &|k| {
+            rate(k).2
         });
-        row(&format!("{name} risk ratio [95 % CI]"), "1", &|k| {
-            fmt_rate(pick(k)).2
-        });
-        row(&format!("induced {name}"), "0", &|k| fmt_rate(pick(k)).3);
+        row(&format!("induced {event}"), "0", &|k| rate(k).3);
     }
     row("unnecessary-maneuver rate", "0", &|k| {
         k.unnecessary_maneuver_rate
@@ -88,38 +93,26 @@ pub fn markdown_report(summary: &McSummary) -> String {
     row("reached destination", "1", &|k| {
         format!("{:.4}", k.reached_rate)
     });
-    out.push_str("\nBy encounter geometry (approach angle; event counts unmitigated → mitigated, ratio):\n\n");
-    push_table_header(&mut out, &["geometry", "encounters", "event"], summary);
-    for (i, sector) in first.by_approach.iter().enumerate() {
-        for (event, pick) in [
-            (
-                "NMAC",
-                (|s: &wellclear_mc::stats::SectorSummary| s.nmac)
-                    as fn(&wellclear_mc::stats::SectorSummary) -> wellclear_mc::stats::SectorCounts,
-            ),
-            ("LoWC F3442", |s| s.lowc_f3442),
-        ] {
+}
+
+/// The rows of the geometry table: per sector and standard, the events
+/// unmitigated → mitigated of each configuration.
+fn push_sectors(out: &mut String, summary: &McSummary, first: &ConfigurationSummary) {
+    for (sector, in_sector) in first.by_approach.iter() {
+        for &standard in Standard::ALL {
             out.push_str(&format!(
-                "| {} | {} | {event} |",
-                sector.sector, sector.encounters
+                "| {sector} | {} | {} |",
+                in_sector.encounters,
+                standard.event()
             ));
             for k in &summary.configurations {
-                let c = k.by_approach.get(i).map(pick);
-                out.push_str(&c.map_or_else(
-                    || " n/a |".to_owned(),
-                    |c| {
-                        format!(
-                            " {} → {} ({}) |",
-                            c.unmitigated,
-                            c.mitigated,
-                            c.ratio
-                                .map_or_else(|| "n/a".to_owned(), |r| format!("{r:.3}"))
-                        )
-                    },
-                ));
+                let c = &k.by_approach[sector].by_standard[standard];
+                let ratio = c
+                    .ratio
+                    .map_or_else(|| "n/a".to_owned(), |r| format!("{r:.3}"));
+                out.push_str(&format!(" {} → {} ({ratio}) |", c.unmitigated, c.mitigated));
             }
             out.push('\n');
         }
     }
-    out
 }
