@@ -9,7 +9,7 @@ use std::hint::black_box;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
-use wellclear_core::assessment::{AssessmentOptions, Obstacle, assess_obstacle};
+use wellclear_core::assessment::{AssessmentOptions, Obstacle, ObstacleId, assess_obstacle};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::planner::{PlannerOptions, SequentialPlanner};
 
@@ -20,6 +20,7 @@ fn ownship() -> OwnshipState {
 /// Scenario S's first obstacle, critical from the ownship state above.
 fn critical_obstacle() -> Obstacle {
     Obstacle {
+        id: ObstacleId(0),
         position_ned_m: Point3::new(2500.0, 100.0, -100.0),
         velocity_ned_mps: Vector3::zeros(),
         safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
@@ -32,6 +33,7 @@ fn obstacles(count: usize) -> Vec<Obstacle> {
         .map(|i| {
             let f = i as f64;
             Obstacle {
+                id: ObstacleId(i as u64),
                 position_ned_m: Point3::new(
                     1500.0 + 6000.0 * ((f * 0.618_034) % 1.0),
                     -2000.0 + 4000.0 * ((f * 0.414_214) % 1.0),
@@ -89,7 +91,7 @@ fn bench_plan(c: &mut Criterion) {
         } else {
             obstacles(count)
         };
-        let mut planner = SequentialPlanner::new(PlannerOptions::default());
+        let mut planner = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
         group.bench_with_input(
             BenchmarkId::from_parameter(count),
             &obstacles,

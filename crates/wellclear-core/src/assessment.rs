@@ -198,10 +198,24 @@ impl Default for AssessmentOptions {
     }
 }
 
-/// What the guidance knows of one obstacle: an estimate of its state and its
-/// safe distances.
+/// An obstacle's identifier, chosen by the caller and stable over time (a
+/// track number): the planner reports it and keys its latch by it, so an
+/// obstacle keeps its identity while others appear, disappear or reorder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ObstacleId(pub u64);
+
+impl std::fmt::Display for ObstacleId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.0)
+    }
+}
+
+/// What the guidance knows of one obstacle: its identifier, an estimate of
+/// its state and its safe distances.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Obstacle {
+    /// Identifier, unique among the obstacles of a planning step.
+    pub id: ObstacleId,
     /// Estimated position, NED, m.
     pub position_ned_m: Point3<f64>,
     /// Estimated velocity, NED, m/s (zero for static obstacles).
@@ -255,6 +269,7 @@ pub struct Threat {
 /// use wellclear_core::{OwnshipState, assessment::*, ellipsoid::SafetyEllipsoid};
 /// let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.5, 0.5));
 /// let obstacle = Obstacle {
+///     id: ObstacleId(1),
 ///     position_ned_m: Point3::new(2500.0, 100.0, -100.0),
 ///     velocity_ned_mps: Vector3::zeros(),
 ///     safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
@@ -495,6 +510,7 @@ mod tests {
 
     fn obstacle(position: [f64; 3], velocity: [f64; 3], safe: [f64; 3]) -> Obstacle {
         Obstacle {
+            id: ObstacleId(0),
             position_ned_m: Point3::from(position),
             velocity_ned_mps: Vector3::from(velocity),
             safety: SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),

@@ -2,7 +2,8 @@
 //!
 //! Each guidance step:
 //! 1. assesses every obstacle ([`assess_obstacle`](crate::assessment::assess_obstacle));
-//! 2. takes the critical one with the least time to go (ties: lowest index);
+//! 2. takes the critical one with the least time to go (ties: the first in
+//!    the slice);
 //! 3. steers to its aiming point, or to the destination when none is critical,
 //!    with the configured law ([`compute_command`], Eq. 24).
 //!
@@ -12,7 +13,7 @@
 use nalgebra::{Point3, Vector3};
 
 use crate::assessment::{
-    AssessmentError, AssessmentOptions, Obstacle, ThreatKind, assess_with_scale,
+    AssessmentError, AssessmentOptions, Obstacle, ObstacleId, Threat, ThreatKind, assess_with_scale,
 };
 use crate::guidance::{
     GuidanceError, GuidanceLaw, GuidanceOptions, command_with_time_to_go, compute_command,
@@ -92,11 +93,10 @@ impl Default for PlannerOptions {
 pub enum Target {
     /// The destination.
     Destination,
-    /// The aiming point of obstacle `index` (into the slice given to
-    /// [`SequentialPlanner::plan`]).
+    /// The aiming point of the obstacle with identifier `id`.
     Obstacle {
-        /// Index of the obstacle.
-        index: usize,
+        /// The obstacle's identifier ([`Obstacle::id`]).
+        id: ObstacleId,
         /// How its waypoint was built.
         kind: ThreatKind,
     },
@@ -126,10 +126,10 @@ pub enum PlanError {
     #[error("forward speed {0} m/s must be > 0")]
     ForwardSpeedNotPositive(f64),
     /// An obstacle could not be assessed.
-    #[error("obstacle {index}: {source}")]
+    #[error("obstacle {id}: {source}")]
     Assessment {
-        /// Index of the obstacle.
-        index: usize,
+        /// The obstacle's identifier.
+        id: ObstacleId,
         /// Why.
         source: AssessmentError,
     },
@@ -144,9 +144,11 @@ pub enum PlanError {
     Guidance(#[from] GuidanceError),
 }
 
+/// The aiming point held under [`Switching::Latched`]: fixed relative to
+/// the obstacle it was built for, which is found again by its identifier.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Latch {
-    index: usize,
+    id: ObstacleId,
     kind: ThreatKind,
     offset_from_obstacle_m: Vector3<f64>,
 }
@@ -161,13 +163,25 @@ pub struct SequentialPlanner {
 }
 
 impl SequentialPlanner {
-    /// A planner with `options`.
-    pub fn new(options: PlannerOptions) -> Self {
-        Self {
+    /// A planner with `options`, checked ([`PlannerOptions::validate`]):
+    /// out-of-domain options (say `t_safe_s ≤ 0`, which would make no
+    /// obstacle ever critical) are an error, not a planner that silently
+    /// never avoids.
+    ///
+    /// ```
+    /// use wellclear_core::planner::{PlanError, PlannerOptions, SequentialPlanner};
+    /// assert!(SequentialPlanner::try_new(PlannerOptions::default()).is_ok());
+    /// let mut options = PlannerOptions::default();
+    /// options.assessment.t_safe_s = 0.0;
+    /// assert!(matches!(SequentialPlanner::try_new(options), Err(PlanError::Options { .. })));
+    /// ```
+    pub fn try_new(options: PlannerOptions) -> Result<Self, PlanError> {
+        options.validate()?;
+        Ok(Self {
             metric_scale: options.assessment.metric_scale(),
             options,
             latch: None,
-        }
+        })
     }
 
     /// The options.
@@ -181,21 +195,26 @@ impl SequentialPlanner {
     }
 
     /// One guidance step for `ownship` flying to `destination_ned_m` among
-    /// `obstacles` (current estimates). Does not allocate.
+    /// `obstacles` (current estimates, in any order; identifiers unique).
+    /// Does not allocate.
     ///
     /// ```
     /// use nalgebra::{Point3, Vector3};
-    /// use wellclear_core::{OwnshipState, assessment::Obstacle, ellipsoid::SafetyEllipsoid,
-    ///     planner::{PlannerOptions, SequentialPlanner, Target}};
-    /// let mut planner = SequentialPlanner::new(PlannerOptions::default());
+    /// use wellclear_core::{OwnshipState, assessment::{Obstacle, ObstacleId},
+    ///     ellipsoid::SafetyEllipsoid, planner::{PlannerOptions, SequentialPlanner, Target}};
+    /// let mut planner = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
     /// let own = OwnshipState::new(Point3::new(1000.0, 0.0, 0.0), Vector3::new(32.0, 0.5, 0.5));
     /// let obstacle = Obstacle {
+    ///     id: ObstacleId(7),
     ///     position_ned_m: Point3::new(2500.0, 100.0, -100.0),
     ///     velocity_ned_mps: Vector3::zeros(),
     ///     safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
     /// };
     /// let plan = planner.plan(&own, &Point3::new(8000.0, 250.0, -10.0), &[obstacle]).unwrap();
-    /// assert!(matches!(plan.target, Target::Obstacle { index: 0, .. }));
+    /// assert!(matches!(plan.target, Target::Obstacle { id: ObstacleId(7), .. }));
+    /// // The aiming point is 1472.0 m ahead: Eq. 23 gives 1472.0 / 32 = 46.0 s.
+    /// assert!((plan.waypoint.position_ned_m.x - 2472.046).abs() < 1e-3);
+    /// assert!((plan.time_to_go_s - 46.001).abs() < 1e-3);
     /// assert!(plan.acceleration_ned_mps2.iter().all(|a| a.is_finite()));
     /// ```
     pub fn plan(
@@ -225,8 +244,8 @@ impl SequentialPlanner {
             });
         }
 
-        let mut best: Option<(usize, crate::assessment::Threat)> = None;
-        for (index, obstacle) in obstacles.iter().enumerate() {
+        let mut best: Option<(&Obstacle, Threat)> = None;
+        for obstacle in obstacles {
             let threat = assess_with_scale(
                 ownship,
                 obstacle,
@@ -234,26 +253,29 @@ impl SequentialPlanner {
                 &self.options.assessment,
                 self.metric_scale,
             )
-            .map_err(|source| PlanError::Assessment { index, source })?;
+            .map_err(|source| PlanError::Assessment {
+                id: obstacle.id,
+                source,
+            })?;
             if let Some(threat) = threat
                 && best.is_none_or(|(_, b)| threat.time_to_go_s < b.time_to_go_s)
             {
-                best = Some((index, threat));
+                best = Some((obstacle, threat));
             }
         }
 
-        let mut chosen = best.map(|(index, threat)| (index, threat.kind, threat.waypoint));
+        let mut chosen = best.map(|(obstacle, threat)| (obstacle.id, threat.kind, threat.waypoint));
         if self.options.switching == Switching::Latched {
             chosen = self.apply_latch(ownship, obstacles, best);
         }
         let (law, guidance) = (&self.options.law, &self.options.guidance);
 
-        if let Some((index, kind, waypoint)) = chosen {
+        if let Some((id, kind, waypoint)) = chosen {
             match compute_command(law, ownship, &waypoint, guidance) {
                 Ok(command) => {
                     return Ok(Plan {
                         acceleration_ned_mps2: command.acceleration_ned_mps2,
-                        target: Target::Obstacle { index, kind },
+                        target: Target::Obstacle { id, kind },
                         waypoint,
                         time_to_go_s: command.time_to_go_s,
                     });
@@ -282,16 +304,18 @@ impl SequentialPlanner {
     }
 
     /// [`Switching::Latched`]: keep, release or replace the latched point.
+    /// The latched obstacle is looked up by its identifier; when it is no
+    /// longer among `obstacles` the latch is released.
     fn apply_latch(
         &mut self,
         ownship: &OwnshipState,
         obstacles: &[Obstacle],
-        best: Option<(usize, crate::assessment::Threat)>,
-    ) -> Option<(usize, ThreatKind, Waypoint)> {
+        best: Option<(&Obstacle, Threat)>,
+    ) -> Option<(ObstacleId, ThreatKind, Waypoint)> {
         let floor = self.options.guidance.min_time_to_go_s;
         let assessment = &self.options.assessment;
         let held = self.latch.and_then(|latch| {
-            let obstacle = obstacles.get(latch.index)?;
+            let obstacle = obstacles.iter().find(|o| o.id == latch.id)?;
             let velocity = assessment.waypoint_velocity(obstacle);
             let waypoint = Waypoint {
                 position_ned_m: obstacle.position_ned_m + latch.offset_from_obstacle_m,
@@ -303,16 +327,14 @@ impl SequentialPlanner {
         });
         match (held, best) {
             (Some((latch, waypoint, to_go)), best) => match best {
-                Some((index, threat)) if index != latch.index && threat.time_to_go_s < to_go => {
-                    self.latch_threat(index, &threat, obstacles);
-                    Some((index, threat.kind, threat.waypoint))
+                Some((obstacle, threat))
+                    if obstacle.id != latch.id && threat.time_to_go_s < to_go =>
+                {
+                    Some(self.latch_threat(obstacle, &threat))
                 }
-                _ => Some((latch.index, latch.kind, waypoint)),
+                _ => Some((latch.id, latch.kind, waypoint)),
             },
-            (None, Some((index, threat))) => {
-                self.latch_threat(index, &threat, obstacles);
-                Some((index, threat.kind, threat.waypoint))
-            }
+            (None, Some((obstacle, threat))) => Some(self.latch_threat(obstacle, &threat)),
             (None, None) => {
                 self.latch = None;
                 None
@@ -320,17 +342,18 @@ impl SequentialPlanner {
         }
     }
 
+    /// Latches `threat`'s aiming point to `obstacle`, and steers to it.
     fn latch_threat(
         &mut self,
-        index: usize,
-        threat: &crate::assessment::Threat,
-        obstacles: &[Obstacle],
-    ) {
-        self.latch = obstacles.get(index).map(|obstacle| Latch {
-            index,
+        obstacle: &Obstacle,
+        threat: &Threat,
+    ) -> (ObstacleId, ThreatKind, Waypoint) {
+        self.latch = Some(Latch {
+            id: obstacle.id,
             kind: threat.kind,
             offset_from_obstacle_m: threat.waypoint.position_ned_m - obstacle.position_ned_m,
         });
+        (obstacle.id, threat.kind, threat.waypoint)
     }
 }
 
@@ -340,7 +363,12 @@ mod tests {
     use crate::ellipsoid::SafetyEllipsoid;
 
     fn obstacle(position: [f64; 3], safe: [f64; 3]) -> Obstacle {
+        with_id(0, position, safe)
+    }
+
+    fn with_id(id: u64, position: [f64; 3], safe: [f64; 3]) -> Obstacle {
         Obstacle {
+            id: ObstacleId(id),
             position_ned_m: Point3::from(position),
             velocity_ned_mps: Vector3::zeros(),
             safety: SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),
@@ -355,7 +383,7 @@ mod tests {
 
     #[test]
     fn no_critical_obstacle_steers_to_the_destination() {
-        let mut planner = SequentialPlanner::new(PlannerOptions::default());
+        let mut planner = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
         let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.5, 0.5));
         let destination = Point3::new(8000.0, 250.0, -10.0);
         let far = obstacle([2500.0, 5000.0, 0.0], [300.0, 250.0, 250.0]);
@@ -367,18 +395,24 @@ mod tests {
 
     #[test]
     fn the_critical_obstacle_with_least_time_to_go_wins() {
-        let mut planner = SequentialPlanner::new(PlannerOptions::default());
+        let mut planner = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
         let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0));
         let destination = Point3::new(8000.0, 0.0, 0.0);
-        let near = obstacle([1200.0, 20.0, 0.0], [300.0, 250.0, 250.0]);
-        let nearer = obstacle([900.0, -20.0, 0.0], [200.0, 100.0, 100.0]);
+        let near = with_id(1, [1200.0, 20.0, 0.0], [300.0, 250.0, 250.0]);
+        let nearer = with_id(2, [900.0, -20.0, 0.0], [200.0, 100.0, 100.0]);
         let plan = planner.plan(&own, &destination, &[near, nearer]).unwrap();
-        assert!(matches!(plan.target, Target::Obstacle { index: 1, .. }));
+        assert!(matches!(
+            plan.target,
+            Target::Obstacle {
+                id: ObstacleId(2),
+                ..
+            }
+        ));
     }
 
     #[test]
     fn passed_destination_coasts() {
-        let mut planner = SequentialPlanner::new(PlannerOptions::default());
+        let mut planner = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
         let own = OwnshipState::new(Point3::new(10.0, 3.0, 0.0), Vector3::new(5.0, 0.0, 0.0));
         let plan = planner
             .plan(&own, &Point3::new(10.0, 0.0, 0.0), &[])
@@ -389,7 +423,7 @@ mod tests {
 
     #[test]
     fn bad_states_are_errors() {
-        let mut planner = SequentialPlanner::new(PlannerOptions::default());
+        let mut planner = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
         let destination = Point3::new(100.0, 0.0, 0.0);
         let backwards = OwnshipState::new(Point3::origin(), Vector3::new(-1.0, 0.0, 0.0));
         assert_eq!(
@@ -408,7 +442,10 @@ mod tests {
         };
         assert!(matches!(
             planner.plan(&own, &destination, &[bad]),
-            Err(PlanError::Assessment { index: 0, .. })
+            Err(PlanError::Assessment {
+                id: ObstacleId(0),
+                ..
+            })
         ));
     }
 
@@ -418,18 +455,24 @@ mod tests {
             switching: Switching::Latched,
             ..PlannerOptions::default()
         };
-        let mut planner = SequentialPlanner::new(options);
+        let mut planner = SequentialPlanner::try_new(options).unwrap();
         let destination = Point3::new(8000.0, 0.0, 0.0);
         let o = obstacle([1500.0, 10.0, 0.0], [300.0, 250.0, 250.0]);
         let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0));
         let first = planner.plan(&own, &destination, &[o]).unwrap();
-        assert!(matches!(first.target, Target::Obstacle { index: 0, .. }));
+        assert!(matches!(
+            first.target,
+            Target::Obstacle {
+                id: ObstacleId(0),
+                ..
+            }
+        ));
         // Already out of the cone (moving sideways fast): every-step would go
         // home, latched keeps the point.
         let own = OwnshipState::new(Point3::new(100.0, 0.0, 0.0), Vector3::new(32.0, -20.0, 0.0));
         let held = planner.plan(&own, &destination, &[o]).unwrap();
         assert_eq!(held.waypoint, first.waypoint);
-        let mut every = SequentialPlanner::new(PlannerOptions::default());
+        let mut every = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
         assert_eq!(
             every.plan(&own, &destination, &[o]).unwrap().target,
             Target::Destination
@@ -443,5 +486,64 @@ mod tests {
             planner.plan(&own, &destination, &[o]).unwrap().target,
             Target::Destination
         );
+    }
+
+    #[test]
+    fn try_new_rejects_options_out_of_their_domain() {
+        type Mutation = fn(&mut PlannerOptions);
+        let cases: [(&str, Mutation); 6] = [
+            ("t_safe_s = 0", |o| o.assessment.t_safe_s = 0.0),
+            ("t_safe_s < 0", |o| o.assessment.t_safe_s = -60.0),
+            ("t_safe_s nan", |o| o.assessment.t_safe_s = f64::NAN),
+            ("inflation 1", |o| o.assessment.inflation = 1.0),
+            ("escape lead 0", |o| o.assessment.escape_lead_time_s = 0.0),
+            ("floor 0", |o| o.guidance.min_time_to_go_s = 0.0),
+        ];
+        for (what, mutate) in cases {
+            let mut options = PlannerOptions::default();
+            mutate(&mut options);
+            assert!(SequentialPlanner::try_new(options).is_err(), "{what}");
+        }
+    }
+
+    /// Scenario of the latch tests: `a` is critical from the origin, `b`
+    /// never is; the second ownship state has left `a`'s cone, so only a
+    /// latch keeps steering to `a`'s point.
+    fn latch_case() -> (SequentialPlanner, Obstacle, Obstacle, [OwnshipState; 2]) {
+        let options = PlannerOptions {
+            switching: Switching::Latched,
+            ..PlannerOptions::default()
+        };
+        let a = with_id(10, [1500.0, 10.0, 0.0], [300.0, 250.0, 250.0]);
+        let b = with_id(20, [2500.0, 5000.0, 0.0], [300.0, 250.0, 250.0]);
+        let states = [
+            OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0)),
+            OwnshipState::new(Point3::new(100.0, 0.0, 0.0), Vector3::new(32.0, -20.0, 0.0)),
+        ];
+        (SequentialPlanner::try_new(options).unwrap(), a, b, states)
+    }
+
+    #[test]
+    fn a_latched_point_follows_its_obstacle_when_the_slice_is_reordered() {
+        let (mut planner, a, b, [start, later]) = latch_case();
+        let destination = Point3::new(8000.0, 0.0, 0.0);
+        let first = planner.plan(&start, &destination, &[a, b]).unwrap();
+        assert!(matches!(first.target, Target::Obstacle { id, .. } if id == a.id));
+        let held = planner.plan(&later, &destination, &[b, a]).unwrap();
+        assert!(matches!(held.target, Target::Obstacle { id, .. } if id == a.id));
+        assert_eq!(held.waypoint, first.waypoint);
+    }
+
+    #[test]
+    fn a_latched_point_survives_another_obstacle_disappearing() {
+        let (mut planner, a, b, [start, later]) = latch_case();
+        let destination = Point3::new(8000.0, 0.0, 0.0);
+        let first = planner.plan(&start, &destination, &[b, a]).unwrap();
+        assert!(matches!(first.target, Target::Obstacle { id, .. } if id == a.id));
+        let held = planner.plan(&later, &destination, &[a]).unwrap();
+        assert_eq!(held.waypoint, first.waypoint);
+        // Its own obstacle gone, the latch is released.
+        let released = planner.plan(&later, &destination, &[b]).unwrap();
+        assert_eq!(released.target, Target::Destination);
     }
 }

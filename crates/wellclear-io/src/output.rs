@@ -94,10 +94,9 @@ pub fn trajectory_header(scenario: &Scenario) -> Vec<String> {
 pub fn target_label(scenario: &Scenario, target: &Target) -> String {
     match target {
         Target::Destination => "destination".to_owned(),
-        Target::Obstacle { index, .. } => scenario
-            .obstacles
-            .get(*index)
-            .map_or_else(|| format!("obstacle[{index}]"), |o| o.id.clone()),
+        Target::Obstacle { id, .. } => wellclear_sim::run::obstacle_index(*id)
+            .and_then(|index| scenario.obstacles.get(index))
+            .map_or_else(|| format!("obstacle {id}"), |o| o.id.clone()),
     }
 }
 

@@ -9,13 +9,16 @@
 //!    (zero-order hold on the double integrator of Eq. 22):
 //!    `p ← p + v dt + ½ u dt²`, `v ← v + u dt`.
 //!
+//! The planner sees obstacle `i` of the scenario as [`ObstacleId`]`(i)`
+//! ([`obstacle_id`]).
+//!
 //! The run ends when the ownship passes the destination in x (the crossing is
 //! solved inside the step) or at the maximum time.
 
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 use wellclear_core::OwnshipState;
-use wellclear_core::assessment::{AvoidanceShape, Obstacle};
+use wellclear_core::assessment::{AvoidanceShape, Obstacle, ObstacleId};
 use wellclear_core::guidance::GuidanceLaw;
 use wellclear_core::planner::{Plan, PlanError, SequentialPlanner, Target};
 
@@ -187,7 +190,11 @@ pub fn run<O: StepObserver + ?Sized>(
     let dt = 1.0 / scenario.simulation.rate_hz;
     let max_time_s = scenario.max_time_s();
     let destination = scenario.destination.position_ned_m;
-    let mut planner = SequentialPlanner::new(scenario.planner);
+    let mut planner =
+        SequentialPlanner::try_new(scenario.planner).map_err(|source| SimError::Plan {
+            time_s: 0.0,
+            source,
+        })?;
     let mut schedule =
         MeasurementSchedule::new(scenario.simulation.rate_hz, scenario.sensor.rate_hz);
     let mut tracks: Vec<ObstacleTrack> = (0..scenario.obstacles.len())
@@ -196,9 +203,11 @@ pub fn run<O: StepObserver + ?Sized>(
     let mut estimates: Vec<Obstacle> = scenario
         .obstacles
         .iter()
-        .map(|o| {
+        .enumerate()
+        .map(|(i, o)| {
             let (position_ned_m, velocity_ned_mps) = o.state_at(0.0);
             Obstacle {
+                id: obstacle_id(i),
                 position_ned_m,
                 velocity_ned_mps,
                 safety: o.safety,
@@ -291,7 +300,7 @@ pub fn run<O: StepObserver + ?Sized>(
         max_acceleration_squared = max_acceleration_squared.max(u2);
         let target_index = match plan.target {
             Target::Destination => None,
-            Target::Obstacle { index, .. } => Some(index),
+            Target::Obstacle { id, .. } => Some(id),
         };
         if previous_target.is_some_and(|previous| previous != target_index) {
             target_switches += 1;
@@ -353,6 +362,18 @@ pub fn run<O: StepObserver + ?Sized>(
         max_acceleration_mps2: max_acceleration_squared.sqrt(),
         warnings: warnings.iter().map(ToString::to_string).collect(),
     })
+}
+
+/// The planner's identifier of the scenario's obstacle `index`: its index
+/// (a scenario's obstacles are fixed for the run).
+pub fn obstacle_id(index: usize) -> ObstacleId {
+    ObstacleId(index as u64)
+}
+
+/// The index in the scenario of the obstacle the planner calls `id`
+/// (the inverse of [`obstacle_id`]).
+pub fn obstacle_index(id: ObstacleId) -> Option<usize> {
+    usize::try_from(id.0).ok()
 }
 
 /// Exact propagation of the double integrator (Eq. 22) over `dt` with the
