@@ -228,7 +228,7 @@ fn bad_input_is_one_line_and_exit_code_2() {
         (
             "inflation.toml",
             valid.replacen("inflation = 0.01", "inflation = 1.0", 1),
-            "avoidance.inflation: must be in [0, 1)",
+            "avoidance.inflation: inflation must be in [0, 1), got 1",
         ),
     ];
     for (name, text, expected) in cases {

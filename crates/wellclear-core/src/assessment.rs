@@ -84,13 +84,13 @@ name_traits!(MovingObstacleModel);
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum AssessmentError {
     /// `t_safe` must be finite and > 0.
-    #[error("t_safe {0} s must be finite and > 0")]
+    #[error("t_safe must be finite and > 0, got {0} s")]
     InvalidSafeTime(f64),
     /// The inflation fraction must be in [0, 1).
-    #[error("inflation {0} must be in [0, 1)")]
+    #[error("inflation must be in [0, 1), got {0}")]
     InvalidInflation(f64),
     /// The escape lead time must be finite and > 0.
-    #[error("escape lead time {0} s must be finite and > 0")]
+    #[error("escape lead time must be finite and > 0, got {0} s")]
     InvalidEscapeLeadTime(f64),
     /// The ownship or obstacle state holds a NaN or an infinity.
     #[error("non-finite ownship or obstacle state")]

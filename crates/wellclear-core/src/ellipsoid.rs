@@ -33,7 +33,7 @@ pub enum GeometryError {
         value: f64,
     },
     /// The inflation fraction is not in [0, 1).
-    #[error("inflation {0} must be in [0, 1)")]
+    #[error("inflation must be in [0, 1), got {0}")]
     InvalidInflation(f64),
     /// The ownship is on or inside the ellipsoid: no tangent exists.
     #[error("ownship is inside the ellipsoid (normalized distance {normalized_distance})")]

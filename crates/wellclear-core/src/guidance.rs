@@ -29,7 +29,7 @@ pub enum GuidanceError {
         expected: &'static str,
     },
     /// The minimum time to go must be finite and strictly positive.
-    #[error("minimum time to go {0} s must be finite and > 0")]
+    #[error("minimum time to go must be finite and > 0, got {0} s")]
     InvalidMinimumTimeToGo(f64),
     /// A state or waypoint holds a NaN or an infinity.
     #[error("non-finite ownship state or waypoint")]

@@ -16,7 +16,8 @@ use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions, TerminalWeights};
 use wellclear_core::planner::{PlannerOptions, Switching};
 use wellclear_sim::Scenario;
 use wellclear_sim::scenario::{
-    DestinationConfig, ObstacleConfig, ScenarioWarning, SensorConfig, SimulationConfig,
+    DestinationConfig, ObstacleConfig, ScenarioField, ScenarioWarning, SensorConfig,
+    SimulationConfig,
 };
 
 /// Bad input: a file that cannot be read, parsed or accepted. Its `Display`
@@ -354,7 +355,11 @@ impl ScenarioFile {
                         }
                         other => other.to_string(),
                     };
-                    field_error(origin, format!("obstacle[{i}].safe_distance_m"), reason)
+                    field_error(
+                        origin,
+                        toml_key(ScenarioField::ObstacleSafeDistance(i)),
+                        reason,
+                    )
                 })?;
             obstacles.push(ObstacleConfig::constant_velocity(
                 o.id.unwrap_or_else(|| format!("obstacle-{}", i + 1)),
@@ -406,8 +411,45 @@ impl ScenarioFile {
         }
         let warnings = scenario
             .validate()
-            .map_err(|e| field_error(origin, e.field, e.reason))?;
+            .map_err(|e| field_error(origin, toml_key(e.field), e.reason))?;
         Ok((scenario, warnings))
+    }
+}
+
+/// The key of the scenario file that sets `field`: the one mapping from the
+/// simulator's fields to this format's keys.
+///
+/// ```
+/// use wellclear_io::scenario_file::toml_key;
+/// use wellclear_sim::scenario::ScenarioField;
+/// assert_eq!(toml_key(ScenarioField::SafeTime), "avoidance.t_safe_s");
+/// assert_eq!(toml_key(ScenarioField::ObstacleVelocity(2)), "obstacle[2].velocity_mps");
+/// ```
+pub fn toml_key(field: ScenarioField) -> String {
+    use ScenarioField::*;
+    let obstacle = |i: usize, key: &str| format!("obstacle[{i}]{key}");
+    match field {
+        GuidanceLaw => "guidance.law".to_owned(),
+        MinTimeToGo => "guidance.min_time_to_go_s".to_owned(),
+        SafeTime => "avoidance.t_safe_s".to_owned(),
+        Inflation => "avoidance.inflation".to_owned(),
+        EscapeLeadTime => "avoidance.escape_lead_time_s".to_owned(),
+        SimulationRate => "simulation.rate_hz".to_owned(),
+        MaxTime => "simulation.max_time_s".to_owned(),
+        SensorRate => "sensor.rate_hz".to_owned(),
+        PositionSigma => "sensor.position_sigma_m".to_owned(),
+        VelocitySigma => "sensor.velocity_sigma_mps".to_owned(),
+        OwnshipPosition => "ownship.position_m".to_owned(),
+        OwnshipVelocity => "ownship.velocity_mps".to_owned(),
+        DestinationPosition => "destination.position_m".to_owned(),
+        ArrivalTolerance => "destination.tolerance_m".to_owned(),
+        // A file's obstacles move at constant velocity: a path is the
+        // obstacle as a whole.
+        Obstacle(i) | ObstaclePath(i) => obstacle(i, ""),
+        ObstacleId(i) => obstacle(i, ".id"),
+        ObstaclePosition(i) => obstacle(i, ".position_m"),
+        ObstacleVelocity(i) => obstacle(i, ".velocity_mps"),
+        ObstacleSafeDistance(i) => obstacle(i, ".safe_distance_m"),
     }
 }
 
@@ -634,7 +676,7 @@ safe_distance_m = [300.0, 250.0, 250.0]
             (
                 "inflation = 0.01",
                 "inflation = 1.5",
-                "f.toml: avoidance.inflation: must be in [0, 1), got 1.5",
+                "f.toml: avoidance.inflation: inflation must be in [0, 1), got 1.5",
             ),
             (
                 "position_m = [8000.0, 250.0, -10.0]",

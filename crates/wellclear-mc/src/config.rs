@@ -7,7 +7,7 @@ use wellclear_core::assessment::AvoidanceShape;
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
 use wellclear_sim::SimError;
-use wellclear_sim::scenario::PathError;
+use wellclear_sim::scenario::{PathError, ScenarioField};
 
 use crate::encounter::{Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission};
 use crate::model::{EncounterModel, ModelError, ModelKind};
@@ -49,6 +49,28 @@ pub(crate) fn config_error(key: &str, reason: impl Into<String>) -> McError {
     McError::Config {
         key: key.to_owned(),
         reason: reason.into(),
+    }
+}
+
+/// The configuration key that sets a field of the encounter scenarios
+/// ([`McConfig::scenario`]): the one mapping from the simulator's fields to
+/// this file's keys. The intruder's own values come from the encounter.
+pub fn config_key(field: ScenarioField) -> &'static str {
+    use ScenarioField::*;
+    match field {
+        GuidanceLaw => "guidance",
+        MinTimeToGo => "min_time_to_go_s",
+        SafeTime => "t_safe_s",
+        Inflation => "inflation",
+        SimulationRate => "rate_hz",
+        SensorRate => "sensor.rate_hz",
+        PositionSigma => "sensor.position_sigma_m",
+        VelocitySigma => "sensor.velocity_sigma_mps",
+        OwnshipPosition | OwnshipVelocity => "mission.speed_mps",
+        MaxTime | DestinationPosition => "mission.mission_time_s",
+        ObstacleSafeDistance(_) => "safe_distance_m",
+        EscapeLeadTime | ArrivalTolerance | Obstacle(_) | ObstacleId(_) | ObstaclePosition(_)
+        | ObstacleVelocity(_) | ObstaclePath(_) => "encounter",
     }
 }
 
@@ -228,16 +250,9 @@ impl McConfig {
             },
         };
         let scenario = self.scenario(&probe, Some(self.shapes[0]))?;
-        scenario.validate().map_err(|e| {
-            let key = match e.field.as_str() {
-                "guidance.min_time_to_go_s" => "min_time_to_go_s".to_owned(),
-                "avoidance.t_safe_s" => "t_safe_s".to_owned(),
-                "avoidance.inflation" => "inflation".to_owned(),
-                "simulation.rate_hz" => "rate_hz".to_owned(),
-                other => other.to_owned(),
-            };
-            config_error(&key, e.reason)
-        })?;
+        scenario
+            .validate()
+            .map_err(|e| config_error(config_key(e.field), e.reason))?;
         Ok(())
     }
 
@@ -363,6 +378,23 @@ mod tests {
                         rate_hz: 100.0,
                         ..McSensor::default()
                     },
+                    ..small()
+                },
+            ),
+            (
+                "sensor.position_sigma_m",
+                McConfig {
+                    sensor: McSensor {
+                        position_sigma_m: -1.0,
+                        ..McSensor::default()
+                    },
+                    ..small()
+                },
+            ),
+            (
+                "min_time_to_go_s",
+                McConfig {
+                    min_time_to_go_s: 0.0,
                     ..small()
                 },
             ),

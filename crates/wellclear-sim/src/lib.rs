@@ -12,6 +12,7 @@ pub mod run;
 pub mod scenario;
 pub mod sensor;
 pub mod trajectory;
+pub mod validation;
 
 pub use run::{NullObserver, RunSummary, SimError, StepObserver, StepRecord, run};
 pub use scenario::Scenario;

@@ -336,94 +336,10 @@ pub struct Scenario {
     pub obstacles: Vec<ObstacleConfig>,
 }
 
-/// An invalid scenario value: the field (as a TOML key path) and the reason.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{field}: {reason}")]
-pub struct ScenarioError {
-    /// Key path, e.g. `sensor.rate_hz` or `obstacle[1].position_m`.
-    pub field: String,
-    /// Why the value is rejected.
-    pub reason: String,
-}
-
-impl ScenarioError {
-    /// An error for `field`.
-    pub fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            reason: reason.into(),
-        }
-    }
-}
-
-/// A questionable but runnable scenario value.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ScenarioWarning {
-    /// Key path.
-    pub field: String,
-    /// What is questionable.
-    pub message: String,
-}
-
-impl std::fmt::Display for ScenarioWarning {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}: {}", self.field, self.message)
-    }
-}
-
-fn check_finite(field: &str, values: &[f64]) -> Result<(), ScenarioError> {
-    if values.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(ScenarioError::new(field, "must be finite (no nan or inf)"))
-    }
-}
-
-/// Largest accepted position component, m (10 000 km): beyond it the
-/// arithmetic loses metres and squares approach overflow.
-pub const MAX_POSITION_M: f64 = 1e7;
-/// Largest accepted speed component, m/s.
-pub const MAX_SPEED_MPS: f64 = 1e4;
-/// Largest accepted safe distance, m.
-pub const MAX_SAFE_DISTANCE_M: f64 = 1e6;
-/// Largest accepted simulation rate, Hz.
-pub const MAX_RATE_HZ: f64 = 1e4;
-/// Largest accepted number of simulation steps (max time × rate).
-pub const MAX_STEPS: f64 = 1e8;
-
-fn check_bounded(field: &str, values: &[f64], limit: f64) -> Result<(), ScenarioError> {
-    check_finite(field, values)?;
-    if values.iter().all(|v| v.abs() <= limit) {
-        Ok(())
-    } else {
-        Err(ScenarioError::new(
-            field,
-            format!("components must be within ±{limit:e}"),
-        ))
-    }
-}
-
-fn check_positive(field: &str, value: f64) -> Result<(), ScenarioError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(ScenarioError::new(
-            field,
-            format!("must be finite and > 0, got {value}"),
-        ))
-    }
-}
-
-fn check_non_negative(field: &str, value: f64) -> Result<(), ScenarioError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ScenarioError::new(
-            field,
-            format!("must be finite and >= 0, got {value}"),
-        ))
-    }
-}
+pub use crate::validation::{
+    MAX_POSITION_M, MAX_RATE_HZ, MAX_SAFE_DISTANCE_M, MAX_SPEED_MPS, MAX_STEPS, ScenarioError,
+    ScenarioField, ScenarioWarning,
+};
 
 impl Scenario {
     /// Nominal flight time to the destination at constant forward speed, s.
@@ -445,179 +361,14 @@ impl Scenario {
         self.sensor.velocity_sigma_mps = 0.0;
         self
     }
-
-    /// Checks every value the simulation relies on; returns warnings for
-    /// questionable but runnable values (an obstacle that starts inside its
-    /// ellipsoid).
-    pub fn validate(&self) -> Result<Vec<ScenarioWarning>, ScenarioError> {
-        check_positive(
-            "guidance.min_time_to_go_s",
-            self.planner.guidance.min_time_to_go_s,
-        )?;
-        let avoidance = &self.planner.assessment;
-        check_positive("avoidance.t_safe_s", avoidance.t_safe_s)?;
-        if !(0.0..1.0).contains(&avoidance.inflation) {
-            return Err(ScenarioError::new(
-                "avoidance.inflation",
-                format!("must be in [0, 1), got {}", avoidance.inflation),
-            ));
-        }
-        check_positive("avoidance.escape_lead_time_s", avoidance.escape_lead_time_s)?;
-        self.planner
-            .validate()
-            .map_err(|e| ScenarioError::new("guidance", e.to_string()))?;
-        check_positive("simulation.rate_hz", self.simulation.rate_hz)?;
-        if self.simulation.rate_hz > MAX_RATE_HZ {
-            return Err(ScenarioError::new(
-                "simulation.rate_hz",
-                format!(
-                    "{} Hz is above the limit of {MAX_RATE_HZ} Hz",
-                    self.simulation.rate_hz
-                ),
-            ));
-        }
-        if let Some(max) = self.simulation.max_time_s {
-            check_positive("simulation.max_time_s", max)?;
-        }
-        check_positive("sensor.rate_hz", self.sensor.rate_hz)?;
-        if self.sensor.rate_hz > self.simulation.rate_hz {
-            return Err(ScenarioError::new(
-                "sensor.rate_hz",
-                format!(
-                    "{} Hz is above the simulation rate {} Hz",
-                    self.sensor.rate_hz, self.simulation.rate_hz
-                ),
-            ));
-        }
-        check_non_negative("sensor.position_sigma_m", self.sensor.position_sigma_m)?;
-        check_non_negative("sensor.velocity_sigma_mps", self.sensor.velocity_sigma_mps)?;
-        check_bounded(
-            "ownship.position_m",
-            self.ownship.position_ned_m.coords.as_slice(),
-            MAX_POSITION_M,
-        )?;
-        check_bounded(
-            "ownship.velocity_mps",
-            self.ownship.velocity_ned_mps.as_slice(),
-            MAX_SPEED_MPS,
-        )?;
-        if !(self.ownship.velocity_ned_mps.x > 0.0) {
-            return Err(ScenarioError::new(
-                "ownship.velocity_mps",
-                format!(
-                    "forward (x) speed must be > 0, got {}",
-                    self.ownship.velocity_ned_mps.x
-                ),
-            ));
-        }
-        check_bounded(
-            "destination.position_m",
-            self.destination.position_ned_m.coords.as_slice(),
-            MAX_POSITION_M,
-        )?;
-        if !(self.destination.position_ned_m.x > self.ownship.position_ned_m.x) {
-            return Err(ScenarioError::new(
-                "destination.position_m",
-                format!(
-                    "must be ahead of the ownship in x ({} m is not > {} m)",
-                    self.destination.position_ned_m.x, self.ownship.position_ned_m.x
-                ),
-            ));
-        }
-        check_positive(
-            "destination.tolerance_m",
-            self.destination.arrival_tolerance_m,
-        )?;
-        let steps = self.max_time_s() * self.simulation.rate_hz;
-        if !(steps <= MAX_STEPS) {
-            return Err(ScenarioError::new(
-                "simulation.max_time_s",
-                format!(
-                    "the run would take {steps:.3e} steps, more than {MAX_STEPS:e}; lower max_time_s or rate_hz"
-                ),
-            ));
-        }
-        let mut warnings = Vec::new();
-        for (i, obstacle) in self.obstacles.iter().enumerate() {
-            match &obstacle.motion {
-                ObstacleMotion::ConstantVelocity {
-                    position_ned_m,
-                    velocity_ned_mps,
-                } => {
-                    check_bounded(
-                        &format!("obstacle[{i}].position_m"),
-                        position_ned_m.coords.as_slice(),
-                        MAX_POSITION_M,
-                    )?;
-                    check_bounded(
-                        &format!("obstacle[{i}].velocity_mps"),
-                        velocity_ned_mps.as_slice(),
-                        MAX_SPEED_MPS,
-                    )?;
-                }
-                ObstacleMotion::Path(path) => {
-                    // Samples are finite by construction; check the bounds,
-                    // naming the field only on failure.
-                    let within =
-                        |values: &[f64], limit: f64| values.iter().all(|v| v.abs() <= limit);
-                    let inside = path
-                        .positions_ned_m()
-                        .iter()
-                        .all(|p| within(p.coords.as_slice(), MAX_POSITION_M))
-                        && path
-                            .velocities_ned_mps()
-                            .iter()
-                            .all(|v| within(v.as_slice(), MAX_SPEED_MPS));
-                    if !inside {
-                        return Err(ScenarioError::new(
-                            format!("obstacle[{i}].path"),
-                            format!(
-                                "positions must be within ±{MAX_POSITION_M:e} m and speeds within ±{MAX_SPEED_MPS:e} m/s"
-                            ),
-                        ));
-                    }
-                }
-            }
-            if obstacle.safety.semi_axes_m().max() > MAX_SAFE_DISTANCE_M {
-                return Err(ScenarioError::new(
-                    format!("obstacle[{i}].safe_distance_m"),
-                    format!("must be at most {MAX_SAFE_DISTANCE_M:e} m"),
-                ));
-            }
-            if obstacle.id.trim().is_empty() {
-                return Err(ScenarioError::new(
-                    format!("obstacle[{i}].id"),
-                    "must not be empty",
-                ));
-            }
-            if let Some(j) = self.obstacles[..i].iter().position(|o| o.id == obstacle.id) {
-                return Err(ScenarioError::new(
-                    format!("obstacle[{i}].id"),
-                    format!("\"{}\" is already used by obstacle[{j}]", obstacle.id),
-                ));
-            }
-            let relative_position_m = obstacle.position_at(0.0) - self.ownship.position_ned_m;
-            let normalized = obstacle.safety.normalized_distance(&relative_position_m);
-            if normalized < 1.0 {
-                warnings.push(ScenarioWarning {
-                    field: format!("obstacle[{i}]"),
-                    message: format!(
-                        "\"{}\" starts with the ownship inside its safety ellipsoid (normalized separation {normalized:.3})",
-                        obstacle.id
-                    ),
-                });
-            }
-        }
-        Ok(warnings)
-    }
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use wellclear_core::OwnshipState;
 
-    fn scenario() -> Scenario {
+    pub(crate) fn scenario() -> Scenario {
         Scenario {
             name: "t".into(),
             description: String::new(),
@@ -635,7 +386,7 @@ mod tests {
         }
     }
 
-    fn set_obstacle(s: &mut Scenario, position: [f64; 3], velocity: [f64; 3]) {
+    pub(crate) fn set_obstacle(s: &mut Scenario, position: [f64; 3], velocity: [f64; 3]) {
         s.obstacles[0].motion = ObstacleMotion::ConstantVelocity {
             position_ned_m: Point3::from(position),
             velocity_ned_mps: Vector3::from(velocity),
@@ -688,115 +439,9 @@ mod tests {
         )
         .unwrap();
         s.obstacles[0].motion = ObstacleMotion::Path(std::sync::Arc::new(bad));
-        assert_eq!(s.validate().unwrap_err().field, "obstacle[0].path");
-    }
-
-    #[test]
-    fn valid_scenario_passes() {
-        assert_eq!(scenario().validate(), Ok(vec![]));
-        assert_eq!(scenario().nominal_flight_time_s(), 250.0);
-        assert_eq!(scenario().max_time_s(), 510.0);
-    }
-
-    #[test]
-    fn each_bad_value_names_its_field() {
-        type Mutation = Box<dyn Fn(&mut Scenario)>;
-        let cases: Vec<(&str, Mutation)> = vec![
-            (
-                "guidance.min_time_to_go_s",
-                Box::new(|s| s.planner.guidance.min_time_to_go_s = 0.0),
-            ),
-            (
-                "avoidance.t_safe_s",
-                Box::new(|s| s.planner.assessment.t_safe_s = -1.0),
-            ),
-            (
-                "avoidance.inflation",
-                Box::new(|s| s.planner.assessment.inflation = 1.0),
-            ),
-            (
-                "avoidance.escape_lead_time_s",
-                Box::new(|s| s.planner.assessment.escape_lead_time_s = f64::NAN),
-            ),
-            (
-                "simulation.rate_hz",
-                Box::new(|s| s.simulation.rate_hz = 0.0),
-            ),
-            (
-                "simulation.rate_hz",
-                Box::new(|s| s.simulation.rate_hz = 1e6),
-            ),
-            (
-                "simulation.max_time_s",
-                Box::new(|s| s.simulation.max_time_s = Some(1e9)),
-            ),
-            (
-                "ownship.position_m",
-                Box::new(|s| s.ownship.position_ned_m.x = 1e300),
-            ),
-            (
-                "obstacle[0].velocity_mps",
-                Box::new(|s| set_obstacle(s, [2500.0, 100.0, -100.0], [0.0, 1e5, 0.0])),
-            ),
-            (
-                "simulation.max_time_s",
-                Box::new(|s| s.simulation.max_time_s = Some(-1.0)),
-            ),
-            ("sensor.rate_hz", Box::new(|s| s.sensor.rate_hz = 100.0)),
-            ("sensor.rate_hz", Box::new(|s| s.sensor.rate_hz = f64::NAN)),
-            (
-                "sensor.position_sigma_m",
-                Box::new(|s| s.sensor.position_sigma_m = -1.0),
-            ),
-            (
-                "sensor.velocity_sigma_mps",
-                Box::new(|s| s.sensor.velocity_sigma_mps = f64::INFINITY),
-            ),
-            (
-                "ownship.velocity_mps",
-                Box::new(|s| s.ownship.velocity_ned_mps.x = 0.0),
-            ),
-            (
-                "ownship.position_m",
-                Box::new(|s| s.ownship.position_ned_m.y = f64::NAN),
-            ),
-            (
-                "destination.position_m",
-                Box::new(|s| s.destination.position_ned_m.x = -5.0),
-            ),
-            (
-                "destination.tolerance_m",
-                Box::new(|s| s.destination.arrival_tolerance_m = 0.0),
-            ),
-            (
-                "obstacle[0].position_m",
-                Box::new(|s| set_obstacle(s, [2500.0, 100.0, f64::NAN], [0.0; 3])),
-            ),
-            (
-                "obstacle[0].velocity_mps",
-                Box::new(|s| set_obstacle(s, [2500.0, 100.0, -100.0], [f64::INFINITY, 0.0, 0.0])),
-            ),
-            (
-                "obstacle[1].id",
-                Box::new(|s| s.obstacles.push(s.obstacles[0].clone())),
-            ),
-        ];
-        for (field, mutate) in cases {
-            let mut s = scenario();
-            mutate(&mut s);
-            assert_eq!(s.validate().unwrap_err().field, field);
-        }
-    }
-
-    #[test]
-    fn starting_inside_an_ellipsoid_is_a_warning() {
-        let mut s = scenario();
-        s.obstacles[0].motion = ObstacleMotion::ConstantVelocity {
-            position_ned_m: Point3::new(100.0, 0.0, 0.0),
-            velocity_ned_mps: Vector3::zeros(),
-        };
-        let warnings = s.validate().unwrap();
-        assert_eq!(warnings.len(), 1);
-        assert_eq!(warnings[0].field, "obstacle[0]");
+        assert_eq!(
+            s.validate().unwrap_err().field,
+            ScenarioField::ObstaclePath(0)
+        );
     }
 }
