@@ -162,7 +162,7 @@ impl Fold {
             None => None,
         };
         Ok(Self {
-            accumulator: Accumulator::new(config.shapes.len()),
+            accumulator: Accumulator::new(&config.shapes),
             separations: vec![Vec::new(); config.shapes.len() + 1],
             writer,
         })
@@ -172,8 +172,8 @@ impl Fold {
         for o in outcomes {
             self.accumulator.add(o);
             self.separations[0].push(o.unmitigated.min_normalized_separation);
-            for (k, m) in o.mitigated.iter().enumerate() {
-                self.separations[k + 1].push(m.min_normalized_separation);
+            for (k, run) in o.mitigated.iter().enumerate() {
+                self.separations[k + 1].push(run.outcome.min_normalized_separation);
             }
         }
         if let Some(w) = &mut self.writer {

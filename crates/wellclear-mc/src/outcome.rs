@@ -1,6 +1,7 @@
 //! The score of an encounter: one outcome per run.
 
 use serde::{Deserialize, Serialize};
+use wellclear_core::assessment::AvoidanceShape;
 use wellclear_core::volume::PerStandard;
 
 /// The score of one run of an encounter.
@@ -42,6 +43,16 @@ pub struct EncounterOutcome {
     pub intruder_speed_mps: f64,
     /// The unmitigated run.
     pub unmitigated: RunOutcome,
-    /// One mitigated run per configured shape, in order.
-    pub mitigated: Vec<RunOutcome>,
+    /// One mitigated run per configured shape, in the configuration's
+    /// order (the first is the primary result).
+    pub mitigated: Vec<MitigatedRun>,
+}
+
+/// The mitigated run of one avoidance shape.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MitigatedRun {
+    /// The shape avoided.
+    pub shape: AvoidanceShape,
+    /// Its score.
+    pub outcome: RunOutcome,
 }

@@ -4,9 +4,9 @@
 use wellclear_sim::monitor::WellClearMonitor;
 use wellclear_sim::{Scenario, StepObserver, run};
 
-use crate::config::{McConfig, McError};
+use crate::config::{McConfig, McError, config_error};
 use crate::encounter::Encounter;
-use crate::outcome::{EncounterOutcome, RunOutcome};
+use crate::outcome::{EncounterOutcome, MitigatedRun, RunOutcome};
 use crate::shadow::UnmitigatedShadow;
 
 /// Runs one scenario with a well-clear monitor (and any extra observer).
@@ -36,20 +36,23 @@ pub fn run_encounter(
     config: &McConfig,
     encounter: &Encounter,
 ) -> Result<EncounterOutcome, McError> {
-    let first = config.scenario(encounter, config.shapes.first().copied())?;
+    let Some((&primary, others)) = config.shapes.split_first() else {
+        return Err(config_error("shapes", "needs at least one shape"));
+    };
+    let first = config.scenario(encounter, Some(primary))?;
     let mut shadow = UnmitigatedShadow::new(first.obstacles[0].safety);
-    let mut mitigated = vec![score_run(&first, &mut shadow, encounter.index)?];
+    let mut mitigated = vec![MitigatedRun {
+        shape: primary,
+        outcome: score_run(&first, &mut shadow, encounter.index)?,
+    }];
     let unmitigated = shadow.outcome();
     // The other shapes differ only in the avoided shape; the clone shares
     // the intruder's path instead of building it again.
     let mut other = first;
-    for shape in &config.shapes[1..] {
-        other.planner.assessment.shape = *shape;
-        mitigated.push(score_run(
-            &other,
-            &mut wellclear_sim::NullObserver,
-            encounter.index,
-        )?);
+    for &shape in others {
+        other.planner.assessment.shape = shape;
+        let outcome = score_run(&other, &mut wellclear_sim::NullObserver, encounter.index)?;
+        mitigated.push(MitigatedRun { shape, outcome });
     }
     Ok(EncounterOutcome {
         index: encounter.index,
@@ -106,7 +109,8 @@ mod tests {
         let o = run_encounter(&config, &e).unwrap();
         assert!(o.unmitigated.violated.values().iter().all(|v| *v));
         assert!(o.unmitigated.min_horizontal_m < 1.0);
-        let ellipsoid = o.mitigated[0];
+        let ellipsoid = o.mitigated[0].outcome;
+        assert_eq!(o.mitigated[0].shape, AvoidanceShape::Ellipsoid);
         assert!(
             !ellipsoid.violated[Standard::Nmac] && !ellipsoid.violated[Standard::AstmF3442],
             "{ellipsoid:?}"

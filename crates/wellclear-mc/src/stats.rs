@@ -141,16 +141,18 @@ struct Counts {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Accumulator {
     encounters: u64,
-    counts: Vec<Counts>,
+    /// Per configuration, in the order of the runs: its shape and counts.
+    counts: Vec<(AvoidanceShape, Counts)>,
     worst: Option<WorstEncounter>,
 }
 
 impl Accumulator {
-    /// An empty accumulator for `configurations` mitigated configurations.
-    pub fn new(configurations: usize) -> Self {
+    /// An empty accumulator for the mitigated runs of `shapes` (the
+    /// configuration's shapes, in order).
+    pub fn new(shapes: &[AvoidanceShape]) -> Self {
         Self {
             encounters: 0,
-            counts: vec![Counts::default(); configurations],
+            counts: shapes.iter().map(|&s| (s, Counts::default())).collect(),
             worst: None,
         }
     }
@@ -165,7 +167,12 @@ impl Accumulator {
         self.encounters += 1;
         let unmitigated = &outcome.unmitigated.violated;
         let sector = Sector::of(outcome.approach_deg);
-        for (c, mitigated) in self.counts.iter_mut().zip(&outcome.mitigated) {
+        for ((shape, c), run) in self.counts.iter_mut().zip(&outcome.mitigated) {
+            debug_assert_eq!(
+                *shape, run.shape,
+                "outcomes in the configuration's shape order"
+            );
+            let mitigated = &run.outcome;
             let (in_sector, sector_events) = &mut c.sectors[sector];
             *in_sector += 1;
             for (standard, events) in c.events.iter_mut() {
@@ -183,7 +190,7 @@ impl Accumulator {
             c.cost_sum += mitigated.cost;
             c.costs.push(mitigated.cost);
         }
-        if let Some(primary) = outcome.mitigated.first()
+        if let Some(primary) = outcome.mitigated.first().map(|run| &run.outcome)
             && self
                 .worst
                 .is_none_or(|w| primary.min_normalized_separation < w.min_normalized_separation)
@@ -202,7 +209,7 @@ impl Accumulator {
             .counts
             .iter()
             .enumerate()
-            .map(|(i, c)| summarize(c, i, config.shapes.get(i).copied(), n, config))
+            .map(|(i, (shape, c))| summarize(c, i, *shape, n, config))
             .collect();
         McSummary {
             encounters: self.encounters,
@@ -225,7 +232,7 @@ impl Accumulator {
 fn summarize(
     c: &Counts,
     i: usize,
-    shape: Option<AvoidanceShape>,
+    shape: AvoidanceShape,
     n: f64,
     config: &McConfig,
 ) -> ConfigurationSummary {
@@ -248,7 +255,7 @@ fn summarize(
         }),
     });
     ConfigurationSummary {
-        shape: shape.unwrap_or_default(),
+        shape,
         by_standard,
         unnecessary_maneuver_rate: (c.clear_unmitigated > 0)
             .then(|| c.unnecessary as f64 / c.clear_unmitigated as f64),
@@ -375,7 +382,7 @@ pub fn bootstrap_ratio_ci(e: &Paired, resamples: u64, seed: u64) -> Option<[f64;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::outcome::RunOutcome;
+    use crate::outcome::{MitigatedRun, RunOutcome};
 
     fn run(nmac: bool, lowc: bool, maneuvered: bool, cost: f64) -> RunOutcome {
         RunOutcome {
@@ -399,7 +406,10 @@ mod tests {
             approach_deg: 0.0,
             intruder_speed_mps: 0.0,
             unmitigated,
-            mitigated: vec![mitigated],
+            mitigated: vec![MitigatedRun {
+                shape: AvoidanceShape::Ellipsoid,
+                outcome: mitigated,
+            }],
         }
     }
 
@@ -409,7 +419,7 @@ mod tests {
             shapes: vec![AvoidanceShape::Ellipsoid],
             ..McConfig::default()
         };
-        let mut acc = Accumulator::new(1);
+        let mut acc = Accumulator::new(&config.shapes);
         // 4 unmitigated NMACs, 1 survives mitigation; 1 induced; 5 clear.
         let cases = [
             (run(true, true, false, 0.0), run(false, false, true, 4.0)),

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use wellclear_core::Named;
 use wellclear_core::volume::{PerStandard, Standard};
+use wellclear_mc::outcome::MitigatedRun;
 use wellclear_mc::{EncounterOutcome, McConfig, RunOutcome};
 
 use super::field;
@@ -113,8 +114,8 @@ impl OutcomeWriter {
                 self.record.push(v.to_string());
             }
             push_run(&mut self.record, &o.unmitigated);
-            for m in &o.mitigated {
-                push_run(&mut self.record, m);
+            for run in &o.mitigated {
+                push_run(&mut self.record, &run.outcome);
             }
             self.csv
                 .write_record(&self.record)
@@ -154,7 +155,6 @@ pub fn read_outcomes(
             "columns do not match the run's configuration",
         ));
     }
-    let runs = run_labels(config).len();
     for (n, record) in reader.records().enumerate() {
         let line = n + 2;
         let record = record.map_err(|e| field(&origin, format!("line {line}"), e.to_string()))?;
@@ -214,7 +214,12 @@ pub fn read_outcomes(
             approach_deg: number(4)?,
             intruder_speed_mps: number(5)?,
             unmitigated: run_at(0)?,
-            mitigated: (1..runs).map(run_at).collect::<Result<_, _>>()?,
+            mitigated: config
+                .shapes
+                .iter()
+                .enumerate()
+                .map(|(k, &shape)| run_at(k + 1).map(|outcome| MitigatedRun { shape, outcome }))
+                .collect::<Result<_, _>>()?,
         };
         each(outcome)?;
     }
