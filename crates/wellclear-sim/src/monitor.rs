@@ -38,6 +38,19 @@ impl Default for SeparationMetrics {
     }
 }
 
+/// The standards, largest volume first (`Standard::ALL` reversed).
+const LARGEST_FIRST: [Standard; STANDARDS] = {
+    let mut order = [Standard::Nmac; STANDARDS];
+    let mut i = 0;
+    while i < STANDARDS {
+        order[i] = <Standard as Named>::ALL[STANDARDS - 1 - i];
+        i += 1;
+    }
+    order
+};
+const STANDARDS: usize = <Standard as Named>::ALL.len();
+const _: () = assert!(STANDARDS <= 8, "the monitor tests 8 standards: add slots");
+
 /// A [`StepObserver`] that keeps [`SeparationMetrics`] per obstacle.
 #[derive(Clone, Debug, Default)]
 pub struct WellClearMonitor {
@@ -101,19 +114,40 @@ impl WellClearMonitor {
             }
             // Largest volume first, so that a volume inside another (NMAC in
             // the F3442 cylinder) is tested after it in the same step, and
-            // only while the outer one is violated. The loop over the
-            // constant list unrolls; each volume is a constant.
-            for &standard in Standard::ALL.iter().rev() {
-                let outer_violated = standard.inside().is_none_or(|outer| m.violated[outer]);
-                if !m.violated[standard]
-                    && outer_violated
-                    && test_violation(&standard.volume(), &relative)
-                {
-                    m.violated[standard] = true;
-                    m.first_violation_s[standard] = Some(time_s);
-                }
+            // only while the outer one is violated. One call per slot, each
+            // with a constant standard, so each test compiles to its
+            // volume's constants: a `for` loop over the list was compiled
+            // into generic code that evaluated every volume's test
+            // speculatively, even of volumes already violated (17 % more
+            // instructions per call, cachegrind). Slots past the last
+            // standard compile to nothing.
+            macro_rules! each_standard {
+                ($($slot:literal)*) => {$(
+                    if let Some(&standard) = LARGEST_FIRST.get($slot) {
+                        observe_standard(m, standard, &relative, time_s);
+                    }
+                )*};
             }
+            each_standard!(0 1 2 3 4 5 6 7);
         }
+    }
+}
+
+/// Tests one standard's volume, unless it is already violated or lies
+/// inside a volume not yet violated ([`Standard::inside`]).
+#[inline(always)]
+fn observe_standard(
+    m: &mut SeparationMetrics,
+    standard: Standard,
+    relative: &RelativeState,
+    time_s: f64,
+) {
+    if !m.violated[standard]
+        && standard.inside().is_none_or(|outer| m.violated[outer])
+        && test_violation(&standard.volume(), relative)
+    {
+        m.violated[standard] = true;
+        m.first_violation_s[standard] = Some(time_s);
     }
 }
 
