@@ -13,10 +13,10 @@
 //!
 //! `s`, `v` are the horizontal (north, east) relative position and velocity
 //! of the intruder with respect to the ownship (intruder − ownship for both,
-//! the crate's convention); `s_z`, `v_z` the vertical ones. Conflict intervals are computed in closed form from quadratics: each
-//! volume's horizontal and vertical violation sets along a straight line are
-//! single intervals, and the conflict is their intersection with
-//! `[0, lookahead]`.
+//! the crate's convention); `s_z`, `v_z` the vertical ones. Conflict
+//! intervals are computed in closed form from quadratics: each volume's
+//! horizontal and vertical violation sets along a straight line are single
+//! intervals, and the conflict is their intersection with `[0, lookahead]`.
 
 use nalgebra::{Vector2, Vector3};
 
