@@ -115,13 +115,14 @@ const RUN_FIELDS: [&str; 10] = [
     "reached",
 ];
 
-const ENCOUNTER_FIELDS: [&str; 6] = [
+const ENCOUNTER_FIELDS: [&str; 7] = [
     "index",
     "cpa_time_s",
     "hmd_m",
     "vmd_m",
     "approach_deg",
     "intruder_speed_mps",
+    "rejected_tracks",
 ];
 
 /// The header of `encounters.csv`.
@@ -191,6 +192,7 @@ impl OutcomeWriter {
             ] {
                 self.record.push(v.to_string());
             }
+            self.record.push(o.rejected_tracks.to_string());
             push_run(&mut self.record, &o.unmitigated);
             for m in &o.mitigated {
                 push_run(&mut self.record, m);
@@ -289,6 +291,10 @@ pub fn read_outcomes(
             vmd_m: number(3)?,
             approach_deg: number(4)?,
             intruder_speed_mps: number(5)?,
+            rejected_tracks: record
+                .get(6)
+                .and_then(|t| t.parse::<u32>().ok())
+                .ok_or_else(|| bad(6, "not a count"))?,
             unmitigated: run_at(0)?,
             mitigated: (1..runs).map(run_at).collect::<Result<_, _>>()?,
         };
@@ -342,6 +348,23 @@ fn push_table_header(out: &mut String, leading: &[&str], summary: &McSummary) {
     out.push_str(&format!("|{}\n", "---|".repeat(columns.len())));
 }
 
+/// The report's sentence on rejected model tracks (empty without rejection).
+fn track_rejection_line(summary: &McSummary) -> String {
+    let Some(b) = summary.track_bounds else {
+        return String::new();
+    };
+    let draws = summary.rejected_tracks + summary.encounters;
+    format!(
+        "Model tracks: {} of {draws} drawn were rejected and redrawn ({:.2} %) for leaving airspeed [{:.1}, {:.1}] m/s or altitude [{:.1}, {:.1}] m during the flight.\n\n",
+        summary.rejected_tracks,
+        100.0 * summary.rejected_tracks as f64 / draws.max(1) as f64,
+        b.airspeed_mps[0],
+        b.airspeed_mps[1],
+        b.altitude_m[0],
+        b.altitude_m[1],
+    )
+}
+
 /// The side-by-side report: unmitigated, then each configuration.
 pub fn markdown_report(summary: &McSummary) -> String {
     let c = &summary.config;
@@ -356,6 +379,7 @@ pub fn markdown_report(summary: &McSummary) -> String {
         c.sensor.position_sigma_m,
         c.bootstrap_resamples
     );
+    out.push_str(&track_rejection_line(summary));
     push_table_header(&mut out, &["metric", "unmitigated"], summary);
     let Some(first) = summary.configurations.first() else {
         return out;

@@ -10,6 +10,12 @@
 //! `t_c` (so `t_c` is a stationary point of the horizontal distance), and the
 //! vertical miss (NED, positive = intruder below). Its heading at `t_c` is the
 //! ownship's heading plus the approach angle (180° = head-on).
+//!
+//! A model track is drawn by rejection sampling (by default; see
+//! [`TrackBoundsConfig`]): tracks whose airspeed or altitude leave the
+//! model's bounds within the flight ([`Mission::flight_time_s`]) are redrawn
+//! from the encounter's own random stream, and the number redrawn is kept in
+//! the encounter.
 
 use std::sync::Arc;
 
@@ -19,7 +25,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use wellclear_sim::scenario::{ObstacleMotion, PathError, SampledPath};
 
-use crate::model::{EncounterModel, ModelKind};
+use crate::model::{EncounterModel, ModelKind, TrackBounds, TrackRejected};
 use crate::{derive_seed, uniform};
 
 /// Ranges of the sampled encounter geometry (uniform in each).
@@ -102,6 +108,118 @@ impl Mission {
     pub fn destination(&self) -> Point3<f64> {
         self.position_at(self.mission_time_s)
     }
+
+    /// How long a run lasts, s: the forward speed is constant and not
+    /// controlled (§2.3), so every run, mitigated or not, crosses the
+    /// destination's plane at `mission_time_s` and ends there.
+    pub fn flight_time_s(&self) -> f64 {
+        self.mission_time_s
+    }
+}
+
+/// Rejection of MIT LL model tracks: the `[track_bounds]` table of the Monte
+/// Carlo configuration. A track whose airspeed or altitude leaves the bounds
+/// at any 1 s sample of the flight is redrawn (MIT LL's rejection sampling).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrackBoundsConfig {
+    /// Reject and redraw tracks that leave the bounds; `false` flies every
+    /// first draw.
+    pub reject: bool,
+    /// Airspeed `[low, high]`, m/s; absent: the model's
+    /// ([`TrackBounds::mit_ll`]).
+    pub airspeed_mps: Option<[f64; 2]>,
+    /// Altitude above ground `[low, high]`, m; absent: the model's
+    /// ([`TrackBounds::mit_ll`]).
+    pub altitude_m: Option<[f64; 2]>,
+    /// Tracks drawn at most for one encounter; beyond, the run fails.
+    pub max_attempts: u32,
+}
+
+impl Default for TrackBoundsConfig {
+    /// Reject, with the model's bounds, at most 1000 tracks per encounter
+    /// (with the defaults at most ~30 % of the tracks are rejected, so 1000
+    /// failures in a row have probability below 10⁻⁵⁰⁰).
+    fn default() -> Self {
+        Self {
+            reject: true,
+            airspeed_mps: None,
+            altitude_m: None,
+            max_attempts: Self::DEFAULT_MAX_ATTEMPTS,
+        }
+    }
+}
+
+/// A `[track_bounds]` value that cannot be used: the field and the reason.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct InvalidTrackBounds {
+    /// Field of [`TrackBoundsConfig`].
+    pub field: &'static str,
+    /// Why.
+    pub reason: String,
+}
+
+impl TrackBoundsConfig {
+    /// Default of `max_attempts`.
+    pub const DEFAULT_MAX_ATTEMPTS: u32 = 1000;
+    /// Largest `max_attempts` (a bound on the time one encounter may take).
+    pub const MAX_ATTEMPTS_LIMIT: u32 = 1_000_000;
+
+    /// Checks the values.
+    pub fn validate(&self) -> Result<(), InvalidTrackBounds> {
+        let check = |field: &'static str, range: Option<[f64; 2]>| match range {
+            Some([low, high])
+                if !(low.is_finite() && high.is_finite() && 0.0 <= low && low <= high) =>
+            {
+                Err(InvalidTrackBounds {
+                    field,
+                    reason: format!("[{low}, {high}] must be finite with 0 <= low <= high"),
+                })
+            }
+            _ => Ok(()),
+        };
+        check("airspeed_mps", self.airspeed_mps)?;
+        check("altitude_m", self.altitude_m)?;
+        if !(1..=Self::MAX_ATTEMPTS_LIMIT).contains(&self.max_attempts) {
+            return Err(InvalidTrackBounds {
+                field: "max_attempts",
+                reason: format!(
+                    "{} must be in [1, {}]",
+                    self.max_attempts,
+                    Self::MAX_ATTEMPTS_LIMIT
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// The bounds that apply to `kind`'s tracks: the configured ones, the
+    /// model's where absent; `None` when tracks are not rejected.
+    pub fn bounds(&self, kind: ModelKind) -> Option<TrackBounds> {
+        let model = TrackBounds::mit_ll(kind);
+        self.reject.then(|| TrackBounds {
+            airspeed_mps: self.airspeed_mps.unwrap_or(model.airspeed_mps),
+            altitude_m: self.altitude_m.unwrap_or(model.altitude_m),
+        })
+    }
+
+    /// The rejection of `kind`'s tracks, resolved.
+    pub fn rejection(&self, kind: ModelKind) -> Option<TrackRejection> {
+        self.bounds(kind).map(|bounds| TrackRejection {
+            bounds,
+            max_attempts: self.max_attempts,
+        })
+    }
+}
+
+/// The rejection of one model's tracks, resolved from [`TrackBoundsConfig`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackRejection {
+    /// Bounds an accepted track keeps.
+    pub bounds: TrackBounds,
+    /// Tracks drawn at most.
+    pub max_attempts: u32,
 }
 
 /// The intruder's truth.
@@ -177,6 +295,10 @@ pub struct Encounter {
     pub intruder_speed_mps: f64,
     /// Seed of the sensor noise of both runs.
     pub sensor_seed: u64,
+    /// Model tracks drawn and rejected before the intruder's (0 for the
+    /// geometric source, and in sets written before rejection existed).
+    #[serde(default)]
+    pub rejected_tracks: u32,
     /// The intruder's truth.
     pub intruder: Intruder,
 }
@@ -186,8 +308,9 @@ pub struct Encounter {
 pub enum IntruderSource {
     /// Constant-velocity intruders, needing no data.
     Geometric(GeometricIntruder),
-    /// An MIT LL uncorrelated encounter model.
-    Model(ModelKind, Arc<EncounterModel>),
+    /// An MIT LL uncorrelated encounter model, and the rejection of its
+    /// tracks (`None`: every first draw is flown).
+    Model(ModelKind, Arc<EncounterModel>, Option<TrackRejection>),
 }
 
 impl IntruderSource {
@@ -195,7 +318,7 @@ impl IntruderSource {
     pub fn name(&self) -> &'static str {
         match self {
             IntruderSource::Geometric(_) => "geometric",
-            IntruderSource::Model(kind, _) => kind.name(),
+            IntruderSource::Model(kind, _, _) => kind.name(),
         }
     }
 }
@@ -204,17 +327,29 @@ fn sample_range(rng: &mut ChaCha8Rng, range: [f64; 2]) -> f64 {
     range[0] + (range[1] - range[0]) * uniform(rng)
 }
 
+/// Why an encounter could not be generated.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum EncounterError {
+    /// A model produced a non-finite track.
+    #[error(transparent)]
+    Path(#[from] PathError),
+    /// No model track kept the bounds within the allowed attempts.
+    #[error(transparent)]
+    Rejected(#[from] TrackRejected),
+}
+
 /// Generates encounter `index` of the set seeded by `master_seed`. The
 /// encounter depends only on (master seed, index), never on the order or the
-/// thread that generates it. Errors only if a model produced a non-finite
-/// track.
+/// thread that generates it: rejected model tracks are redrawn from the
+/// encounter's own stream. Errors if a model produced a non-finite track or
+/// no track within the bounds.
 pub fn generate_encounter(
     source: &IntruderSource,
     geometry: &GeometryRanges,
     mission: &Mission,
     master_seed: u64,
     index: u64,
-) -> Result<Encounter, PathError> {
+) -> Result<Encounter, EncounterError> {
     let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(master_seed, index, 0));
     let cpa_time_s = sample_range(&mut rng, geometry.cpa_time_s);
     let side = if uniform(&mut rng) < 0.5 { 1.0 } else { -1.0 };
@@ -237,6 +372,7 @@ pub fn generate_encounter(
             own.z + vmd_m,
         )
     };
+    let mut rejected_tracks = 0;
     let (intruder, velocity_at_cpa) = match source {
         IntruderSource::Geometric(g) => {
             let speed = sample_range(&mut rng, g.speed_mps);
@@ -252,10 +388,25 @@ pub fn generate_encounter(
                 velocity,
             )
         }
-        IntruderSource::Model(_, model) => {
+        IntruderSource::Model(_, model, rejection) => {
             // Enough samples for the run and its margin.
             let duration = (mission.mission_time_s * 2.0 + 20.0).ceil() as usize;
-            let track = model.sample_track(duration, &mut rng);
+            let track = match rejection {
+                None => model.sample_track(duration, &mut rng),
+                Some(r) => {
+                    // Checked over the flight only: what comes after is never flown.
+                    let checked = mission.flight_time_s().ceil() as usize;
+                    let accepted = model.sample_bounded_track(
+                        duration,
+                        checked,
+                        &r.bounds,
+                        r.max_attempts,
+                        &mut rng,
+                    )?;
+                    rejected_tracks = accepted.rejected;
+                    accepted.track
+                }
+            };
             let raw = SampledPath::try_new(1.0, track.positions_ned_m, track.velocities_ned_mps)?;
             let (_, raw_velocity) = raw.state_at(cpa_time_s);
             let rotation = Rotation3::from_axis_angle(
@@ -295,6 +446,7 @@ pub fn generate_encounter(
         approach_deg,
         intruder_speed_mps: Vector2::new(velocity_at_cpa.x, velocity_at_cpa.y).norm(),
         sensor_seed: derive_seed(master_seed, index, 1),
+        rejected_tracks,
         intruder,
     })
 }
@@ -354,10 +506,14 @@ mod tests {
         }
     }
 
+    fn model_source(kind: ModelKind, bounds: &TrackBoundsConfig) -> IntruderSource {
+        let model = Arc::new(EncounterModel::embedded(kind).unwrap());
+        IntruderSource::Model(kind, model, bounds.rejection(kind))
+    }
+
     #[test]
     fn model_encounters_meet_their_sampled_geometry() {
-        let model = Arc::new(EncounterModel::embedded(ModelKind::Fwse).unwrap());
-        let source = IntruderSource::Model(ModelKind::Fwse, model);
+        let source = model_source(ModelKind::Fwse, &TrackBoundsConfig::default());
         for index in 0..50 {
             let e = generate_encounter(
                 &source,
@@ -369,6 +525,146 @@ mod tests {
             .unwrap();
             check_geometry(&e);
             assert_eq!(e.model, "fwse");
+        }
+    }
+
+    fn samples(e: &Encounter) -> &[[f64; 3]] {
+        match &e.intruder {
+            Intruder::Sampled {
+                velocities_ned_mps, ..
+            } => velocities_ned_mps,
+            Intruder::ConstantVelocity { .. } => panic!("a model intruder"),
+        }
+    }
+
+    #[test]
+    fn model_intruders_keep_their_airspeed_bounds_during_the_flight() {
+        let mission = Mission::default();
+        let flight = mission.flight_time_s() as usize;
+        for kind in [ModelKind::Fwse, ModelKind::Rotorcraft, ModelKind::Code1200] {
+            let config = TrackBoundsConfig::default();
+            let bounds = config.bounds(kind).unwrap();
+            let source = model_source(kind, &config);
+            let unbounded = model_source(
+                kind,
+                &TrackBoundsConfig {
+                    reject: false,
+                    ..config
+                },
+            );
+            let mut rejected = 0;
+            for index in 0..40 {
+                let g = GeometryRanges::default();
+                let e = generate_encounter(&source, &g, &mission, 11, index).unwrap();
+                // Above 30 kt the speed is the airspeed (the climb is slower).
+                for v in &samples(&e)[..=flight] {
+                    let speed = Vector3::from(*v).norm();
+                    assert!(
+                        (bounds.airspeed_mps[0] - 1e-9..=bounds.airspeed_mps[1] + 1e-9)
+                            .contains(&speed),
+                        "{kind:?} {index}: {speed} m/s"
+                    );
+                }
+                let first = generate_encounter(&unbounded, &g, &mission, 11, index).unwrap();
+                assert_eq!(first.rejected_tracks, 0);
+                if e.rejected_tracks == 0 {
+                    // Accepted at once: the very track an unbounded run flies.
+                    assert_eq!(e, first);
+                } else {
+                    assert_ne!(e.intruder, first.intruder);
+                    assert_eq!((e.cpa_time_s, e.hmd_m), (first.cpa_time_s, first.hmd_m));
+                }
+                rejected += e.rejected_tracks;
+            }
+            assert!(rejected > 0, "{kind:?}: some tracks are redrawn");
+        }
+    }
+
+    #[test]
+    fn unreachable_bounds_fail_with_a_typed_error() {
+        let config = TrackBoundsConfig {
+            altitude_m: Some([1e6, 2e6]),
+            max_attempts: 3,
+            ..TrackBoundsConfig::default()
+        };
+        let source = model_source(ModelKind::Rotorcraft, &config);
+        let e = generate_encounter(
+            &source,
+            &GeometryRanges::default(),
+            &Mission::default(),
+            1,
+            0,
+        )
+        .unwrap_err();
+        assert_eq!(e, EncounterError::Rejected(TrackRejected { attempts: 3 }));
+    }
+
+    #[test]
+    fn track_bounds_are_validated_and_resolved_per_model() {
+        let config = TrackBoundsConfig::default();
+        assert_eq!(config.validate(), Ok(()));
+        assert_eq!(
+            config.bounds(ModelKind::Code1200),
+            Some(TrackBounds::mit_ll(ModelKind::Code1200))
+        );
+        let own = TrackBoundsConfig {
+            altitude_m: Some([0.0, 1e4]),
+            ..config
+        };
+        assert_eq!(
+            own.bounds(ModelKind::Fwse),
+            Some(TrackBounds {
+                altitude_m: [0.0, 1e4],
+                ..TrackBounds::mit_ll(ModelKind::Fwse)
+            })
+        );
+        assert_eq!(
+            TrackBoundsConfig {
+                reject: false,
+                ..config
+            }
+            .bounds(ModelKind::Fwse),
+            None
+        );
+        let cases = [
+            (
+                TrackBoundsConfig {
+                    airspeed_mps: Some([50.0, 20.0]),
+                    ..config
+                },
+                "airspeed_mps",
+            ),
+            (
+                TrackBoundsConfig {
+                    airspeed_mps: Some([-1.0, 20.0]),
+                    ..config
+                },
+                "airspeed_mps",
+            ),
+            (
+                TrackBoundsConfig {
+                    altitude_m: Some([0.0, f64::INFINITY]),
+                    ..config
+                },
+                "altitude_m",
+            ),
+            (
+                TrackBoundsConfig {
+                    max_attempts: 0,
+                    ..config
+                },
+                "max_attempts",
+            ),
+            (
+                TrackBoundsConfig {
+                    max_attempts: 2_000_000,
+                    ..config
+                },
+                "max_attempts",
+            ),
+        ];
+        for (bad, field) in cases {
+            assert_eq!(bad.validate().unwrap_err().field, field, "{bad:?}");
         }
     }
 
@@ -385,5 +681,22 @@ mod tests {
         // JSON round trip is exact.
         let json = serde_json::to_string(&a).unwrap();
         assert_eq!(serde_json::from_str::<Encounter>(&json).unwrap(), a);
+    }
+
+    #[test]
+    fn sets_written_before_rejection_still_load() {
+        let source = model_source(ModelKind::Fwse, &TrackBoundsConfig::default());
+        let g = GeometryRanges::default();
+        let m = Mission::default();
+        let e = (0..)
+            .map(|i| generate_encounter(&source, &g, &m, 5, i).unwrap())
+            .find(|e| e.rejected_tracks > 0)
+            .unwrap();
+        let json = serde_json::to_string(&e).unwrap();
+        let field = format!("\"rejected_tracks\":{},", e.rejected_tracks);
+        assert!(json.contains(&field), "{json}");
+        let old: Encounter = serde_json::from_str(&json.replace(&field, "")).unwrap();
+        assert_eq!(old.rejected_tracks, 0);
+        assert_eq!(old.intruder, e.intruder);
     }
 }

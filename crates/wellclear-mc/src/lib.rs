@@ -17,9 +17,10 @@ pub mod runner;
 pub mod stats;
 
 pub use encounter::{
-    Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission, generate_encounter,
+    Encounter, EncounterError, GeometricIntruder, GeometryRanges, IntruderSource, Mission,
+    TrackBoundsConfig, generate_encounter,
 };
-pub use model::{EncounterModel, ModelError, ModelKind};
+pub use model::{EncounterModel, ModelError, ModelKind, TrackBounds};
 pub use runner::{EncounterOutcome, McConfig, McError, RunOutcome, SourceName, run_encounter};
 pub use stats::{Accumulator, ConfigurationSummary, McSummary, RateSummary};
 

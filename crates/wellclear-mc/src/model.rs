@@ -11,6 +11,31 @@
 //! transitions (the transition network has no t+1 node for them); the
 //! trajectory integrates the continuous airspeed, its rate, the vertical rate
 //! and the turn rate.
+//!
+//! **Conditioning.** Every second's rates are drawn given the *current*
+//! (time t) rates, as the network defines them and as MIT LL's releases up
+//! to 1.3 do. MIT LL's MATLAB `dbn_sample` from release 1.4.0 on computes the
+//! parent column once, from the initial state, for every transition of the
+//! uncorrelated models (its fast path); that is not the model's definition
+//! and is deliberately not followed.
+//!
+//! **Columns without counts.** Some parent configurations have no data (e.g.
+//! 1361 of the 3920 vertical-rate transition columns of the fixed-wing
+//! model). A transition drawn from such a column keeps the rate's bin at time
+//! t (it *holds*): holding is what the data do almost always (a rate keeps
+//! its bin with probability 0.977–0.995 per second in the non-empty columns)
+//! and, measured over 10⁴ tracks, leaves the affected tracks as smooth as the
+//! others, where a uniform draw made them flicker between random bins and
+//! MIT LL's first bin (its `select_random` of an all-zero column) jumps to the
+//! extreme bin (−2000 ft/min, −2 kt/s, −8 °/s). An initial-network column
+//! without counts, having no previous bin, takes the first bin as MIT LL's
+//! tools do; the embedded files never reach one (exactly: the probability is
+//! 0, see the tests).
+//!
+//! **Rejection.** [`EncounterModel::sample_bounded_track`] redraws tracks
+//! whose airspeed or altitude leaves [`TrackBounds`] (MIT LL's
+//! `UncorEncounterModel.track` does the same); [`EncounterModel::sample_track`]
+//! is one unconditioned draw.
 
 use nalgebra::{Point3, Vector3};
 use rand::Rng;
@@ -67,14 +92,22 @@ impl Network {
     }
 
     /// Draws variable `i`'s bin given `state` (its parents must be set).
-    /// A column without counts falls back to a uniform draw over the bins.
-    fn draw<R: Rng + ?Sized>(&self, i: usize, state: &[usize], rng: &mut R) -> usize {
+    /// A column without counts draws nothing: it gives `hold` (a transition
+    /// keeps the rate's bin at time t) or, without one (the initial network),
+    /// the first bin, as MIT LL's `select_random` does (see the module docs).
+    fn draw<R: Rng + ?Sized>(
+        &self,
+        i: usize,
+        state: &[usize],
+        hold: Option<usize>,
+        rng: &mut R,
+    ) -> usize {
         let r = self.bins[i];
         let start = self.column(i, state) * r;
         let column = &self.counts[i][start..start + r];
         let total: f64 = column.iter().sum();
         if !(total > 0.0) {
-            return ((uniform(rng) * r as f64) as usize).min(r - 1);
+            return hold.unwrap_or(0);
         }
         let mut u = uniform(rng) * total;
         for (bin, &count) in column.iter().enumerate() {
@@ -132,8 +165,40 @@ impl Network {
         if total > 0.0 {
             column.iter().map(|c| c / total).collect()
         } else {
-            vec![1.0 / r as f64; r]
+            // The initial network's rule for a column without counts.
+            let mut first = vec![0.0; r];
+            first[0] = 1.0;
+            first
         }
+    }
+
+    /// Probability that drawing the variables in topological order meets a
+    /// column without counts (exact, by enumeration over the reachable
+    /// states); for tests and reports of the initial network.
+    pub fn empty_column_probability(&self) -> f64 {
+        let mut state = vec![0usize; self.bins.len()];
+        self.empty_mass(0, 1.0, &mut state)
+    }
+
+    fn empty_mass(&self, depth: usize, weight: f64, state: &mut Vec<usize>) -> f64 {
+        let Some(&i) = self.order.get(depth) else {
+            return 0.0;
+        };
+        let r = self.bins[i];
+        let start = self.column(i, state) * r;
+        let column = &self.counts[i][start..start + r];
+        let total: f64 = column.iter().sum();
+        if !(total > 0.0) {
+            return weight;
+        }
+        let mut mass = 0.0;
+        for (bin, &count) in column.iter().enumerate() {
+            if count > 0.0 {
+                state[i] = bin;
+                mass += self.empty_mass(depth + 1, weight * count / total, state);
+            }
+        }
+        mass
     }
 }
 
@@ -227,6 +292,102 @@ pub struct ModelTrack {
     pub initial_airspeed_kt: f64,
     /// Initial altitude, ft AGL.
     pub initial_altitude_ft: f64,
+    /// Airspeed at each sample, m/s (the integrated airspeed; the speed of
+    /// the velocity unless the vertical rate exceeds it).
+    pub airspeeds_mps: Vec<f64>,
+}
+
+impl ModelTrack {
+    /// Altitude above ground at sample `k`, m: the sampled initial altitude
+    /// plus the climb since (NED: up is −z).
+    pub fn altitude_m(&self, k: usize) -> f64 {
+        self.initial_altitude_ft * FT_M - self.positions_ned_m[k].z
+    }
+
+    /// Whether samples `0..=checked_s` (1 s apart; all samples if the track
+    /// is shorter) keep airspeed and altitude inside `bounds`.
+    pub fn stays_within(&self, bounds: &TrackBounds, checked_s: usize) -> bool {
+        let end = checked_s.min(self.airspeeds_mps.len().saturating_sub(1));
+        (0..=end).all(|k| {
+            bounds.contains_airspeed(self.airspeeds_mps[k])
+                && bounds.contains_altitude(self.altitude_m(k))
+        })
+    }
+}
+
+/// Airspeed and altitude a model track must keep to be accepted (closed
+/// intervals, SI). The defaults are MIT LL's `UncorEncounterModel.track`
+/// (release 2.1.0 on): see [`TrackBounds::mit_ll`].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackBounds {
+    /// Airspeed `[low, high]`, m/s.
+    pub airspeed_mps: [f64; 2],
+    /// Altitude above ground `[low, high]`, m.
+    pub altitude_m: [f64; 2],
+}
+
+impl TrackBounds {
+    /// MIT LL's bounds for `kind`, as its `UncorEncounterModel.track` rejects
+    /// tracks (release 2.1.0 on).
+    ///
+    /// - Airspeed: from the upper edge of the bin holding the 1st percentile
+    ///   of the model's initial airspeed to the upper edge of the bin holding
+    ///   the 99th — MIT LL's `getDynamicLimits` rule, here on the
+    ///   unconditioned marginal (MIT LL conditions it on the track's G, A and
+    ///   L, which narrows the upper bound to 140–165 kt for a quarter of the
+    ///   fixed-wing states; the fixed numbers are the ones MIT LL's CHANGELOG
+    ///   2.1.0 lists: fixed-wing single-engine [60, 250] kt, rotorcraft
+    ///   [30, 165] kt). The same rule gives [60, 250] kt for the 1200-code
+    ///   model.
+    /// - Altitude: the model's altitude-layer range (its first and last `L`
+    ///   edges, where its data end): 50–5000 ft AGL for the OpenSky models,
+    ///   500–12 500 ft for the 1200-code model.
+    ///
+    /// ```
+    /// use wellclear_mc::model::{ModelKind, TrackBounds, KT_MPS, FT_M};
+    /// let b = TrackBounds::mit_ll(ModelKind::Rotorcraft);
+    /// assert_eq!(b.airspeed_mps, [30.0 * KT_MPS, 165.0 * KT_MPS]);
+    /// assert_eq!(b.altitude_m, [50.0 * FT_M, 5000.0 * FT_M]);
+    /// ```
+    pub fn mit_ll(kind: ModelKind) -> Self {
+        let (airspeed_kt, altitude_ft) = match kind {
+            ModelKind::Fwse => ([60.0, 250.0], [50.0, 5000.0]),
+            ModelKind::Rotorcraft => ([30.0, 165.0], [50.0, 5000.0]),
+            ModelKind::Code1200 => ([60.0, 250.0], [500.0, 12_500.0]),
+        };
+        Self {
+            airspeed_mps: airspeed_kt.map(|v| v * KT_MPS),
+            altitude_m: altitude_ft.map(|h| h * FT_M),
+        }
+    }
+
+    /// `airspeed_mps` lies within the airspeed bounds.
+    pub fn contains_airspeed(&self, airspeed_mps: f64) -> bool {
+        (self.airspeed_mps[0]..=self.airspeed_mps[1]).contains(&airspeed_mps)
+    }
+
+    /// `altitude_m` lies within the altitude bounds.
+    pub fn contains_altitude(&self, altitude_m: f64) -> bool {
+        (self.altitude_m[0]..=self.altitude_m[1]).contains(&altitude_m)
+    }
+}
+
+/// Every attempt of [`EncounterModel::sample_bounded_track`] left the bounds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("no sampled track kept the bounds in {attempts} attempts")]
+pub struct TrackRejected {
+    /// Tracks drawn and rejected.
+    pub attempts: u32,
+}
+
+/// A track accepted by [`EncounterModel::sample_bounded_track`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoundedTrack {
+    /// The accepted track.
+    pub track: ModelTrack,
+    /// Tracks drawn and rejected before it.
+    pub rejected: u32,
 }
 
 struct Sections<'a> {
@@ -489,13 +650,15 @@ impl EncounterModel {
     pub fn sample_initial_bins<R: Rng + ?Sized>(&self, rng: &mut R) -> [usize; 7] {
         let mut state = [0usize; 7];
         for &i in &self.initial.order {
-            state[i] = self.initial.draw(i, &state, rng);
+            state[i] = self.initial.draw(i, &state, None, rng);
         }
         state
     }
 
     /// Samples a trajectory of `duration_s` seconds (`duration_s + 1`
-    /// samples, 1 s apart), starting at the origin heading north.
+    /// samples, 1 s apart), starting at the origin heading north: one
+    /// unconditioned draw of the model (no rejection; the airspeed is held
+    /// inside the model's airspeed range).
     pub fn sample_track<R: Rng + ?Sized>(&self, duration_s: usize, rng: &mut R) -> ModelTrack {
         let initial = self.sample_initial_bins(rng);
         let mut state = [0usize; 10];
@@ -526,12 +689,14 @@ impl EncounterModel {
             headings_rad: Vec::with_capacity(duration_s + 1),
             initial_airspeed_kt,
             initial_altitude_ft,
+            airspeeds_mps: Vec::with_capacity(duration_s + 1),
         };
         let mut v = velocity(airspeed_kt, rate_values[1], heading_rad);
         for step in 0..=duration_s {
             track.positions_ned_m.push(position);
             track.velocities_ned_mps.push(v);
             track.headings_rad.push(heading_rad);
+            track.airspeeds_mps.push(airspeed_kt * KT_MPS);
             if step == duration_s {
                 break;
             }
@@ -540,7 +705,9 @@ impl EncounterModel {
             heading_rad += rate_values[2].to_radians();
             // Transition: draw the t+1 rates given their parents.
             for &i in &self.transition.order {
-                state[i] = self.transition.draw(i, &state, rng);
+                // An empty column holds the rate's bin at time t.
+                let hold = state[i - var::NEXT];
+                state[i] = self.transition.draw(i, &state, Some(hold), rng);
             }
             for (k, &r) in rates.iter().enumerate() {
                 let next = state[r + var::NEXT];
@@ -556,6 +723,40 @@ impl EncounterModel {
             v = v_next;
         }
         track
+    }
+
+    /// Samples tracks of `duration_s` seconds until one keeps `bounds` over
+    /// its first `checked_s` seconds, at most `max_attempts` tracks (MIT LL's
+    /// rejection sampling, bounded). The attempts draw from `rng` one after
+    /// the other, so a seeded `rng` gives the same track and count.
+    ///
+    /// ```
+    /// use rand::SeedableRng;
+    /// use wellclear_mc::model::{EncounterModel, ModelKind, TrackBounds};
+    /// let model = EncounterModel::embedded(ModelKind::Fwse).unwrap();
+    /// let bounds = TrackBounds::mit_ll(ModelKind::Fwse);
+    /// let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    /// let accepted = model.sample_bounded_track(420, 200, &bounds, 1000, &mut rng).unwrap();
+    /// assert!(accepted.track.stays_within(&bounds, 200));
+    /// assert_eq!(accepted.track.positions_ned_m.len(), 421);
+    /// ```
+    pub fn sample_bounded_track<R: Rng + ?Sized>(
+        &self,
+        duration_s: usize,
+        checked_s: usize,
+        bounds: &TrackBounds,
+        max_attempts: u32,
+        rng: &mut R,
+    ) -> Result<BoundedTrack, TrackRejected> {
+        for rejected in 0..max_attempts {
+            let track = self.sample_track(duration_s, rng);
+            if track.stays_within(bounds, checked_s) {
+                return Ok(BoundedTrack { track, rejected });
+            }
+        }
+        Err(TrackRejected {
+            attempts: max_attempts,
+        })
     }
 }
 
@@ -630,6 +831,9 @@ mod tests {
         10.83, 13.82, 16.27, 18.47, 20.52, 22.46, 24.32, 26.12, 27.88, 29.59,
     ];
 
+    /// The unconditioned initial draw (no rejection: rejecting tracks
+    /// conditions the marginal on the track staying within its bounds, by
+    /// design).
     #[test]
     fn initial_airspeed_histogram_matches_the_model() {
         for kind in [ModelKind::Fwse, ModelKind::Rotorcraft, ModelKind::Code1200] {
@@ -666,6 +870,268 @@ mod tests {
                 dof - 1
             );
         }
+    }
+
+    /// A two-variable network: `a` (2 bins) is the parent of `b` (3 bins),
+    /// whose column for `a = 1` has no counts.
+    fn network_with_an_empty_column() -> Network {
+        Network {
+            labels: vec!["a".into(), "b".into()],
+            parents: vec![vec![], vec![0]],
+            bins: vec![2, 3],
+            counts: vec![vec![1.0, 3.0], vec![2.0, 5.0, 1.0, 0.0, 0.0, 0.0]],
+            order: vec![0, 1],
+        }
+    }
+
+    #[test]
+    fn an_empty_column_holds_or_gives_the_first_bin_without_a_draw() {
+        let n = network_with_an_empty_column();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let reference = rng.clone();
+        for _ in 0..100 {
+            assert_eq!(n.draw(1, &[1, 0], None, &mut rng), 0);
+            assert_eq!(n.draw(1, &[1, 0], Some(2), &mut rng), 2);
+            assert_eq!(n.draw(1, &[1, 0], Some(1), &mut rng), 1);
+        }
+        // No random number is spent on an empty column.
+        assert_eq!(rng, reference);
+        // A column with counts is drawn from, whatever `hold` says.
+        let drawn: Vec<usize> = (0..400)
+            .map(|_| n.draw(1, &[0, 0], Some(2), &mut rng))
+            .collect();
+        for bin in 0..3 {
+            assert!(drawn.contains(&bin));
+        }
+        // The marginal and the exact probability of meeting the empty column
+        // follow the same rule: P(a = 1) = 3/4 goes to b's first bin.
+        let marginal = n.marginal(1);
+        let expected = [0.25 * 2.0 / 8.0 + 0.75, 0.25 * 5.0 / 8.0, 0.25 / 8.0];
+        for (m, e) in marginal.iter().zip(expected) {
+            assert!((m - e).abs() < 1e-12, "{marginal:?}");
+        }
+        assert!((n.empty_column_probability() - 0.75).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_embedded_initial_networks_never_meet_an_empty_column() {
+        // So the initial network's rule (first bin) never applies to them:
+        // their tables hold the joint counts of one data set.
+        for kind in [ModelKind::Fwse, ModelKind::Rotorcraft, ModelKind::Code1200] {
+            let m = EncounterModel::embedded(kind).unwrap();
+            let empty_columns = m.initial.counts[var::PSI_DOT]
+                .chunks(m.initial.bins[var::PSI_DOT])
+                .filter(|c| c.iter().all(|v| *v == 0.0))
+                .count();
+            assert!(empty_columns > 0, "{kind:?} has empty columns");
+            assert_eq!(m.initial.empty_column_probability(), 0.0, "{kind:?}");
+        }
+    }
+
+    /// The vertical-rate bin of each sample of `track` (its values lie
+    /// inside their bins; the bin straddling zero gives exactly 0).
+    fn vertical_rate_bins(m: &EncounterModel, track: &ModelTrack) -> Vec<usize> {
+        let edges = m.boundaries[var::H_DOT].as_ref().unwrap();
+        track
+            .velocities_ned_mps
+            .iter()
+            .map(|v| {
+                let climb_fpm = -v.z / FPM_MPS;
+                edges
+                    .windows(2)
+                    .position(|w| climb_fpm < w[1])
+                    .unwrap_or(edges.len() - 2)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_rate_without_transition_data_keeps_its_bin() {
+        // Every vertical-rate transition column emptied: each track keeps
+        // its initial vertical-rate bin (values are still redrawn inside it).
+        let mut m = EncounterModel::embedded(ModelKind::Rotorcraft).unwrap();
+        let h_next = var::H_DOT + var::NEXT;
+        m.transition.counts[h_next]
+            .iter_mut()
+            .for_each(|c| *c = 0.0);
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut redrawn = 0;
+        for _ in 0..300 {
+            let track = m.sample_track(100, &mut rng);
+            let bins = vertical_rate_bins(&m, &track);
+            assert!(bins.iter().all(|b| *b == bins[0]), "{bins:?}");
+            // Mostly level (the bin straddling zero, always exactly 0).
+            redrawn += track
+                .velocities_ned_mps
+                .windows(2)
+                .filter(|w| w[0].z != w[1].z)
+                .count();
+        }
+        assert!(redrawn > 0, "values are redrawn inside the bin");
+    }
+
+    /// Longest run of consecutive seconds in which the vertical-rate bin
+    /// changed.
+    fn longest_run_of_bin_changes(bins: &[usize]) -> usize {
+        let mut longest = 0;
+        let mut run = 0;
+        for w in bins.windows(2) {
+            run = if w[0] != w[1] { run + 1 } else { 0 };
+            longest = longest.max(run);
+        }
+        longest
+    }
+
+    #[test]
+    fn rotorcraft_tracks_do_not_flicker_between_vertical_rate_bins() {
+        // Regression: an empty transition column used to draw a uniform
+        // bin, so the ~2 % of rotorcraft tracks that meet one changed their
+        // vertical-rate bin every second for up to 14 s in a row
+        // (+1500 → −1800 ft/min in one second). Tracks of the data change
+        // it at most 3–4 s in a row (10⁴ tracks of 420 s).
+        let m = EncounterModel::embedded(ModelKind::Rotorcraft).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(2026);
+        let longest = (0..1500)
+            .map(|_| {
+                longest_run_of_bin_changes(&vertical_rate_bins(&m, &m.sample_track(420, &mut rng)))
+            })
+            .max()
+            .unwrap();
+        assert!(
+            longest <= 5,
+            "{longest} consecutive vertical-rate bin changes"
+        );
+    }
+
+    #[test]
+    fn the_default_bounds_follow_mit_lls_rule() {
+        // Airspeed: upper edges of the bins holding the 1st and 99th
+        // percentiles of the initial airspeed; altitude: the layer range.
+        for kind in [ModelKind::Fwse, ModelKind::Rotorcraft, ModelKind::Code1200] {
+            let m = EncounterModel::embedded(kind).unwrap();
+            let marginal = m.initial.marginal(var::V);
+            let edges = m.boundaries[var::V].as_ref().unwrap();
+            let percentile_bin = |q: f64| {
+                let mut cumulative = 0.0;
+                marginal
+                    .iter()
+                    .position(|p| {
+                        cumulative += p;
+                        cumulative >= q
+                    })
+                    .unwrap()
+            };
+            let airspeed_kt = [
+                edges[percentile_bin(0.01) + 1],
+                edges[percentile_bin(0.99) + 1],
+            ];
+            let layers = m.boundaries[var::L].as_ref().unwrap();
+            let altitude_ft = [layers[0], layers[layers.len() - 1]];
+            let b = TrackBounds::mit_ll(kind);
+            assert_eq!(b.airspeed_mps, airspeed_kt.map(|v| v * KT_MPS), "{kind:?}");
+            assert_eq!(b.altitude_m, altitude_ft.map(|h| h * FT_M), "{kind:?}");
+        }
+        // MIT LL's CHANGELOG 2.1.0: fixed-wing single-engine [60, 250] kt,
+        // rotorcraft [30, 165] kt.
+        assert_eq!(
+            TrackBounds::mit_ll(ModelKind::Fwse).airspeed_mps,
+            [60.0 * KT_MPS, 250.0 * KT_MPS]
+        );
+        assert_eq!(
+            TrackBounds::mit_ll(ModelKind::Rotorcraft).airspeed_mps,
+            [30.0 * KT_MPS, 165.0 * KT_MPS]
+        );
+    }
+
+    #[test]
+    fn bounded_sampling_redraws_from_the_same_stream_and_counts() {
+        let m = EncounterModel::embedded(ModelKind::Fwse).unwrap();
+        let bounds = TrackBounds::mit_ll(ModelKind::Fwse);
+        let mut rejected_total = 0;
+        for seed in 0..60 {
+            let accepted = m
+                .sample_bounded_track(
+                    420,
+                    200,
+                    &bounds,
+                    1000,
+                    &mut ChaCha8Rng::seed_from_u64(seed),
+                )
+                .unwrap();
+            assert!(accepted.track.stays_within(&bounds, 200));
+            for k in 0..=200 {
+                assert!(bounds.contains_airspeed(accepted.track.airspeeds_mps[k]));
+                assert!(bounds.contains_altitude(accepted.track.altitude_m(k)));
+            }
+            // The same as drawing unconditioned tracks until one passes.
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut rejected = 0;
+            let track = loop {
+                let t = m.sample_track(420, &mut rng);
+                if t.stays_within(&bounds, 200) {
+                    break t;
+                }
+                rejected += 1;
+            };
+            assert_eq!((accepted.rejected, &accepted.track), (rejected, &track));
+            rejected_total += rejected;
+        }
+        // About 29 % of fixed-wing tracks leave the bounds within 200 s.
+        assert!(rejected_total > 5, "{rejected_total} rejected");
+    }
+
+    #[test]
+    fn tracks_leaving_their_bounds_are_caught() {
+        let m = EncounterModel::embedded(ModelKind::Fwse).unwrap();
+        let track = m.sample_track(50, &mut ChaCha8Rng::seed_from_u64(8));
+        let altitude_m = track.initial_altitude_ft * FT_M;
+        let airspeed_mps = track.airspeeds_mps[0];
+        let wide = TrackBounds {
+            airspeed_mps: [0.0, 1e3],
+            altitude_m: [-1e5, 1e5],
+        };
+        assert!(track.stays_within(&wide, 50));
+        // Bounds excluding the first sample's airspeed or altitude reject it.
+        let slow = TrackBounds {
+            airspeed_mps: [airspeed_mps + 1e-6, 1e3],
+            ..wide
+        };
+        let low = TrackBounds {
+            altitude_m: [-1e5, altitude_m - 1e-6],
+            ..wide
+        };
+        assert!(!track.stays_within(&slow, 0) && !track.stays_within(&low, 0));
+        // Only the checked span counts.
+        let k = 30;
+        let later = TrackBounds {
+            altitude_m: [track.altitude_m(k) + 1e-6, 1e5],
+            ..wide
+        };
+        let reached_later = (0..k).all(|i| later.contains_altitude(track.altitude_m(i)));
+        if reached_later {
+            assert!(track.stays_within(&later, k - 1) && !track.stays_within(&later, k));
+        }
+        assert!(
+            track.stays_within(&wide, 10_000),
+            "a longer span checks what exists"
+        );
+    }
+
+    #[test]
+    fn unreachable_bounds_are_a_typed_error() {
+        let m = EncounterModel::embedded(ModelKind::Code1200).unwrap();
+        let space = TrackBounds {
+            airspeed_mps: [0.0, 200.0],
+            altitude_m: [1e6, 2e6],
+        };
+        let e = m
+            .sample_bounded_track(100, 100, &space, 7, &mut ChaCha8Rng::seed_from_u64(1))
+            .unwrap_err();
+        assert_eq!(e, TrackRejected { attempts: 7 });
+        assert_eq!(
+            e.to_string(),
+            "no sampled track kept the bounds in 7 attempts"
+        );
     }
 
     #[test]

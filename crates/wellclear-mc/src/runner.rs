@@ -18,7 +18,8 @@ use wellclear_sim::scenario::{
 use wellclear_sim::{Scenario, SimError, StepObserver, run};
 
 use crate::encounter::{
-    Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission, generate_encounter,
+    Encounter, EncounterError, GeometricIntruder, GeometryRanges, IntruderSource, Mission,
+    TrackBoundsConfig, generate_encounter,
 };
 use crate::model::{EncounterModel, ModelError, ModelKind};
 
@@ -201,6 +202,8 @@ pub struct McConfig {
     pub geometry: GeometryRanges,
     /// Intruders of the geometric source.
     pub geometric: GeometricIntruder,
+    /// Rejection of model tracks (ignored by the geometric source).
+    pub track_bounds: TrackBoundsConfig,
     /// Bootstrap resamples for the confidence intervals (≥ 1000).
     pub bootstrap_resamples: u64,
 }
@@ -224,6 +227,7 @@ impl Default for McConfig {
             mission: Mission::default(),
             geometry: GeometryRanges::default(),
             geometric: GeometricIntruder::default(),
+            track_bounds: TrackBoundsConfig::default(),
             bootstrap_resamples: 2000,
         }
     }
@@ -286,6 +290,9 @@ impl McConfig {
             "geometric.vertical_rate_mps",
             self.geometric.vertical_rate_mps,
         )?;
+        self.track_bounds
+            .validate()
+            .map_err(|e| config_error(&format!("track_bounds.{}", e.field), e.reason))?;
         if self.geometry.hmd_m[0] < 0.0 {
             return Err(config_error(
                 "geometry.hmd_m",
@@ -313,6 +320,7 @@ impl McConfig {
             approach_deg: 0.0,
             intruder_speed_mps: 0.0,
             sensor_seed: 0,
+            rejected_tracks: 0,
             intruder: crate::encounter::Intruder::ConstantVelocity {
                 position_ned_m: [1e4, 1e4, 0.0],
                 velocity_ned_mps: [0.0; 3],
@@ -336,9 +344,11 @@ impl McConfig {
     pub fn source(&self) -> Result<IntruderSource, McError> {
         Ok(match self.model.model() {
             None => IntruderSource::Geometric(self.geometric),
-            Some(kind) => {
-                IntruderSource::Model(kind, std::sync::Arc::new(EncounterModel::embedded(kind)?))
-            }
+            Some(kind) => IntruderSource::Model(
+                kind,
+                std::sync::Arc::new(EncounterModel::embedded(kind)?),
+                self.track_bounds.rejection(kind),
+            ),
         })
     }
 
@@ -441,6 +451,8 @@ pub struct EncounterOutcome {
     pub approach_deg: f64,
     /// Intruder ground speed at the closest approach, m/s.
     pub intruder_speed_mps: f64,
+    /// Model tracks drawn and rejected before the intruder's.
+    pub rejected_tracks: u32,
     /// The unmitigated run.
     pub unmitigated: RunOutcome,
     /// One mitigated run per configured shape, in order.
@@ -545,6 +557,7 @@ pub fn run_encounter(
         vmd_m: encounter.vmd_m,
         approach_deg: encounter.approach_deg,
         intruder_speed_mps: encounter.intruder_speed_mps,
+        rejected_tracks: encounter.rejected_tracks,
         unmitigated,
         mitigated,
     })
@@ -571,7 +584,14 @@ impl Encounters<'_> {
                 config.seed,
                 index,
             )
-            .map_err(|source| McError::Path { index, source }),
+            .map_err(|e| match e {
+                EncounterError::Path(source) => McError::Path { index, source },
+                // Unreachable bounds are the configuration's fault.
+                EncounterError::Rejected(e) => config_error(
+                    "track_bounds",
+                    format!("encounter {index}: {e}; widen the bounds or raise max_attempts"),
+                ),
+            }),
             Encounters::Given(list) => usize::try_from(index)
                 .ok()
                 .and_then(|i| list.get(i))

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use wellclear_core::wellclear::Standard;
 
 use crate::derive_seed;
+use crate::model::TrackBounds;
 use crate::runner::{EncounterOutcome, McConfig, RunOutcome};
 
 /// Probabilities of one event, unmitigated and mitigated, and their ratio.
@@ -130,6 +131,15 @@ pub struct McSummary {
     pub configurations: Vec<ConfigurationSummary>,
     /// The worst mitigated encounter.
     pub worst_encounter: Option<WorstEncounter>,
+    /// Model tracks drawn and rejected (then redrawn) over all encounters:
+    /// `rejected_tracks / (rejected_tracks + encounters)` is the rejection
+    /// rate.
+    #[serde(default)]
+    pub rejected_tracks: u64,
+    /// The bounds model tracks kept (`None`: geometric intruders, or no
+    /// rejection).
+    #[serde(default)]
+    pub track_bounds: Option<TrackBounds>,
     /// The configuration the run used.
     pub config: McConfig,
     /// The encounters came from a replayed file, not from the generator.
@@ -157,6 +167,7 @@ struct Counts {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Accumulator {
     encounters: u64,
+    rejected_tracks: u64,
     counts: Vec<Counts>,
     worst: Option<WorstEncounter>,
 }
@@ -174,6 +185,7 @@ impl Accumulator {
     pub fn new(configurations: usize) -> Self {
         Self {
             encounters: 0,
+            rejected_tracks: 0,
             counts: vec![Counts::default(); configurations],
             worst: None,
         }
@@ -187,6 +199,7 @@ impl Accumulator {
     /// Adds one encounter.
     pub fn add(&mut self, outcome: &EncounterOutcome) {
         self.encounters += 1;
+        self.rejected_tracks += u64::from(outcome.rejected_tracks);
         for (c, mitigated) in self.counts.iter_mut().zip(&outcome.mitigated) {
             for (k, standard) in Standard::ALL.into_iter().enumerate() {
                 c.events[k][event(&outcome.unmitigated, standard)][event(mitigated, standard)] += 1;
@@ -277,6 +290,11 @@ impl Accumulator {
                 .unwrap_or_else(empty_configuration),
             configurations,
             worst_encounter: self.worst,
+            rejected_tracks: self.rejected_tracks,
+            track_bounds: config
+                .model
+                .model()
+                .and_then(|kind| config.track_bounds.bounds(kind)),
             config: config.clone(),
             replayed: false,
         }
@@ -422,6 +440,7 @@ mod tests {
             vmd_m: 0.0,
             approach_deg: 0.0,
             intruder_speed_mps: 0.0,
+            rejected_tracks: (index % 3) as u32,
             unmitigated,
             mitigated: vec![mitigated],
         }
@@ -452,6 +471,12 @@ mod tests {
         }
         let s = acc.finish(&config);
         assert_eq!(s.encounters, 10);
+        // Indices 0..10 carry 0, 1, 2, 0, … rejected tracks.
+        assert_eq!(s.rejected_tracks, 9);
+        assert_eq!(
+            s.track_bounds,
+            Some(crate::TrackBounds::mit_ll(crate::ModelKind::Fwse))
+        );
         assert_eq!(s.primary.nmac.unmitigated, 0.4);
         assert_eq!(s.primary.nmac.mitigated, 0.2);
         assert_eq!(s.primary.nmac.ratio, Some(0.5));
