@@ -24,13 +24,14 @@
 //! model). A transition drawn from such a column keeps the rate's bin at time
 //! t (it *holds*): holding is what the data do almost always (a rate keeps
 //! its bin with probability 0.977–0.995 per second in the non-empty columns)
-//! and, measured over 10⁴ tracks, leaves the affected tracks as smooth as the
-//! others, where a uniform draw made them flicker between random bins and
-//! MIT LL's first bin (its `select_random` of an all-zero column) jumps to the
-//! extreme bin (−2000 ft/min, −2 kt/s, −8 °/s). An initial-network column
-//! without counts, having no previous bin, takes the first bin as MIT LL's
-//! tools do; the embedded files never reach one (exactly: the probability is
-//! 0, see the tests).
+//! and, measured over 10⁴ tracks per model, leaves the affected tracks as
+//! smooth as the others, where a uniform draw made them flicker between
+//! random bins and MIT LL's first bin (its `select_random` of an all-zero
+//! column) jumps to the extreme bin (−2 kt/s, −2000 ft/min, −8 °/s); the
+//! numbers are in `models/FORMAT.md`. An initial-network column without
+//! counts, having no previous bin, takes the first bin as MIT LL's tools do;
+//! the embedded files never reach one (the probability is exactly 0, see
+//! [`Network::empty_column_probability`]).
 //!
 //! **Rejection.** [`EncounterModel::sample_bounded_track`] redraws tracks
 //! whose airspeed or altitude leaves [`TrackBounds`] (MIT LL's
@@ -335,8 +336,8 @@ impl TrackBounds {
     ///   of the model's initial airspeed to the upper edge of the bin holding
     ///   the 99th — MIT LL's `getDynamicLimits` rule, here on the
     ///   unconditioned marginal (MIT LL conditions it on the track's G, A and
-    ///   L, which narrows the upper bound to 140–165 kt for a quarter of the
-    ///   fixed-wing states; the fixed numbers are the ones MIT LL's CHANGELOG
+    ///   L, which narrows the upper bound to 140–165 kt for 28 % of the
+    ///   fixed-wing data; the fixed numbers are the ones MIT LL's CHANGELOG
     ///   2.1.0 lists: fixed-wing single-engine [60, 250] kt, rotorcraft
     ///   [30, 165] kt). The same rule gives [60, 250] kt for the 1200-code
     ///   model.
