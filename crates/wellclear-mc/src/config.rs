@@ -9,7 +9,9 @@ use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
 use wellclear_sim::SimError;
 use wellclear_sim::scenario::{PathError, ScenarioField};
 
-use crate::encounter::{Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission};
+use crate::encounter::{
+    Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission, TrackBoundsConfig,
+};
 use crate::model::{EncounterModel, ModelError, ModelKind};
 use crate::source::SourceName;
 
@@ -132,6 +134,8 @@ pub struct McConfig {
     pub geometry: GeometryRanges,
     /// Intruders of the geometric source.
     pub geometric: GeometricIntruder,
+    /// Rejection of model tracks (ignored by the geometric source).
+    pub track_bounds: TrackBoundsConfig,
     /// Bootstrap resamples for the confidence intervals (≥ 1000).
     pub bootstrap_resamples: u64,
 }
@@ -155,6 +159,7 @@ impl Default for McConfig {
             mission: Mission::default(),
             geometry: GeometryRanges::default(),
             geometric: GeometricIntruder::default(),
+            track_bounds: TrackBoundsConfig::default(),
             bootstrap_resamples: 2000,
         }
     }
@@ -217,6 +222,9 @@ impl McConfig {
             "geometric.vertical_rate_mps",
             self.geometric.vertical_rate_mps,
         )?;
+        self.track_bounds
+            .validate()
+            .map_err(|e| config_error(&format!("track_bounds.{}", e.field), e.reason))?;
         if self.geometry.hmd_m[0] < 0.0 {
             return Err(config_error(
                 "geometry.hmd_m",
@@ -244,6 +252,7 @@ impl McConfig {
             approach_deg: 0.0,
             intruder_speed_mps: 0.0,
             sensor_seed: 0,
+            rejected_tracks: 0,
             intruder: crate::encounter::Intruder::ConstantVelocity {
                 position_ned_m: [1e4, 1e4, 0.0],
                 velocity_ned_mps: [0.0; 3],
@@ -260,9 +269,11 @@ impl McConfig {
     pub fn source(&self) -> Result<IntruderSource, McError> {
         Ok(match self.model.model() {
             None => IntruderSource::Geometric(self.geometric),
-            Some(kind) => {
-                IntruderSource::Model(kind, std::sync::Arc::new(EncounterModel::embedded(kind)?))
-            }
+            Some(kind) => IntruderSource::Model(
+                kind,
+                std::sync::Arc::new(EncounterModel::embedded(kind)?),
+                self.track_bounds.rejection(kind),
+            ),
         })
     }
 }

@@ -25,9 +25,10 @@ pub mod stats;
 
 pub use config::{McConfig, McError};
 pub use encounter::{
-    Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission, generate_encounter,
+    Encounter, EncounterError, GeometricIntruder, GeometryRanges, IntruderSource, Mission,
+    TrackBoundsConfig, generate_encounter,
 };
-pub use model::{EncounterModel, ModelError, ModelKind};
+pub use model::{EncounterModel, ModelError, ModelKind, TrackBounds};
 pub use outcome::{EncounterOutcome, RunOutcome};
 pub use runner::{Encounters, RunError, run_range};
 pub use score::{run_encounter, score_run};

@@ -41,6 +41,8 @@ pub struct EncounterOutcome {
     pub approach_deg: f64,
     /// Intruder ground speed at the closest approach, m/s.
     pub intruder_speed_mps: f64,
+    /// Model tracks drawn and rejected before the intruder's.
+    pub rejected_tracks: u32,
     /// The unmitigated run.
     pub unmitigated: RunOutcome,
     /// One mitigated run per configured shape, in the configuration's

@@ -6,7 +6,7 @@ use std::ops::Range;
 use rayon::prelude::*;
 
 use crate::config::{McConfig, McError, config_error};
-use crate::encounter::{Encounter, IntruderSource, generate_encounter};
+use crate::encounter::{Encounter, EncounterError, IntruderSource, generate_encounter};
 use crate::outcome::EncounterOutcome;
 use crate::score::run_encounter;
 
@@ -31,7 +31,14 @@ impl Encounters<'_> {
                 config.seed,
                 index,
             )
-            .map_err(|source| McError::Path { index, source }),
+            .map_err(|e| match e {
+                EncounterError::Path(source) => McError::Path { index, source },
+                // Unreachable bounds are the configuration's fault.
+                EncounterError::Rejected(e) => config_error(
+                    "track_bounds",
+                    format!("encounter {index}: {e}; widen the bounds or raise max_attempts"),
+                ),
+            }),
             Encounters::Given(list) => usize::try_from(index)
                 .ok()
                 .and_then(|i| list.get(i))

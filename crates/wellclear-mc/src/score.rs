@@ -61,6 +61,7 @@ pub fn run_encounter(
         vmd_m: encounter.vmd_m,
         approach_deg: encounter.approach_deg,
         intruder_speed_mps: encounter.intruder_speed_mps,
+        rejected_tracks: encounter.rejected_tracks,
         unmitigated,
         mitigated,
     })

@@ -16,6 +16,7 @@ use wellclear_core::volume::{PerStandard, Standard};
 
 use crate::config::McConfig;
 use crate::derive_seed;
+use crate::model::TrackBounds;
 use crate::outcome::EncounterOutcome;
 use crate::sector::{PerSector, Sector};
 use crate::source::SourceName;
@@ -112,6 +113,15 @@ pub struct McSummary {
     pub configurations: Vec<ConfigurationSummary>,
     /// The worst mitigated encounter.
     pub worst_encounter: Option<WorstEncounter>,
+    /// Model tracks drawn and rejected (then redrawn) over all encounters:
+    /// `rejected_tracks / (rejected_tracks + encounters)` is the rejection
+    /// rate.
+    #[serde(default)]
+    pub rejected_tracks: u64,
+    /// The bounds model tracks kept (`None`: geometric intruders, or no
+    /// rejection).
+    #[serde(default)]
+    pub track_bounds: Option<TrackBounds>,
     /// The configuration the run used.
     pub config: McConfig,
     /// The encounters came from a replayed file, not from the generator.
@@ -141,6 +151,7 @@ struct Counts {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Accumulator {
     encounters: u64,
+    rejected_tracks: u64,
     /// Per configuration, in the order of the runs: its shape and counts.
     counts: Vec<(AvoidanceShape, Counts)>,
     worst: Option<WorstEncounter>,
@@ -152,6 +163,7 @@ impl Accumulator {
     pub fn new(shapes: &[AvoidanceShape]) -> Self {
         Self {
             encounters: 0,
+            rejected_tracks: 0,
             counts: shapes.iter().map(|&s| (s, Counts::default())).collect(),
             worst: None,
         }
@@ -165,6 +177,7 @@ impl Accumulator {
     /// Adds one encounter.
     pub fn add(&mut self, outcome: &EncounterOutcome) {
         self.encounters += 1;
+        self.rejected_tracks += u64::from(outcome.rejected_tracks);
         let unmitigated = &outcome.unmitigated.violated;
         let sector = Sector::of(outcome.approach_deg);
         for ((shape, c), run) in self.counts.iter_mut().zip(&outcome.mitigated) {
@@ -221,6 +234,11 @@ impl Accumulator {
                 .unwrap_or_else(empty_configuration),
             configurations,
             worst_encounter: self.worst,
+            rejected_tracks: self.rejected_tracks,
+            track_bounds: config
+                .model
+                .model()
+                .and_then(|kind| config.track_bounds.bounds(kind)),
             config: config.clone(),
             replayed: false,
         }
@@ -405,6 +423,7 @@ mod tests {
             vmd_m: 0.0,
             approach_deg: 0.0,
             intruder_speed_mps: 0.0,
+            rejected_tracks: (index % 3) as u32,
             unmitigated,
             mitigated: vec![MitigatedRun {
                 shape: AvoidanceShape::Ellipsoid,
@@ -438,6 +457,12 @@ mod tests {
         }
         let s = acc.finish(&config);
         assert_eq!(s.encounters, 10);
+        // Indices 0..10 carry 0, 1, 2, 0, … rejected tracks.
+        assert_eq!(s.rejected_tracks, 9);
+        assert_eq!(
+            s.track_bounds,
+            Some(crate::TrackBounds::mit_ll(crate::ModelKind::Fwse))
+        );
         let nmac = &s.primary.by_standard[Standard::Nmac];
         assert_eq!(nmac.unmitigated, 0.4);
         assert_eq!(nmac.mitigated, 0.2);

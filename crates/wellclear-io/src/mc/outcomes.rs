@@ -31,13 +31,14 @@ const RUN_FIELDS: [&str; 7] = [
     "reached",
 ];
 
-const ENCOUNTER_FIELDS: [&str; 6] = [
+const ENCOUNTER_FIELDS: [&str; 7] = [
     "index",
     "cpa_time_s",
     "hmd_m",
     "vmd_m",
     "approach_deg",
     "intruder_speed_mps",
+    "rejected_tracks",
 ];
 
 /// Columns per run: one per standard, then [`RUN_FIELDS`].
@@ -113,6 +114,7 @@ impl OutcomeWriter {
             ] {
                 self.record.push(v.to_string());
             }
+            self.record.push(o.rejected_tracks.to_string());
             push_run(&mut self.record, &o.unmitigated);
             for run in &o.mitigated {
                 push_run(&mut self.record, &run.outcome);
@@ -213,6 +215,10 @@ pub fn read_outcomes(
             vmd_m: number(3)?,
             approach_deg: number(4)?,
             intruder_speed_mps: number(5)?,
+            rejected_tracks: record
+                .get(6)
+                .and_then(|t| t.parse::<u32>().ok())
+                .ok_or_else(|| bad(6, "not a count"))?,
             unmitigated: run_at(0)?,
             mitigated: config
                 .shapes

@@ -47,6 +47,7 @@ pub fn markdown_report(summary: &McSummary) -> String {
         c.sensor.position_sigma_m,
         c.bootstrap_resamples
     );
+    out.push_str(&track_rejection_line(summary));
     push_table_header(&mut out, &["metric", "unmitigated"], summary);
     let Some(first) = summary.configurations.first() else {
         return out;
@@ -56,6 +57,23 @@ pub fn markdown_report(summary: &McSummary) -> String {
     push_table_header(&mut out, &["geometry", "encounters", "event"], summary);
     push_sectors(&mut out, summary, first);
     out
+}
+
+/// The report's sentence on rejected model tracks (empty without rejection).
+fn track_rejection_line(summary: &McSummary) -> String {
+    let Some(b) = summary.track_bounds else {
+        return String::new();
+    };
+    let draws = summary.rejected_tracks + summary.encounters;
+    format!(
+        "Model tracks: {} of {draws} drawn were rejected and redrawn ({:.2} %) for leaving airspeed [{:.1}, {:.1}] m/s or altitude [{:.1}, {:.1}] m during the flight.\n\n",
+        summary.rejected_tracks,
+        100.0 * summary.rejected_tracks as f64 / draws.max(1) as f64,
+        b.airspeed_mps[0],
+        b.airspeed_mps[1],
+        b.altitude_m[0],
+        b.altitude_m[1],
+    )
 }
 
 /// The rows of the main table: each standard's event, then the maneuvers,
