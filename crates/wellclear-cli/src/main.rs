@@ -6,6 +6,8 @@
 #![allow(clippy::print_stdout)]
 
 mod mc;
+mod progress;
+mod stdout;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

@@ -4,6 +4,7 @@
 //! built-in scenarios), run outputs as JSON and CSV, and plots as SVG and PNG.
 //! Every error names the file, the key and the reason on one line.
 
+pub mod atomic;
 pub mod builtin;
 pub mod mc;
 pub mod output;
