@@ -3,18 +3,19 @@
 //! A thin layer: it parses arguments, loads scenarios through
 //! `wellclear-io`, runs them with `wellclear-sim` and prints or writes the
 //! results. Exit codes: 0 success, 2 bad input or usage, 1 internal failure.
-#![allow(clippy::print_stdout)]
+// Everything on stdout goes through `out!` (stdout.rs), which cannot
+// panic on a closed pipe; clippy's `print_stdout` keeps it that way.
 
 mod mc;
 mod names;
+mod progress;
+mod stdout;
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wellclear_core::guidance::GuidanceLaw;
 use wellclear_core::volume::Standard;
 use wellclear_io::probe::ProbeError;
@@ -193,9 +194,10 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader went away (`wellclear demo | head -1`): a quiet end.
+        Err(error) if stdout::is_closed_pipe(&error) => ExitCode::SUCCESS,
         Err(error) => {
-            // One line: the causes joined.
-            eprintln!("error: {error:#}");
+            eprintln!("error: {}", stdout::one_line(&error));
             if is_bad_input(&error) {
                 ExitCode::from(2)
             } else {
@@ -212,13 +214,13 @@ fn scenarios(action: Option<ScenariosAction>) -> anyhow::Result<()> {
                 let (scenario, _) = builtin(name)
                     .context("built-in table is inconsistent")?
                     .with_context(|| format!("built-in {name} does not parse"))?;
-                println!("{name:<3} {}", scenario.description);
+                out!("{name:<3} {}\n", scenario.description)?;
             }
             Ok(())
         }
         Some(ScenariosAction::Show { name }) => {
             let text = builtin_text(&name).ok_or_else(|| BadInput(unknown_builtin(&name)))?;
-            print!("{text}");
+            out!("{text}")?;
             Ok(())
         }
     }
@@ -295,11 +297,11 @@ fn run_command(args: &RunArgs) -> anyhow::Result<()> {
         run(&scenario, &mut NullObserver).with_context(|| format!("running {origin}"))?
     };
     if args.json {
-        println!("{}", wellclear_io::output::summary_json(&summary)?);
+        out!("{}\n", wellclear_io::output::summary_json(&summary)?)?;
     } else {
-        print!("{}", human_summary(&summary));
+        out!("{}", human_summary(&summary))?;
         if let Some(dir) = &args.out {
-            println!("outputs written to {}", dir.display());
+            out!("outputs written to {}\n", dir.display())?;
         }
     }
     Ok(())
@@ -354,21 +356,6 @@ fn human_summary(s: &RunSummary) -> String {
     out
 }
 
-/// A progress bar on stderr with rate and ETA, drawn only when `visible`;
-/// `template` is indicatif's.
-fn progress_bar(total: u64, visible: bool, template: &str) -> ProgressBar {
-    let target = if visible {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    };
-    let bar = ProgressBar::with_draw_target(Some(total), target);
-    if let Ok(style) = ProgressStyle::with_template(template) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar
-}
-
 fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     let combos: Vec<(&str, GuidanceLaw)> = args
         .scenarios
@@ -381,18 +368,17 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
         })
         .collect();
     let runs_per_combo = 1 + args.seeds + 1;
-    let bar = progress_bar(
+    let bar = progress::Progress::new(
         runs_per_combo * combos.len() as u64,
-        std::io::stderr().is_terminal(),
-        "{msg} [{bar:40}] {pos}/{len} runs, {per_sec}, eta {eta}",
-    );
-    bar.set_message(format!("reproducing {}", args.scenarios.join(", ")));
+        "runs",
+        &format!("reproducing {}", args.scenarios.join(", ")),
+    )?;
     let mut rows: Vec<ReproductionRow> = Vec::new();
     for (name, guidance) in &combos {
         let (mut scenario, warnings, origin) = resolve_builtin(name, &args.overrides)?;
         print_warnings(&origin, &warnings);
         scenario.planner.law = *guidance;
-        let (row, _) = reproduce(&scenario, args.seeds, &|| bar.inc(1))
+        let (row, _) = reproduce(&scenario, args.seeds, &|| bar.inc())
             .with_context(|| format!("reproducing {name}"))?;
         rows.push(row);
         // Plots of the scenario's own seed, with noise, as in the paper's figures.
@@ -403,20 +389,20 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
             .join(format!("{}-{}", scenario.name, summary.guidance));
         wellclear_io::write_run_outputs(&dir, &scenario, &recorder.rows, &summary)
             .with_context(|| format!("writing outputs to {}", dir.display()))?;
-        bar.inc(1);
+        bar.inc();
     }
-    bar.finish_and_clear();
+    bar.finish();
     let table = wellclear_io::report::markdown_table(&rows);
-    println!(
-        "Reproduction of the paper's §4.1 ({} noise seeds; cost J = trapezoidal ∫‖u‖² dt, no ½, no terminal term){}\n",
+    out!(
+        "Reproduction of the paper's §4.1 ({} noise seeds; cost J = trapezoidal ∫‖u‖² dt, no ½, no terminal term){}\n\n",
         args.seeds,
         if args.overrides.is_empty() {
             String::new()
         } else {
             format!("; overrides: {}", args.overrides.join(" "))
         }
-    );
-    print!("{table}");
+    )?;
+    out!("{table}")?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let table_path = args.out.join("reproduction.md");
@@ -425,6 +411,6 @@ fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     let json_path = args.out.join("reproduction.json");
     std::fs::write(&json_path, serde_json::to_string_pretty(&rows)? + "\n")
         .with_context(|| format!("writing {}", json_path.display()))?;
-    println!("\nplots and tables written to {}", args.out.display());
+    out!("\nplots and tables written to {}\n", args.out.display())?;
     Ok(())
 }

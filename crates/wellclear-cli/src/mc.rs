@@ -1,6 +1,5 @@
 //! `wellclear mc` and `wellclear mc merge`.
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -219,11 +218,11 @@ fn finish(
         }
     }
     if json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        crate::out!("{}\n", serde_json::to_string_pretty(&summary)?)?;
     } else {
-        print!("{report}");
+        crate::out!("{report}")?;
         if let Some(dir) = out {
-            println!("\noutputs written to {}", dir.display());
+            crate::out!("\noutputs written to {}\n", dir.display())?;
         }
     }
     Ok(summary)
@@ -287,12 +286,7 @@ pub fn run(args: &McArgs) -> anyhow::Result<()> {
         }
         builder.build().context("starting the thread pool")?
     };
-    // Rate and ETA on a terminal; nothing when stdout is redirected.
-    let bar = crate::progress_bar(
-        range.end - range.start,
-        std::io::stdout().is_terminal(),
-        "encounters [{bar:40}] {pos}/{len} {per_sec}, eta {eta}",
-    );
+    let bar = crate::progress::Progress::new(range.end - range.start, "encounters", "encounters")?;
     let mut fold = Fold::new(&config, args.out.as_deref())?;
     // Chunks bound the memory and keep the CSV in index order.
     let chunk = 256 * pool.current_num_threads() as u64;
@@ -303,14 +297,14 @@ pub fn run(args: &McArgs) -> anyhow::Result<()> {
             range,
             chunk,
             |outcomes| fold.add(outcomes),
-            &|| bar.inc(1),
+            &|| bar.inc(),
         )
     })
     .map_err(|e| match e {
         wellclear_mc::runner::RunError::Mc(e) => mc_error(e),
         wellclear_mc::runner::RunError::Sink(e) => e.into(),
     })?;
-    bar.finish_and_clear();
+    bar.finish();
     finish(
         fold,
         &config,
@@ -337,13 +331,13 @@ fn inspect(
         let run = wellclear_sim::run(&scenario, &mut recorder)?;
         let out = dir.join(format!("encounter-{index}")).join(&label);
         wellclear_io::write_run_outputs(&out, &scenario, &recorder.rows, &run)?;
-        println!(
-            "encounter {index} {label}: cost {:.3}, min normalized separation {:.4}, reached {}, written to {}",
+        crate::out!(
+            "encounter {index} {label}: cost {:.3}, min normalized separation {:.4}, reached {}, written to {}\n",
             run.cost,
             run.min_normalized_separation.unwrap_or(f64::INFINITY),
             run.reached_destination,
             out.display()
-        );
+        )?;
     }
     Ok(())
 }

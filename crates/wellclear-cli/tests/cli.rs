@@ -305,8 +305,13 @@ fn demo_prints_the_reproduction_table_and_writes_plots() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("reproduction.json")).unwrap())
             .unwrap();
     assert_eq!(rows.as_array().unwrap().len(), 4);
-    // No progress bar when stderr is not a terminal.
-    assert!(stderr(&out).is_empty(), "{}", stderr(&out));
+    // No progress bar when stderr is not a terminal: at most plain progress
+    // lines (a slow debug build can take longer than their interval).
+    assert!(
+        stderr(&out).lines().all(|l| l.starts_with("progress: ")),
+        "{}",
+        stderr(&out)
+    );
 }
 
 /// Every enum argument is read by its library name: `--help` lists the
