@@ -2,20 +2,36 @@
 //! tests on a relative state and as conflict intervals over a lookahead for
 //! straight-line (constant-velocity) projection.
 //!
-//! - **NMAC**: horizontal distance < 500 ft (152.4 m) and vertical distance
-//!   < 100 ft (30.48 m).
-//! - **ASTM F3442** sUAS well clear: a cylinder, horizontal < 2000 ft
-//!   (609.6 m) and vertical < 250 ft (76.2 m).
+//! - **NMAC**: horizontal distance ≤ 500 ft (152.4 m) and vertical distance
+//!   ≤ 100 ft (30.48 m).
+//! - **ASTM F3442** sUAS well clear: a cylinder, horizontal ≤ 2000 ft
+//!   (609.6 m) and vertical ≤ 250 ft (76.2 m).
 //! - **DO-365 DWC**, Phase I, no sensor-uncertainty mitigation:
 //!   DTHR = 4000 ft (1219.2 m), ZTHR = 450 ft (137.16 m), TTHR = 35 s,
-//!   TCOA = 0, with the modified tau
-//!   `τ_mod = (DTHR² − ‖s‖²) / (s·v)` for converging `s·v < 0`.
+//!   TCOA = 0. Horizontally violated when `‖s‖ ≤ DTHR`, or when
+//!   `d_cpa ≤ DTHR` and `0 ≤ τ_mod ≤ TTHR` with the modified tau
+//!   `τ_mod = (DTHR² − ‖s‖²) / (s·v)` of converging `s·v < 0`; vertically
+//!   when `|s_z| ≤ ZTHR`, or when converging with the time to co-altitude
+//!   `−s_z / v_z ≤ TCOA`.
 //!
 //! `s`, `v` are the horizontal (north, east) relative position and velocity
 //! of the intruder with respect to the ownship; `s_z`, `v_z` the vertical
-//! ones. Conflict intervals are computed in closed form from quadratics: each
+//! ones.
+//!
+//! **Boundaries**, as in NASA's DAIDALUS: every volume is closed (`≤` on
+//! every threshold), and a conflict is a stretch of time of positive length
+//! in it: the interval is reported only when its entry time is strictly
+//! before its exit time, so a grazing touch (a tangent pass, a state on the
+//! boundary moving out) is no conflict. The instantaneous test follows the
+//! same rule (DAIDALUS's violation is its conflict over `[0, 0]`): a state
+//! is in violation when it is in the closed volume and not leaving it at
+//! once, so [`test_violation`] is true exactly when the conflict interval
+//! starts now. A static intruder exactly 609.6 m away violates F3442; one
+//! 609.6 m away and moving out, or passing tangentially, does not.
+//!
+//! Conflict intervals are computed in closed form from quadratics: each
 //! volume's horizontal and vertical violation sets along a straight line are
-//! single intervals, and the conflict is their intersection with
+//! single closed intervals, and the conflict is their intersection with
 //! `[0, lookahead]`.
 
 use nalgebra::{Vector2, Vector3};
@@ -29,8 +45,14 @@ pub enum VolumeError {
     /// The relative state holds a NaN or an infinity.
     #[error("non-finite relative state")]
     NonFinite,
-    /// The lookahead must be finite and ≥ 0.
-    #[error("lookahead {0} s must be finite and >= 0")]
+    /// The relative state is so large that its squares overflow (components
+    /// beyond about 1e76 m or m/s); callers bound their inputs far below
+    /// this (scenarios and the probe: ±1e7 m, ±1e4 m/s).
+    #[error("relative state too large: its squares overflow")]
+    OutOfRange,
+    /// The lookahead must be finite and > 0 (a conflict has a positive
+    /// length).
+    #[error("lookahead {0} s must be finite and > 0")]
     InvalidLookahead(f64),
 }
 
@@ -97,8 +119,9 @@ impl RelativeState {
     }
 }
 
-/// A cylinder: violated when the horizontal distance is below `radius_m` and
-/// the vertical distance below `half_height_m` (both strict).
+/// A cylinder: violated when the horizontal distance is at most `radius_m`
+/// and the vertical distance at most `half_height_m` (closed; see the
+/// module docs for the boundary).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cylinder {
     /// Horizontal radius, m.
@@ -192,7 +215,8 @@ impl Standard {
     }
 }
 
-/// A closed time interval `[time_in_s, time_out_s]`, s from now.
+/// A closed time interval `[time_in_s, time_out_s]`, s from now, with
+/// `time_in_s < time_out_s`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConflictInterval {
     /// First time of violation, s.
@@ -201,7 +225,11 @@ pub struct ConflictInterval {
     pub time_out_s: f64,
 }
 
-/// Whether the volume is violated now.
+/// Whether the volume is violated now: the state is in the closed volume and
+/// not leaving it at once (on a boundary it must be moving inwards or
+/// staying), which is exactly when [`compute_conflict_interval`] starts at
+/// 0. Cheap enough for a per-step monitor: outside the volume it costs what a
+/// plain membership test costs.
 ///
 /// ```
 /// use nalgebra::Vector3;
@@ -211,53 +239,91 @@ pub struct ConflictInterval {
 /// let r = RelativeState { position_ned_m: Vector3::new(160.0, 0.0, 20.0), ..r };
 /// assert!(!test_violation(&Standard::Nmac.volume(), &r));
 /// assert!(test_violation(&Standard::AstmF3442.volume(), &r));
+/// // Exactly 609.6 m away: violated while static, not while moving out.
+/// let r = RelativeState { position_ned_m: Vector3::new(609.6, 0.0, 0.0), ..r };
+/// assert!(test_violation(&Standard::AstmF3442.volume(), &r));
+/// let r = RelativeState { velocity_ned_mps: Vector3::new(1.0, 0.0, 0.0), ..r };
+/// assert!(!test_violation(&Standard::AstmF3442.volume(), &r));
 /// ```
 #[inline]
 pub fn test_violation(volume: &Volume, state: &RelativeState) -> bool {
     match volume {
         Volume::Cylinder(c) => {
-            let s = state.horizontal_position_m();
-            s.norm_squared() < c.radius_m * c.radius_m
-                && state.position_ned_m.z.abs() < c.half_height_m
+            let s2 = state.horizontal_position_m().norm_squared();
+            let r2 = c.radius_m * c.radius_m;
+            let sz = state.position_ned_m.z;
+            // Outside first: the common case of the per-step monitor.
+            if !(s2 <= r2 && sz.abs() <= c.half_height_m) {
+                return false;
+            }
+            !leaves_circle(s2, r2, state)
+                && !leaves_slab(sz, state.velocity_ned_mps.z, c.half_height_m)
         }
         Volume::Do365(t) => do365_horizontal_now(t, state) && do365_vertical_now(t, state),
     }
 }
 
-/// DO-365 horizontal test: `‖s‖ ≤ DTHR`, or `d_cpa ≤ DTHR` and
-/// `0 ≤ τ_mod ≤ TTHR` (τ_mod defined only when `s·v < 0`).
+/// On the circle `‖s‖² = r²` and not moving inwards (tangent or outwards):
+/// the straight line leaves the closed disc at once.
+#[inline]
+fn leaves_circle(s2: f64, r2: f64, state: &RelativeState) -> bool {
+    let v = state.horizontal_velocity_mps();
+    s2 == r2 && state.horizontal_position_m().dot(&v) >= 0.0 && v.norm_squared() != 0.0
+}
+
+/// On a face `|s_z| = h` of the slab and moving away from it.
+#[inline]
+fn leaves_slab(sz: f64, vz: f64, h: f64) -> bool {
+    sz.abs() == h && sz * vz > 0.0
+}
+
+/// `‖s‖² + TTHR s·v − DTHR²`: ≤ 0 exactly when `τ_mod ≤ TTHR`, for a
+/// state converging (`s·v < 0`) from outside the DTHR circle. One
+/// expression for the instantaneous test and the interval, so that they
+/// agree to the last bit.
+#[inline]
+fn tau_mod_excess(t: &Do365Thresholds, s2: f64, sv: f64, d2: f64) -> f64 {
+    s2 + t.tthr_s * sv - d2
+}
+
+/// DO-365 horizontal test: `‖s‖ ≤ DTHR` and not leaving the circle, or
+/// `d_cpa ≤ DTHR` and `0 ≤ τ_mod ≤ TTHR` (τ_mod defined only when
+/// `s·v < 0`).
 #[inline]
 fn do365_horizontal_now(t: &Do365Thresholds, state: &RelativeState) -> bool {
     let s = state.horizontal_position_m();
-    let v = state.horizontal_velocity_mps();
     let d2 = t.dthr_m * t.dthr_m;
     let s2 = s.norm_squared();
     if s2 <= d2 {
-        return true;
+        return !leaves_circle(s2, d2, state);
     }
+    let v = state.horizontal_velocity_mps();
     let sv = s.dot(&v);
     if !(sv < 0.0) {
         return false;
     }
-    let v2 = v.norm_squared();
-    // Converging, so the horizontal CPA is ahead: t = −s·v/‖v‖² > 0 and
-    // d_cpa² = ‖s‖² − (s·v)²/‖v‖². Outside the circle τ_mod > 0; both tests
-    // are multiplied out (v2 > 0, s·v < 0) to spare the divisions of this
-    // per-step check: d_cpa ≤ DTHR ⇔ ‖s‖²‖v‖² − (s·v)² ≤ DTHR²‖v‖², and
-    // τ_mod ≤ TTHR ⇔ DTHR² − ‖s‖² ≥ TTHR (s·v).
-    s2 * v2 - sv * sv <= d2 * v2 && d2 - s2 >= t.tthr_s * sv
+    // Converging from outside the circle, so τ_mod > 0 and the horizontal
+    // CPA is ahead. Both tests are multiplied out (‖v‖² > 0, s·v < 0) to
+    // spare the divisions of this per-step check, with the interval's own
+    // expressions: d_cpa ≤ DTHR ⇔ `circle_discriminant` ≥ 0, and
+    // τ_mod ≤ TTHR ⇔ `tau_mod_excess` ≤ 0. A point of this set never is its
+    // exit (that is the circle's), so no leaving test is needed.
+    tau_mod_excess(t, s2, sv, d2) <= 0.0
+        && circle_discriminant(&s, &v, t.dthr_m, v.norm_squared(), sv, s2 - d2) >= 0.0
 }
 
-/// DO-365 vertical test: `|s_z| ≤ ZTHR`, or `s_z·v_z < 0` and
-/// `|s_z| ≤ ZTHR + |v_z|·TCOA`.
+/// DO-365 vertical test: `|s_z| ≤ ZTHR`, or converging (`s_z·v_z ≤ 0`)
+/// with the time to co-altitude `−s_z/v_z ≤ TCOA` (multiplied out:
+/// `|s_z| ≤ |v_z| TCOA`); and not leaving the ZTHR slab.
 #[inline]
 fn do365_vertical_now(t: &Do365Thresholds, state: &RelativeState) -> bool {
     let sz = state.position_ned_m.z;
     let vz = state.velocity_ned_mps.z;
-    sz.abs() <= t.zthr_m || (sz * vz < 0.0 && sz.abs() <= t.zthr_m + vz.abs() * t.tcoa_s)
+    let inside = sz.abs() <= t.zthr_m || (sz * vz <= 0.0 && sz.abs() <= vz.abs() * t.tcoa_s);
+    inside && !leaves_slab(sz, vz, t.zthr_m)
 }
 
-/// A time interval on the real line (possibly unbounded), or empty.
+/// A closed time interval on the real line (possibly unbounded).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Span {
     lo: f64,
@@ -277,91 +343,119 @@ impl Span {
     }
 }
 
-/// `{t : a t² + b t + c ≤ 0}` for `a ≥ 0`, as one interval (it is convex).
-fn quadratic_sublevel(a: f64, b: f64, c: f64) -> Option<Span> {
-    if a == 0.0 {
-        if b == 0.0 {
-            return (c <= 0.0).then_some(Span::ALL);
-        }
-        let root = -c / b;
-        return Some(if b > 0.0 {
-            Span {
-                lo: f64::NEG_INFINITY,
-                hi: root,
-            }
-        } else {
-            Span {
-                lo: root,
-                hi: f64::INFINITY,
-            }
-        });
+/// The roots `lo ≤ hi` of `a t² + 2 b t + c` (`a > 0`) from its reduced
+/// discriminant `delta = b² − a c ≥ 0`, in the cancellation-free form
+/// `q = −(b + sign(b) √delta)`, roots `q/a` and `c/q`: a root is exactly 0
+/// when `c` is, so a state on a boundary is exactly on the interval's end.
+fn roots(a: f64, b: f64, c: f64, delta: f64) -> Span {
+    let q = if b < 0.0 {
+        delta.sqrt() - b
+    } else {
+        -b - delta.sqrt()
+    };
+    if q == 0.0 {
+        // b = 0 and delta = 0: the double root 0.
+        return Span { lo: 0.0, hi: 0.0 };
     }
-    let discriminant = b * b - 4.0 * a * c;
-    if discriminant < 0.0 {
-        return None;
-    }
-    // Numerically stable roots.
-    let q = -0.5 * (b + b.signum() * discriminant.sqrt());
-    let (r1, r2) = if q == 0.0 { (0.0, 0.0) } else { (q / a, c / q) };
-    Some(Span {
+    let (r1, r2) = (q / a, c / q);
+    Span {
         lo: r1.min(r2),
         hi: r1.max(r2),
-    })
-}
-
-/// `{t : ‖s + v t‖² ≤ r²}` in the horizontal plane.
-fn inside_circle(s: &Vector2<f64>, v: &Vector2<f64>, radius: f64) -> Option<Span> {
-    quadratic_sublevel(
-        v.norm_squared(),
-        2.0 * s.dot(v),
-        s.norm_squared() - radius * radius,
-    )
-}
-
-/// `{t : |s_z + v_z t| ≤ h}`.
-fn inside_slab(sz: f64, vz: f64, h: f64) -> Option<Span> {
-    if vz == 0.0 {
-        return (sz.abs() <= h).then_some(Span::ALL);
     }
-    let a = (-h - sz) / vz;
-    let b = (h - sz) / vz;
-    Some(Span {
-        lo: a.min(b),
-        hi: a.max(b),
-    })
+}
+
+/// Reduced discriminant of `‖s + v t‖² − r² = a t² + 2 (s·v) t + c`
+/// (`a = ‖v‖²`, `c = ‖s‖² − r²`): `(s·v)² − a c`, by Lagrange's identity
+/// also `a (r² − d_cpa²) = r² a − (s × v)²`, ≥ 0 exactly when the line meets
+/// the closed disc (`d_cpa ≤ r`).
+///
+/// Inside or on the circle (`c ≤ 0`) the first form adds two non-negative
+/// terms: it stays ≥ 0, and is exact on the circle. Outside, the second
+/// spares the cancellation of `(s·v)²` against `‖s‖²‖v‖²` far away, and a
+/// value within its rounding error (a few ulps of its terms) is a tangent,
+/// exactly 0: a pass whose miss distance equals the threshold as typed in
+/// decimal (`152.4` m abeam at 100 m/s) is tangent, not a conflict of a few
+/// nanoseconds or a miss by rounding. That decides the miss distance to
+/// about `10⁻¹⁵ ‖s‖`, 10⁻¹¹ m at 10 km.
+#[inline]
+fn circle_discriminant(s: &Vector2<f64>, v: &Vector2<f64>, r: f64, a: f64, sv: f64, c: f64) -> f64 {
+    if c <= 0.0 {
+        return sv * sv - a * c;
+    }
+    let r2a = r * r * a;
+    let (sv_x, sv_y) = (s.x * v.y, s.y * v.x);
+    let cross = sv_x - sv_y;
+    let delta = r2a - cross * cross;
+    let rounding = 8.0 * f64::EPSILON * (r2a + cross.abs() * (sv_x.abs() + sv_y.abs()));
+    if delta.abs() <= rounding { 0.0 } else { delta }
+}
+
+/// `{t : ‖s + v t‖ ≤ r}` in the horizontal plane.
+fn inside_circle(s: &Vector2<f64>, v: &Vector2<f64>, radius: f64) -> Option<Span> {
+    let a = v.norm_squared();
+    let c = s.norm_squared() - radius * radius;
+    if a == 0.0 {
+        return (c <= 0.0).then_some(Span::ALL);
+    }
+    let sv = s.dot(v);
+    let delta = circle_discriminant(s, v, radius, a, sv, c);
+    (delta >= 0.0).then(|| roots(a, sv, c, delta))
+}
+
+/// `{t : |s_z + v_z t| ≤ exit_h}`, entered early at the height
+/// `entry_h ≥ exit_h` (DO-365's TCOA; a cylinder enters where it exits).
+fn inside_slab(sz: f64, vz: f64, entry_h: f64, exit_h: f64) -> Option<Span> {
+    if vz == 0.0 {
+        return (sz.abs() <= exit_h).then_some(Span::ALL);
+    }
+    // Moving up (v_z > 0) the slab is entered at −entry_h and left at
+    // +exit_h; moving down the other way round.
+    let (entry, exit) = if vz > 0.0 {
+        (-entry_h - sz, exit_h - sz)
+    } else {
+        (entry_h - sz, -exit_h - sz)
+    };
+    let (lo, hi) = (entry / vz, exit / vz);
+    (lo <= hi).then_some(Span { lo, hi })
 }
 
 /// DO-365 horizontal violation set along the straight line: empty when the
-/// horizontal miss distance exceeds DTHR; otherwise from the earlier of the
-/// entry into the DTHR circle and the entry into `τ_mod ≤ TTHR` (the roots of
-/// `‖s(t)‖² + TTHR s(t)·v − DTHR² = 0`) to the exit from the circle.
+/// horizontal miss distance exceeds DTHR; otherwise from the entry into
+/// `τ_mod ≤ TTHR` (the first root of `‖s(t)‖² + TTHR s(t)·v − DTHR² = 0`,
+/// never after the entry into the DTHR circle) to the exit from the circle.
 fn do365_horizontal_span(t: &Do365Thresholds, s: &Vector2<f64>, v: &Vector2<f64>) -> Option<Span> {
-    let circle = inside_circle(s, v, t.dthr_m)?;
-    let v2 = v.norm_squared();
-    if v2 == 0.0 {
-        return Some(circle);
+    let a = v.norm_squared();
+    let d2 = t.dthr_m * t.dthr_m;
+    let s2 = s.norm_squared();
+    let c = s2 - d2;
+    if a == 0.0 {
+        return (c <= 0.0).then_some(Span::ALL);
     }
     let sv = s.dot(v);
-    let tau_region = quadratic_sublevel(
-        v2,
-        2.0 * sv + t.tthr_s * v2,
-        s.norm_squared() + t.tthr_s * sv - t.dthr_m * t.dthr_m,
+    let delta = circle_discriminant(s, v, t.dthr_m, a, sv, c);
+    if delta < 0.0 {
+        return None;
+    }
+    let circle = roots(a, sv, c, delta);
+    // ‖s(t)‖² + TTHR s(t)·v − DTHR² = a t² + 2 (s·v + TTHR a/2) t + c_τ,
+    // whose reduced discriminant is delta + (TTHR a/2)².
+    let half_lead = 0.5 * t.tthr_s * a;
+    let tau = roots(
+        a,
+        sv + half_lead,
+        tau_mod_excess(t, s2, sv, d2),
+        delta + half_lead * half_lead,
     );
-    let lo = tau_region.map_or(circle.lo, |r| r.lo.min(circle.lo));
-    Some(Span { lo, hi: circle.hi })
-}
-
-/// DO-365 vertical violation set: the ZTHR slab, entered TCOA earlier.
-fn do365_vertical_span(t: &Do365Thresholds, sz: f64, vz: f64) -> Option<Span> {
-    let slab = inside_slab(sz, vz, t.zthr_m)?;
     Some(Span {
-        lo: slab.lo - t.tcoa_s,
-        hi: slab.hi,
+        lo: tau.lo.min(circle.lo),
+        hi: circle.hi,
     })
 }
 
 /// The conflict interval over `[0, lookahead_s]` for straight-line projection
-/// of `state`: `Ok(None)` when there is no violation in the window.
+/// of `state`: `Ok(None)` when there is no violation of positive length in
+/// the window (a grazing touch is none). The interval starts at 0 exactly
+/// when [`test_violation`] holds now.
 ///
 /// ```
 /// use nalgebra::Vector3;
@@ -377,6 +471,13 @@ fn do365_vertical_span(t: &Do365Thresholds, sz: f64, vz: f64) -> Option<Span> {
 /// // DO-365 adds the 35 s modified-tau lead: it starts when τ_mod reaches 35 s.
 /// let c = compute_conflict_interval(&Standard::Do365.volume(), &r, 180.0).unwrap().unwrap();
 /// assert!(c.time_in_s < 53.904 - 20.0);
+/// // A pass exactly 609.6 m abeam (speed a power of two, so the tangent is
+/// // exact) only touches the cylinder: no conflict.
+/// let r = RelativeState {
+///     position_ned_m: Vector3::new(6000.0, 609.6, 0.0),
+///     velocity_ned_mps: Vector3::new(-128.0, 0.0, 0.0),
+/// };
+/// assert_eq!(compute_conflict_interval(&Standard::AstmF3442.volume(), &r, 180.0), Ok(None));
 /// ```
 pub fn compute_conflict_interval(
     volume: &Volume,
@@ -386,8 +487,13 @@ pub fn compute_conflict_interval(
     if !state.is_finite() {
         return Err(VolumeError::NonFinite);
     }
-    if !(lookahead_s.is_finite() && lookahead_s >= 0.0) {
+    if !(lookahead_s.is_finite() && lookahead_s > 0.0) {
         return Err(VolumeError::InvalidLookahead(lookahead_s));
+    }
+    // Every intermediate is at most a product of two squared magnitudes.
+    let scale = state.position_ned_m.norm_squared() + state.velocity_ned_mps.norm_squared();
+    if !(scale * scale).is_finite() {
+        return Err(VolumeError::OutOfRange);
     }
     let s = state.horizontal_position_m();
     let v = state.horizontal_velocity_mps();
@@ -395,11 +501,11 @@ pub fn compute_conflict_interval(
     let (horizontal, vertical) = match volume {
         Volume::Cylinder(c) => (
             inside_circle(&s, &v, c.radius_m),
-            inside_slab(sz, vz, c.half_height_m),
+            inside_slab(sz, vz, c.half_height_m, c.half_height_m),
         ),
         Volume::Do365(t) => (
             do365_horizontal_span(t, &s, &v),
-            do365_vertical_span(t, sz, vz),
+            inside_slab(sz, vz, t.zthr_m.max(vz.abs() * t.tcoa_s), t.zthr_m),
         ),
     };
     let window = Span {
@@ -408,7 +514,8 @@ pub fn compute_conflict_interval(
     };
     let conflict = horizontal
         .and_then(|h| vertical.and_then(|z| h.intersect(z)))
-        .and_then(|c| c.intersect(window));
+        .and_then(|c| c.intersect(window))
+        .filter(|c| c.lo < c.hi);
     Ok(conflict.map(|c| ConflictInterval {
         time_in_s: c.lo,
         time_out_s: c.hi,
@@ -469,19 +576,38 @@ mod tests {
         ));
         // Vertically 140 m apart: above ZTHR = 137.16 m.
         assert!(!test_violation(&DO365, &rel([100.0, 0.0, 140.0], [0.0; 3])));
-        // TCOA > 0 extends the vertical test for converging altitudes.
-        let t = Do365Thresholds {
+        // TCOA > 0 extends the vertical test to converging altitudes whose
+        // time to co-altitude is at most TCOA (DAIDALUS's WCV_TCOA): 140 m
+        // closing at 20 m/s is 7 s away, at 10 m/s 14 s (ZTHR + 10 s of
+        // closure would wrongly accept that: 237 m).
+        let t = Volume::Do365(Do365Thresholds {
             tcoa_s: 10.0,
             ..Do365Thresholds::PHASE_1
-        };
+        });
         assert!(test_violation(
-            &Volume::Do365(t),
-            &rel([100.0, 0.0, 140.0], [0.0, 0.0, -1.0])
+            &t,
+            &rel([100.0, 0.0, 140.0], [0.0, 0.0, -20.0])
         ));
         assert!(!test_violation(
-            &Volume::Do365(t),
-            &rel([100.0, 0.0, 140.0], [0.0, 0.0, 1.0])
+            &t,
+            &rel([100.0, 0.0, 140.0], [0.0, 0.0, -10.0])
         ));
+        assert!(!test_violation(
+            &t,
+            &rel([100.0, 0.0, 140.0], [0.0, 0.0, 20.0])
+        ));
+        // Already within TCOA of co-altitude: the interval starts now, and
+        // ends when the 137.16 m slab is left on the other side.
+        let c = compute_conflict_interval(&t, &rel([100.0, 0.0, 140.0], [0.0, 0.0, -20.0]), 180.0)
+            .unwrap()
+            .unwrap();
+        assert_eq!(c.time_in_s, 0.0);
+        assert_relative_eq!(c.time_out_s, (140.0 + 137.16) / 20.0, epsilon = 1e-12);
+        // 400 m away it starts when 10 s from co-altitude: at 200 m.
+        let c = compute_conflict_interval(&t, &rel([100.0, 0.0, 400.0], [0.0, 0.0, -20.0]), 180.0)
+            .unwrap()
+            .unwrap();
+        assert_relative_eq!(c.time_in_s, (400.0 - 200.0) / 20.0, epsilon = 1e-12);
     }
 
     #[test]
@@ -532,38 +658,183 @@ mod tests {
         );
     }
 
+    /// The three standards with their horizontal radius and half-height, m.
+    const STANDARDS: [(Volume, f64, f64); 3] = [
+        (NMAC, 152.4, 30.48),
+        (F3442, 609.6, 76.2),
+        (DO365, 1219.2, 137.16),
+    ];
+
+    fn interval(v: &Volume, r: &RelativeState) -> Option<(f64, f64)> {
+        compute_conflict_interval(v, r, 180.0)
+            .unwrap()
+            .map(|c| (c.time_in_s, c.time_out_s))
+    }
+
     #[test]
-    fn boundary_cases() {
-        // Parallel flight, no relative motion, inside: the whole window.
+    fn no_relative_motion() {
+        // Inside: the whole window.
         let r = rel([100.0, 50.0, 0.0], [0.0; 3]);
         for v in [NMAC, F3442, DO365] {
-            let c = compute_conflict_interval(&v, &r, 180.0).unwrap().unwrap();
-            assert_eq!((c.time_in_s, c.time_out_s), (0.0, 180.0));
+            assert_eq!(interval(&v, &r), Some((0.0, 180.0)));
         }
-        // Parallel flight outside: never.
+        // Outside: never.
         let r = rel([2000.0, 0.0, 0.0], [0.0; 3]);
         for v in [NMAC, F3442, DO365] {
-            assert_eq!(compute_conflict_interval(&v, &r, 180.0).unwrap(), None);
+            assert_eq!(interval(&v, &r), None);
             assert!(!test_violation(&v, &r));
         }
-        // Touching the NMAC circle tangentially (miss = radius): a single instant.
-        let r = rel([1000.0, 152.4, 0.0], [-100.0, 0.0, 0.0]);
-        let c = compute_conflict_interval(&NMAC, &r, 180.0)
-            .unwrap()
-            .unwrap();
-        assert_relative_eq!(c.time_in_s, 10.0, epsilon = 1e-6);
-        assert_relative_eq!(c.time_out_s, 10.0, epsilon = 1e-6);
-        // On the boundary now: the strict cylinder test says clear.
-        assert!(!test_violation(&NMAC, &rel([152.4, 0.0, 0.0], [0.0; 3])));
-        // Errors.
+    }
+
+    #[test]
+    fn exactly_on_each_threshold_now() {
+        for (v, radius, half_height) in STANDARDS {
+            // Static on the circle, on a face of the slab, on both: violated,
+            // for the whole window (the F3442 case of the issue: 609.6 m).
+            for p in [
+                [radius, 0.0, 0.0],
+                [0.0, -radius, 0.0],
+                [0.0, 0.0, half_height],
+                [0.0, 0.0, -half_height],
+                [radius, 0.0, half_height],
+            ] {
+                let r = rel(p, [0.0; 3]);
+                assert!(test_violation(&v, &r), "{v:?} {p:?}");
+                assert_eq!(interval(&v, &r), Some((0.0, 180.0)), "{v:?} {p:?}");
+            }
+            // One ulp outside, static: clear.
+            let r = rel([radius.next_up(), 0.0, 0.0], [0.0; 3]);
+            assert!(!test_violation(&v, &r));
+            assert_eq!(interval(&v, &r), None);
+            let r = rel([0.0, 0.0, half_height.next_up()], [0.0; 3]);
+            assert!(!test_violation(&v, &r));
+            assert_eq!(interval(&v, &r), None);
+            // On the circle moving in: violated, and the conflict starts now
+            // and lasts until the far side (2r at 4 m/s, or the window).
+            let r = rel([radius, 0.0, 0.0], [-4.0, 0.0, 0.0]);
+            assert!(test_violation(&v, &r));
+            assert_eq!(interval(&v, &r), Some((0.0, (radius / 2.0).min(180.0))));
+            // Moving out, or along the tangent: touched only.
+            for velocity in [[4.0, 0.0, 0.0], [0.0, 128.0, 0.0], [0.0, -0.5, 0.0]] {
+                let r = rel([radius, 0.0, 0.0], velocity);
+                assert!(!test_violation(&v, &r), "{v:?} {velocity:?}");
+                assert_eq!(interval(&v, &r), None, "{v:?} {velocity:?}");
+            }
+            // On a face of the slab (NED: +h is below): moving in is
+            // violated until the other face; moving away is not.
+            let r = rel([0.0, 0.0, half_height], [0.0, 0.0, -1.0]);
+            assert!(test_violation(&v, &r));
+            assert_eq!(
+                interval(&v, &r),
+                Some((0.0, (2.0 * half_height).min(180.0)))
+            );
+            let r = rel([0.0, 0.0, half_height], [0.0, 0.0, 1.0]);
+            assert!(!test_violation(&v, &r));
+            assert_eq!(interval(&v, &r), None);
+            // Leaving the circle while entering the slab: the two sets meet
+            // at t = 0 only.
+            let r = rel([radius, 0.0, half_height], [4.0, 0.0, -1.0]);
+            assert!(!test_violation(&v, &r));
+            assert_eq!(interval(&v, &r), None);
+        }
+    }
+
+    #[test]
+    fn tangential_passes() {
+        // A speed that is a power of two keeps the tangent exact: the
+        // discriminant is exactly 0. CPA at 6000/128 = 46.875 s.
+        for (v, radius, half_height) in [STANDARDS[0], STANDARDS[1]] {
+            for miss in [radius, -radius] {
+                let r = rel([6000.0, miss, 0.0], [-128.0, 0.0, 0.0]);
+                assert_eq!(interval(&v, &r), None, "{v:?} {miss}");
+                assert!(!test_violation(&v, &r.projected(46.875)));
+            }
+            // At 100 m/s rounding puts the discriminant a few ulps off 0:
+            // still a tangent (the radii are the doubles of 152.4 and
+            // 609.6 as typed).
+            let r = rel([6000.0, radius, 0.0], [-100.0, 0.0, 0.0]);
+            assert_eq!(interval(&v, &r), None, "{v:?}");
+            // A micrometre inside: a (short) conflict around CPA.
+            let r = rel([6000.0, radius - 1e-6, 0.0], [-128.0, 0.0, 0.0]);
+            let (t_in, t_out) = interval(&v, &r).unwrap();
+            assert!(t_in < 46.875 && 46.875 < t_out && t_out - t_in < 1e-3);
+            // Level with a face of the slab, a head-on pass is inside it.
+            let r = rel([6000.0, 0.0, half_height], [-128.0, 0.0, 0.0]);
+            let (t_in, t_out) = interval(&v, &r).unwrap();
+            assert_relative_eq!(t_in, (6000.0 - radius) / 128.0, epsilon = 1e-12);
+            assert_relative_eq!(t_out, (6000.0 + radius) / 128.0, epsilon = 1e-12);
+        }
+        // DO-365: a miss of exactly DTHR has d_cpa ≤ DTHR, so the modified
+        // tau makes it a conflict from 35 s before CPA up to CPA, where the
+        // horizontal test stops (τ_mod is undefined once diverging).
+        let r = rel([6000.0, 1219.2, 0.0], [-128.0, 0.0, 0.0]);
+        let (t_in, t_out) = interval(&DO365, &r).unwrap();
+        assert_relative_eq!(t_in, 46.875 - 35.0, epsilon = 1e-9);
+        assert_relative_eq!(t_out, 46.875, epsilon = 1e-9);
+        assert!(test_violation(&DO365, &r.projected(20.0)));
+        assert!(!test_violation(&DO365, &r.projected(46.875)));
+        // The same at 100 m/s and at an angle, decimal inputs: rounding
+        // puts the discriminant a few ulps either side of 0, still tangent.
+        for (p, vel) in [
+            ([6000.0, 1219.2], [-100.0, 0.0]),
+            (
+                [3000.0, 3000.0 + 1219.2 * std::f64::consts::SQRT_2],
+                [-70.0, -70.0],
+            ),
+        ] {
+            let r = rel([p[0], p[1], 0.0], [vel[0], vel[1], 0.0]);
+            let (t_in, t_out) = interval(&DO365, &r).unwrap();
+            assert_relative_eq!(t_out - t_in, 35.0, epsilon = 1e-6);
+        }
+        // A micrometre wider: d_cpa > DTHR, never.
+        let r = rel([6000.0, 1219.2 + 1e-6, 0.0], [-128.0, 0.0, 0.0]);
+        assert_eq!(interval(&DO365, &r), None);
+        assert!(!test_violation(&DO365, &r.projected(20.0)));
+    }
+
+    #[test]
+    fn do365_tau_mod_exactly_tthr() {
+        // Head-on at 16 m/s from this range, ‖s‖² + 35 s·v − DTHR² is
+        // exactly 0: τ_mod = 35 s to the last bit (searched for offline).
+        let x = 1530.9391032340463;
+        assert_eq!((1219.2 * 1219.2 - x * x) / (-16.0 * x), 35.0);
+        let r = rel([x, 0.0, 0.0], [-16.0, 0.0, 0.0]);
+        assert!(test_violation(&DO365, &r));
+        let (t_in, t_out) = interval(&DO365, &r).unwrap();
+        assert_eq!(t_in, 0.0);
+        assert_relative_eq!(t_out, (x + 1219.2) / 16.0, epsilon = 1e-9);
+        // A millimetre further: τ_mod > 35 s, not yet; it is reached about
+        // 1 mm / 16 m/s later.
+        let r = rel([x + 1e-3, 0.0, 0.0], [-16.0, 0.0, 0.0]);
+        assert!(!test_violation(&DO365, &r));
+        let (t_in, _) = interval(&DO365, &r).unwrap();
+        assert_relative_eq!(t_in, 1e-3 / 16.0, max_relative = 1e-3);
+    }
+
+    #[test]
+    fn invalid_queries() {
         assert_eq!(
             compute_conflict_interval(&NMAC, &rel([f64::NAN, 0.0, 0.0], [0.0; 3]), 1.0),
             Err(VolumeError::NonFinite)
         );
-        assert_eq!(
-            compute_conflict_interval(&NMAC, &rel([0.0; 3], [0.0; 3]), -1.0),
-            Err(VolumeError::InvalidLookahead(-1.0))
-        );
+        for lookahead in [-1.0, 0.0, f64::INFINITY] {
+            assert!(matches!(
+                compute_conflict_interval(&NMAC, &rel([0.0; 3], [0.0; 3]), lookahead),
+                Err(VolumeError::InvalidLookahead(_))
+            ));
+        }
+        // Squares that overflow once gave a false conflict over the whole
+        // window; now an error (and the probe bounds its inputs far below).
+        for r in [
+            rel([1e200, 0.0, 0.0], [-64.0, 0.0, 0.0]),
+            rel([1000.0, 0.0, 0.0], [-1e160, 0.0, 0.0]),
+        ] {
+            assert_eq!(
+                compute_conflict_interval(&F3442, &r, 180.0),
+                Err(VolumeError::OutOfRange)
+            );
+            assert!(!test_violation(&F3442, &r));
+        }
     }
 
     fn state() -> impl Strategy<Value = RelativeState> {
@@ -572,6 +843,16 @@ mod tests {
             prop::array::uniform3(-200f64..200.0),
         )
             .prop_map(|(p, v)| rel(p, v))
+    }
+
+    /// A velocity component that is often exactly 0, ±0 or small.
+    fn boundary_component() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            Just(0.0),
+            Just(-0.0),
+            (-3i32..=3).prop_map(f64::from),
+            -200f64..200.0,
+        ]
     }
 
     fn swapped(r: &RelativeState) -> RelativeState {
@@ -620,6 +901,39 @@ mod tests {
                     (Some(x), None) | (None, Some(x)) => prop_assert!(x.time_out_s - x.time_in_s < 1e-3),
                 }
             }
+        }
+
+        #[test]
+        fn instantaneous_test_is_the_interval_starting_now(r in state()) {
+            for v in [NMAC, F3442, DO365] {
+                let starts_now = compute_conflict_interval(&v, &r, 180.0)
+                    .unwrap()
+                    .is_some_and(|c| c.time_in_s == 0.0);
+                prop_assert_eq!(test_violation(&v, &r), starts_now, "{:?} {:?}", v, r);
+            }
+        }
+
+        #[test]
+        fn on_a_boundary_too(
+            standard in 0usize..3,
+            on_circle in any::<bool>(),
+            sign in prop_oneof![Just(1.0), Just(-1.0)],
+            axis in any::<bool>(),
+            other in prop_oneof![Just(0.0), -3e3f64..3e3],
+            velocity in prop::array::uniform3(boundary_component()),
+        ) {
+            let (v, radius, half_height) = STANDARDS[standard];
+            let p = if on_circle {
+                let h = if axis { [sign * radius, 0.0] } else { [0.0, sign * radius] };
+                [h[0], h[1], other.clamp(-half_height, half_height)]
+            } else {
+                [other, other * 0.5, sign * half_height]
+            };
+            let r = rel(p, velocity);
+            let starts_now = compute_conflict_interval(&v, &r, 180.0)
+                .unwrap()
+                .is_some_and(|c| c.time_in_s == 0.0);
+            prop_assert_eq!(test_violation(&v, &r), starts_now, "{:?} {:?}", v, r);
         }
 
         #[test]

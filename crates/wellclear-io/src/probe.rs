@@ -11,9 +11,8 @@
 use std::io::{Read, Write};
 
 use nalgebra::Vector3;
-use wellclear_core::wellclear::{
-    RelativeState, Standard, compute_conflict_interval, test_violation,
-};
+use wellclear_core::wellclear::{RelativeState, Standard, compute_conflict_interval};
+use wellclear_sim::scenario::{MAX_POSITION_M, MAX_SPEED_MPS};
 
 /// Input column names, in the documented order.
 pub const COLUMNS: [&str; 13] = [
@@ -65,7 +64,7 @@ pub enum ProbeError {
     #[error("writing the result: {0}")]
     Write(std::io::Error),
     /// Invalid lookahead.
-    #[error("lookahead {0} s must be finite and >= 0")]
+    #[error("lookahead {0} s must be finite and > 0")]
     Lookahead(f64),
 }
 
@@ -87,7 +86,7 @@ pub fn probe<R: Read, W: Write>(
     lookahead_s: f64,
     output: W,
 ) -> Result<u64, ProbeError> {
-    if !(lookahead_s.is_finite() && lookahead_s >= 0.0) {
+    if !(lookahead_s.is_finite() && lookahead_s > 0.0) {
         return Err(ProbeError::Lookahead(lookahead_s));
     }
     let mut reader = csv::ReaderBuilder::new()
@@ -168,6 +167,17 @@ pub fn probe<R: Read, W: Write>(
                         COLUMNS[k + 1]
                     ))
                 })?;
+            let (limit, unit) = if k % 6 < 3 {
+                (MAX_POSITION_M, "m")
+            } else {
+                (MAX_SPEED_MPS, "m/s")
+            };
+            if value.abs() > limit {
+                return Err(row_error(format!(
+                    "{}: {text} is outside ±{limit:e} {unit}",
+                    COLUMNS[k + 1]
+                )));
+            }
         }
         let id = &record[position[0]];
         if id.is_empty() {
@@ -175,9 +185,9 @@ pub fn probe<R: Read, W: Write>(
         }
         let v = |i: usize| Vector3::new(values[i], values[i + 1], values[i + 2]);
         let state = RelativeState::between(&v(0), &v(3), &v(6), &v(9));
-        let now = test_violation(&volume, &state);
         let conflict = compute_conflict_interval(&volume, &state, lookahead_s)
             .map_err(|e| row_error(e.to_string()))?;
+        let now = conflict.is_some_and(|c| c.time_in_s == 0.0);
         write_csv_field(&mut out, id);
         out.push(b',');
         out.extend_from_slice(standard.name().as_bytes());
@@ -299,6 +309,14 @@ mod tests {
             ),
             ("bad,0,0,0,0,0,0,inf,1,1,0,0,0\n", "line 2: int_n_m"),
             (",0,0,0,0,0,0,1,1,1,0,0,0\n", "line 2: id: empty"),
+            (
+                "far,1e200,0,0,32,0,0,1000,0,0,-32,0,0\n",
+                "line 2: own_n_m: 1e200 is outside ±1e7 m",
+            ),
+            (
+                "fast,0,0,0,32,0,0,1000,0,0,-1.5e150,0,0\n",
+                "line 2: int_vn_mps: -1.5e150 is outside ±1e4 m/s",
+            ),
         ];
         for (body, expected) in cases {
             let mut out = Vec::new();
