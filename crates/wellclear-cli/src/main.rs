@@ -6,6 +6,7 @@
 #![allow(clippy::print_stdout)]
 
 mod mc;
+mod probe;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -15,7 +16,6 @@ use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use wellclear_core::guidance::GuidanceLaw;
-use wellclear_core::wellclear::Standard;
 use wellclear_io::probe::ProbeError;
 use wellclear_io::scenario_file::parse_scenario_with_overrides;
 use wellclear_io::{BUILTINS, InputError, builtin, builtin_text};
@@ -46,7 +46,7 @@ enum Command {
     Demo(DemoArgs),
     /// Batch conflict probe: a CSV of ownship/intruder states in, the
     /// violation now and the conflict interval out (CSV on stdout).
-    Probe(ProbeArgs),
+    Probe(probe::ProbeArgs),
     /// Monte Carlo safety evaluation: NMAC and loss-of-well-clear risk ratios
     /// over many encounters, unmitigated against mitigated.
     #[command(args_conflicts_with_subcommands = true)]
@@ -62,29 +62,6 @@ enum Command {
 enum McAction {
     /// Combine shard outputs into one output folder.
     Merge(mc::MergeArgs),
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-enum StandardName {
-    /// ASTM F3442 sUAS well clear (2000 ft / 250 ft).
-    #[value(name = "astm-f3442")]
-    AstmF3442,
-    /// DO-365 DWC, Phase I.
-    Do365,
-    /// Near mid-air collision (500 ft / 100 ft).
-    Nmac,
-}
-
-#[derive(Debug, clap::Args)]
-struct ProbeArgs {
-    /// Well-clear standard.
-    #[arg(long, value_enum)]
-    standard: StandardName,
-    /// Lookahead of the conflict interval, s.
-    #[arg(long, default_value_t = 180.0)]
-    lookahead_s: f64,
-    /// Input CSV (`-` for stdin).
-    states: PathBuf,
 }
 
 #[derive(Debug, Subcommand)]
@@ -172,40 +149,8 @@ fn is_bad_input(error: &anyhow::Error) -> bool {
             || cause.is::<InputError>()
             || cause
                 .downcast_ref::<ProbeError>()
-                .is_some_and(|e| !matches!(e, ProbeError::Write(_)))
+                .is_some_and(ProbeError::is_bad_input)
     })
-}
-
-fn probe(args: &ProbeArgs) -> anyhow::Result<()> {
-    let standard = match args.standard {
-        StandardName::AstmF3442 => Standard::AstmF3442,
-        StandardName::Do365 => Standard::Do365,
-        StandardName::Nmac => Standard::Nmac,
-    };
-    let stdout = std::io::stdout().lock();
-    if args.states.as_os_str() == "-" {
-        wellclear_io::probe::probe(
-            std::io::stdin().lock(),
-            "stdin",
-            standard,
-            args.lookahead_s,
-            stdout,
-        )?;
-    } else {
-        let origin = args.states.display().to_string();
-        let file = std::fs::File::open(&args.states).map_err(|source| InputError::Read {
-            origin: origin.clone(),
-            source,
-        })?;
-        wellclear_io::probe::probe(
-            std::io::BufReader::with_capacity(1 << 20, file),
-            &origin,
-            standard,
-            args.lookahead_s,
-            stdout,
-        )?;
-    }
-    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -214,7 +159,7 @@ fn main() -> ExitCode {
         Command::Scenarios { action } => scenarios(action),
         Command::Run(args) => run_command(&args),
         Command::Demo(args) => demo(&args),
-        Command::Probe(args) => probe(&args),
+        Command::Probe(args) => probe::run(&args),
         Command::Mc { action: None, args } => mc::run(&args),
         Command::Mc {
             action: Some(McAction::Merge(args)),

@@ -1,5 +1,7 @@
 //! Criterion benchmark of `wellclear probe`: parsing, testing and writing
-//! 10 000 rows (all three standards).
+//! 10⁴ and 10⁶ rows (all three standards), in memory, on the global rayon
+//! pool (all cores). At 10⁶ rows the result (~40 MB) goes through the
+//! temporary-file staging, as in the command.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use std::fmt::Write;
@@ -7,7 +9,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use wellclear_core::wellclear::Standard;
-use wellclear_io::probe::{COLUMNS, probe};
+use wellclear_io::probe::{COLUMNS, ProbeOptions, probe};
 
 fn input(rows: usize) -> String {
     let mut text = COLUMNS.join(",") + "\n";
@@ -31,27 +33,32 @@ fn input(rows: usize) -> String {
 }
 
 fn bench_probe(c: &mut Criterion) {
-    let rows = 10_000;
-    let text = input(rows);
-    let mut group = c.benchmark_group("probe_10k_rows");
-    group.throughput(Throughput::Elements(rows as u64));
-    for standard in Standard::ALL {
-        group.bench_function(standard.name(), |b| {
-            b.iter(|| {
-                let mut out = Vec::with_capacity(1 << 20);
-                probe(
-                    black_box(text.as_bytes()),
-                    "bench",
-                    standard,
-                    180.0,
-                    &mut out,
-                )
-                .unwrap();
-                out
-            })
-        });
+    for (rows, label, samples) in [
+        (10_000, "probe_10k_rows", 50),
+        (1_000_000, "probe_1m_rows", 10),
+    ] {
+        let text = input(rows);
+        let mut group = c.benchmark_group(label);
+        group.sample_size(samples);
+        group.throughput(Throughput::Elements(rows as u64));
+        for standard in Standard::ALL {
+            group.bench_function(standard.name(), |b| {
+                b.iter(|| {
+                    let mut out = Vec::with_capacity(48 * rows);
+                    probe(
+                        black_box(text.as_bytes()),
+                        "bench",
+                        standard,
+                        &ProbeOptions::default(),
+                        &mut out,
+                    )
+                    .unwrap();
+                    out
+                })
+            });
+        }
+        group.finish();
     }
-    group.finish();
 }
 
 criterion_group!(benches, bench_probe);

@@ -1,0 +1,195 @@
+//! `wellclear probe` through the real binary: sanity limits, boundaries,
+//! and nothing written on bad input however large the input.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+
+use common::{scratch, wellclear};
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+const HEADER: &str = "id,own_n_m,own_e_m,own_d_m,own_vn_mps,own_ve_mps,own_vd_mps,int_n_m,int_e_m,int_d_m,int_vn_mps,int_ve_mps,int_vd_mps";
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// Probes `body` (rows after the header) in a file of its own.
+fn probe_rows(dir: &Path, standard: &str, body: &str) -> Output {
+    let path = dir.join(format!("{standard}.csv"));
+    std::fs::write(&path, format!("{HEADER}\n{body}")).unwrap();
+    wellclear(&["probe", "--standard", standard, path.to_str().unwrap()])
+}
+
+fn probe_stdin(args: &[&str], input: &[u8]) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wellclear"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let input = input.to_vec();
+    let writer = std::thread::spawn(move || {
+        // The probe may stop reading at a bad row: a broken pipe is fine.
+        let _ = stdin.write_all(&input);
+    });
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    out
+}
+
+/// Finding 1.2: squares of huge positions or speeds overflowed into a false
+/// conflict over the whole window, with exit 0.
+#[test]
+fn positions_and_speeds_beyond_the_sanity_limits_are_refused() {
+    let dir = scratch("probe-limits");
+    for (row, expected) in [
+        (
+            "far,1e200,0,0,32,0,0,1000,0,0,-32,0,0",
+            "line 3: own_n_m: 1e200 is outside ±1e7 m",
+        ),
+        (
+            "far,0,0,0,32,0,0,1000,0,-1.5e154,-32,0,0",
+            "line 3: int_d_m: -1.5e154 is outside ±1e7 m",
+        ),
+        (
+            "fast,0,0,0,1e150,0,0,1000,0,0,-32,0,0",
+            "line 3: own_vn_mps: 1e150 is outside ±1e4 m/s",
+        ),
+        (
+            "fast,0,0,0,32,0,0,1000,0,0,-32,0,10000.5",
+            "line 3: int_vd_mps: 10000.5 is outside ±1e4 m/s",
+        ),
+    ] {
+        let out = probe_rows(
+            &dir,
+            "astm-f3442",
+            &format!("ok,0,0,0,0,0,0,1,0,0,0,0,0\n{row}\n"),
+        );
+        assert_eq!(out.status.code(), Some(2), "{row}");
+        assert!(out.stdout.is_empty(), "{row}: partial output");
+        let err = text(&out.stderr);
+        assert!(
+            err.contains(expected) && err.contains("astm-f3442.csv: "),
+            "{err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    // At the limits: accepted, and far apart is clear.
+    let out = probe_rows(
+        &dir,
+        "nmac",
+        "edge,1e7,-1e7,0,1e4,0,-1e4,-1e7,1e7,0,-1e4,0,1e4\n",
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).ends_with("\nedge,nmac,false,false,,\n"));
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Issue 7 §2: a static intruder exactly 609.6 m away was not in violation
+/// now while its conflict interval was [0, 180].
+#[test]
+fn boundaries_follow_daidalus() {
+    let dir = scratch("probe-boundaries");
+    let rows = "static,0,0,-150,0,0,0,609.6,0,-150,0,0,0\n\
+                moving-out,0,0,-150,0,0,0,609.6,0,-150,5,0,0\n\
+                level,0,0,-150,0,0,0,0,0,-73.8,0,0,0\n\
+                tangent,0,0,-150,32,0,0,6000,609.6,-150,-68,0,0\n";
+    let out = probe_rows(&dir, "astm-f3442", rows);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(
+        text(&out.stdout),
+        "id,standard,violation_now,conflict,time_in_s,time_out_s\n\
+         static,astm-f3442,true,true,0,180\n\
+         moving-out,astm-f3442,false,false,,\n\
+         level,astm-f3442,true,true,0,180\n\
+         tangent,astm-f3442,false,false,,\n"
+    );
+    // NMAC at its radius; DO-365 passing exactly DTHR abeam: d_cpa ≤ DTHR,
+    // a conflict from 35 s before CPA (60 s) to CPA.
+    let out = probe_rows(&dir, "nmac", "static,0,0,0,0,0,0,0,152.4,30.48,0,0,0\n");
+    assert!(text(&out.stdout).ends_with("\nstatic,nmac,true,true,0,180\n"));
+    let out = probe_rows(&dir, "do365", "abeam,0,0,0,0,0,0,6000,1219.2,0,-100,0,0\n");
+    assert!(
+        text(&out.stdout).ends_with("\nabeam,do365,false,true,25,60\n"),
+        "{}",
+        text(&out.stdout)
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_zero_lookahead_is_refused() {
+    let out = probe_stdin(
+        &["probe", "--standard", "nmac", "--lookahead-s", "0", "-"],
+        format!("{HEADER}\n").as_bytes(),
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("lookahead 0 s must be finite and > 0"));
+    assert!(out.stdout.is_empty());
+}
+
+/// Rows beyond the probe's in-memory result (8 MiB), so the result is staged
+/// in a temporary file; `bad` replaces one row.
+fn large_input(rows: usize, bad: Option<(usize, &str)>) -> String {
+    let mut text = format!("{HEADER}\n");
+    for i in 0..rows {
+        match bad {
+            Some((at, row)) if at == i => text.push_str(row),
+            _ => {
+                let f = i as f64;
+                let _ = write!(
+                    text,
+                    "row-{i},0,0,-150,32,0,0,{},{},-150,-40,{},0",
+                    2000.0 + f % 3000.0,
+                    -800.0 + f % 1600.0,
+                    (f % 9.0) - 4.0
+                );
+            }
+        }
+        text.push('\n');
+    }
+    text
+}
+
+#[test]
+fn a_bad_row_late_in_a_large_input_writes_nothing() {
+    let rows = 300_000;
+    let good = large_input(rows, None);
+    let out = probe_stdin(&["probe", "--standard", "do365", "-"], good.as_bytes());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(out.stdout.iter().filter(|&&b| b == b'\n').count(), rows + 1);
+    assert!(out.stdout.len() > 8 << 20, "small enough to stay in memory");
+    let dir = scratch("probe-large");
+    let path = dir.join("large.csv");
+    for (at, row, expected) in [
+        (
+            rows - 2,
+            "bad,0,0,-150,32,0,0,1,1,-150,-40,x,0",
+            format!("line {}: int_ve_mps: \"x\" is not a finite number", rows),
+        ),
+        (
+            rows - 1,
+            "bad,0,0,-150,32,0,0,1,1,-150,-40,0",
+            format!("line {}: 12 fields, expected 13", rows + 1),
+        ),
+    ] {
+        let input = large_input(rows, Some((at, row)));
+        std::fs::write(&path, &input).unwrap();
+        for out in [
+            wellclear(&["probe", "--standard", "do365", path.to_str().unwrap()]),
+            probe_stdin(&["probe", "--standard", "do365", "-"], input.as_bytes()),
+        ] {
+            assert_eq!(out.status.code(), Some(2));
+            assert!(out.stdout.is_empty(), "partial output");
+            let err = text(&out.stderr);
+            assert!(err.contains(&expected), "{err} lacks {expected}");
+        }
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
