@@ -552,6 +552,26 @@ mod tests {
     }
 
     #[test]
+    fn an_unclosed_quote_does_not_hold_the_rest_of_the_input() {
+        let rest = "x,0,0,0,0,0,0,1,1,1,0,0,0\n".repeat(200_000);
+        let input = format!("{HEADER}\nok,0,0,0,0,0,0,1,1,1,0,0,0\n\n\"open,0{rest}");
+        let mut out = Vec::new();
+        let e = probe(
+            input.as_bytes(),
+            "t.csv",
+            Standard::Nmac,
+            &ProbeOptions::default(),
+            &mut out,
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "t.csv: line 4: a record longer than 1 MiB (an unclosed quote?)"
+        );
+        assert!(out.is_empty());
+    }
+
+    #[test]
     fn bad_headers() {
         for (input, expected) in [
             ("id,own_n_m\n", "t.csv: line 1: missing column \"own_e_m\""),
