@@ -8,6 +8,7 @@
 
 mod mc;
 mod names;
+mod probe;
 mod progress;
 mod stdout;
 
@@ -17,7 +18,6 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use wellclear_core::guidance::GuidanceLaw;
-use wellclear_core::volume::Standard;
 use wellclear_io::probe::ProbeError;
 use wellclear_io::scenario_file::parse_scenario_with_overrides;
 use wellclear_io::{BUILTINS, InputError, builtin, builtin_text};
@@ -48,7 +48,7 @@ enum Command {
     Demo(DemoArgs),
     /// Batch conflict probe: a CSV of ownship/intruder states in, the
     /// violation now and the conflict interval out (CSV on stdout).
-    Probe(ProbeArgs),
+    Probe(probe::ProbeArgs),
     /// Monte Carlo safety evaluation: NMAC and loss-of-well-clear risk ratios
     /// over many encounters, unmitigated against mitigated.
     #[command(args_conflicts_with_subcommands = true)]
@@ -64,19 +64,6 @@ enum Command {
 enum McAction {
     /// Combine shard outputs into one output folder.
     Merge(mc::MergeArgs),
-}
-
-#[derive(Debug, clap::Args)]
-struct ProbeArgs {
-    /// Well-clear standard: nmac (500 ft / 100 ft), astm-f3442 (sUAS well
-    /// clear, 2000 ft / 250 ft) or do365 (DWC, Phase I).
-    #[arg(long, value_parser = names::named::<Standard>())]
-    standard: Standard,
-    /// Lookahead of the conflict interval, s.
-    #[arg(long, default_value_t = 180.0)]
-    lookahead_s: f64,
-    /// Input CSV (`-` for stdin).
-    states: PathBuf,
 }
 
 #[derive(Debug, Subcommand)]
@@ -147,36 +134,8 @@ fn is_bad_input(error: &anyhow::Error) -> bool {
             || cause.is::<InputError>()
             || cause
                 .downcast_ref::<ProbeError>()
-                .is_some_and(|e| !matches!(e, ProbeError::Write(_)))
+                .is_some_and(ProbeError::is_bad_input)
     })
-}
-
-fn probe(args: &ProbeArgs) -> anyhow::Result<()> {
-    let standard = args.standard;
-    let stdout = std::io::stdout().lock();
-    if args.states.as_os_str() == "-" {
-        wellclear_io::probe::probe(
-            std::io::stdin().lock(),
-            "stdin",
-            standard,
-            args.lookahead_s,
-            stdout,
-        )?;
-    } else {
-        let origin = args.states.display().to_string();
-        let file = std::fs::File::open(&args.states).map_err(|source| InputError::Read {
-            origin: origin.clone(),
-            source,
-        })?;
-        wellclear_io::probe::probe(
-            std::io::BufReader::with_capacity(1 << 20, file),
-            &origin,
-            standard,
-            args.lookahead_s,
-            stdout,
-        )?;
-    }
-    Ok(())
 }
 
 fn main() -> ExitCode {
@@ -185,7 +144,7 @@ fn main() -> ExitCode {
         Command::Scenarios { action } => scenarios(action),
         Command::Run(args) => run_command(&args),
         Command::Demo(args) => demo(&args),
-        Command::Probe(args) => probe(&args),
+        Command::Probe(args) => probe::run(&args),
         Command::Mc { action: None, args } => mc::run(&args),
         Command::Mc {
             action: Some(McAction::Merge(args)),
