@@ -48,6 +48,9 @@ pub struct Progress {
     total: u64,
     unit: &'static str,
     done: AtomicU64,
+    /// `done` when the last plain line was printed (`u64::MAX`: none yet),
+    /// so that [`Progress::finish`] does not repeat it.
+    printed: AtomicU64,
     started: Instant,
 }
 
@@ -109,15 +112,21 @@ impl Progress {
             total,
             unit,
             done: AtomicU64::new(0),
+            printed: AtomicU64::new(u64::MAX),
             started,
         }
     }
 
     /// One more item done.
     pub fn inc(&self) {
-        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        self.inc_by(1);
+    }
+
+    /// `n` more items done.
+    pub fn inc_by(&self, n: u64) {
+        let done = self.done.fetch_add(n, Ordering::Relaxed) + n;
         match &self.display {
-            Display::Bar(bar) => bar.inc(1),
+            Display::Bar(bar) => bar.inc(n),
             Display::Lines { interval, last } => {
                 let now = Instant::now();
                 let Ok(mut last) = last.lock() else { return };
@@ -131,6 +140,7 @@ impl Progress {
                     );
                     // A log that cannot be written to is no reason to stop.
                     let _ = writeln!(std::io::stderr().lock(), "{line}");
+                    self.printed.store(done, Ordering::Relaxed);
                 }
             }
         }
@@ -143,8 +153,10 @@ impl Progress {
             Display::Bar(bar) => bar.finish_and_clear(),
             Display::Lines { interval, .. } => {
                 let elapsed = self.started.elapsed();
-                if elapsed >= *interval {
-                    let done = self.done.load(Ordering::Relaxed);
+                let done = self.done.load(Ordering::Relaxed);
+                // The last line already said it (the last item came after
+                // an interval): no second, identical line.
+                if elapsed >= *interval && self.printed.load(Ordering::Relaxed) != done {
                     let line = progress_line(done, self.total, self.unit, elapsed);
                     let _ = writeln!(std::io::stderr().lock(), "{line}");
                 }
@@ -226,5 +238,16 @@ mod tests {
         };
         // No line was due: the last-line time is still the start.
         assert_eq!(*last.lock().unwrap(), progress.started);
+    }
+
+    #[test]
+    fn increments_add_up_and_a_printed_count_is_not_repeated() {
+        let progress = Progress::with_display(10, "steps", "test", Some(Duration::ZERO));
+        progress.inc_by(4);
+        progress.inc_by(6);
+        assert_eq!(progress.done.load(Ordering::Relaxed), 10);
+        // With a zero interval every increment prints: the last printed
+        // count is the total, so finish adds no duplicate.
+        assert_eq!(progress.printed.load(Ordering::Relaxed), 10);
     }
 }

@@ -3,7 +3,7 @@
 //! An [`AtomicFile`] writes into a hidden temporary file next to its target
 //! and renames it into place on [`AtomicFile::commit`]; dropped without a
 //! commit (an error), it removes the temporary. A process killed mid-write
-//! (Ctrl-C) leaves at most a hidden `.NAME.PID.partial` file, never a
+//! (Ctrl-C) leaves at most a hidden `.STEM.PID.partial.EXT` file, never a
 //! truncated `trajectory.csv` or `encounters.csv` under the name a reader
 //! looks for.
 
@@ -21,19 +21,33 @@ pub struct AtomicFile {
     writer: Option<BufWriter<File>>,
 }
 
+/// The hidden temporary next to `target`: `.STEM.PID.partial.EXT`, with
+/// the target's extension last, for writers that choose the format by it
+/// (the PNG encoder).
+fn temporary_for(target: &Path) -> Result<PathBuf, OutputError> {
+    let stem = target
+        .file_stem()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| {
+            OutputError::io(
+                target,
+                std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"),
+            )
+        })?;
+    let extension = target
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    Ok(target.with_file_name(format!(
+        ".{stem}.{}.partial{extension}",
+        std::process::id()
+    )))
+}
+
 impl AtomicFile {
     /// Starts writing `target` (its folder must exist).
     pub fn create(target: &Path) -> Result<Self, OutputError> {
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .ok_or_else(|| {
-                OutputError::io(
-                    target,
-                    std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"),
-                )
-            })?;
-        let temporary = target.with_file_name(format!(".{name}.{}.partial", std::process::id()));
+        let temporary = temporary_for(target)?;
         let file = File::create(&temporary).map_err(|e| OutputError::io(target, e))?;
         Ok(Self {
             target: target.to_owned(),
@@ -89,6 +103,50 @@ impl Write for AtomicFile {
     }
 }
 
+/// A temporary path for a writer that insists on opening the file itself
+/// (plotters' PNG encoder): it writes [`TemporaryPath::path`], and
+/// [`TemporaryPath::commit`] renames that onto the target; dropped without a
+/// commit, the temporary is removed.
+#[derive(Debug)]
+pub struct TemporaryPath {
+    target: PathBuf,
+    temporary: PathBuf,
+    committed: bool,
+}
+
+impl TemporaryPath {
+    /// A temporary for `target` (its folder must exist); nothing is created
+    /// yet.
+    pub fn new(target: &Path) -> Result<Self, OutputError> {
+        Ok(Self {
+            target: target.to_owned(),
+            temporary: temporary_for(target)?,
+            committed: false,
+        })
+    }
+
+    /// Where the writer writes.
+    pub fn path(&self) -> &Path {
+        &self.temporary
+    }
+
+    /// Renames the written temporary onto the target.
+    pub fn commit(mut self) -> Result<PathBuf, OutputError> {
+        std::fs::rename(&self.temporary, &self.target)
+            .map_err(|e| OutputError::io(&self.target, e))?;
+        self.committed = true;
+        Ok(self.target.clone())
+    }
+}
+
+impl Drop for TemporaryPath {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.temporary);
+        }
+    }
+}
+
 /// Writes `bytes` to `target` atomically.
 pub fn write_atomically(target: &Path, bytes: &[u8]) -> Result<PathBuf, OutputError> {
     let mut file = AtomicFile::create(target)?;
@@ -138,6 +196,22 @@ mod tests {
         assert_eq!(std::fs::read(&target).unwrap(), b"old");
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_temporary_path_is_renamed_on_commit_and_removed_otherwise() {
+        let dir = scratch("path");
+        let target = dir.join("a.png");
+        let temporary = TemporaryPath::new(&target).unwrap();
+        std::fs::write(temporary.path(), b"png").unwrap();
+        assert!(!target.exists());
+        temporary.commit().unwrap();
+        assert_eq!(std::fs::read(&target).unwrap(), b"png");
+        {
+            let temporary = TemporaryPath::new(&dir.join("b.png")).unwrap();
+            std::fs::write(temporary.path(), b"half").unwrap();
+        }
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "only a.png");
     }
 
     #[test]

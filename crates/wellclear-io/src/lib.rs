@@ -6,6 +6,7 @@
 
 pub mod atomic;
 pub mod builtin;
+pub mod keys;
 pub mod mc;
 pub mod output;
 pub mod plot;

@@ -1,6 +1,8 @@
 //! Plots of a run, as SVG and PNG: a top view (x–y) and a side view (x–z)
 //! with each obstacle's ellipsoid cross-section and the aiming points used
 //! (as in the paper's Figs. 3–4), and the command magnitude against time.
+//! Every title names the run: its law, shape, seed and noise, or
+//! `unmitigated`.
 //!
 //! PNG text uses the DejaVu Sans font embedded by the `dejavu` crate, so no
 //! system font is needed.
@@ -14,10 +16,19 @@ use wellclear_core::planner::Target;
 use wellclear_sim::trajectory::TrajectoryRow;
 use wellclear_sim::{RunSummary, Scenario};
 
+use crate::atomic::{TemporaryPath, write_atomically};
 use crate::output::OutputError;
 
 /// Pixel size of every plot.
 pub const PLOT_SIZE: (u32, u32) = (1100, 650);
+
+/// Most trajectory rows a plot draws: longer trajectories are thinned evenly
+/// (a 250 s run at 75 Hz, 18 751 rows, is drawn whole).
+pub const MAX_PLOTTED_ROWS: usize = 20_000;
+
+/// Space right of the plotting area, px: half the widest tick label
+/// ("10000.0" at 16 px) fits, so the last x tick is not clipped.
+const RIGHT_MARGIN_PX: u32 = 50;
 
 const FONT: &str = "sans-serif";
 
@@ -69,6 +80,18 @@ impl View {
             View::Side => "-z (up) [m]",
         }
     }
+
+    fn name(self) -> &'static str {
+        match self {
+            View::Top => "top view",
+            View::Side => "side view",
+        }
+    }
+
+    /// The view's coordinates of a point.
+    fn project(self, p: &nalgebra::Point3<f64>) -> (f64, f64) {
+        (p.x, self.sign() * p[self.axis()])
+    }
 }
 
 const PALETTE: [RGBColor; 5] = [
@@ -79,46 +102,93 @@ const PALETTE: [RGBColor; 5] = [
     RGBColor(140, 86, 75),
 ];
 
+/// `color` halfway to white, opaque. Tracks are drawn in it rather than
+/// with transparency: plotters' bitmap backend drops 1-px translucent
+/// segments that run leftwards or upwards (its fast path builds an empty
+/// rectangle for them), which is how the PNG of scenario D lost the
+/// intruder's track while the SVG kept it.
+fn lighter(color: RGBColor) -> RGBColor {
+    let half = |c: u8| ((u16::from(c) + 255) / 2) as u8;
+    RGBColor(half(color.0), half(color.1), half(color.2))
+}
+
+/// The title of a plot: the scenario and what flew in it.
+fn title(scenario: &Scenario, summary: &RunSummary, what: &str) -> String {
+    format!("{} ({}): {what}", scenario.name, summary.label())
+}
+
 fn padded(lo: f64, hi: f64, fraction: f64, minimum: f64) -> std::ops::Range<f64> {
     let span = (hi - lo).max(minimum);
     let mid = 0.5 * (lo + hi);
     (mid - 0.5 * span * (1.0 + fraction))..(mid + 0.5 * span * (1.0 + fraction))
 }
 
-/// An obstacle's cross-section in a view.
+/// An obstacle's cross-section in a view, where it is at its closest
+/// approach, and where the ownship is then.
 struct Outline {
     id: String,
+    label: String,
     centre: (f64, f64),
     semi_axes: (f64, f64),
+    ownship: Option<(f64, f64)>,
+    color: RGBColor,
+    /// The obstacle's track, when it moves.
+    track: Option<Vec<(f64, f64)>>,
 }
 
-fn draw_view<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
+/// The row nearest to `time_s` (rows are in time order).
+fn row_at(rows: &[TrajectoryRow], time_s: f64) -> Option<&TrajectoryRow> {
+    let after = rows.partition_point(|r| r.time_s < time_s);
+    [after.checked_sub(1), Some(after)]
+        .into_iter()
+        .flatten()
+        .filter_map(|i| rows.get(i))
+        .min_by(|a, b| (a.time_s - time_s).abs().total_cmp(&(b.time_s - time_s).abs()))
+}
+
+fn outlines(
     scenario: &Scenario,
     rows: &[TrajectoryRow],
     summary: &RunSummary,
     view: View,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    root.fill(&WHITE)?;
-    let (axis, sign) = (view.axis(), view.sign());
-    let point = |p: &nalgebra::Point3<f64>| (p.x, sign * p[axis]);
-    let trajectory: Vec<(f64, f64)> = rows.iter().map(|r| point(&r.position_ned_m)).collect();
-    // Obstacles drawn where they are at their closest approach.
-    let obstacles: Vec<Outline> = scenario
+) -> Vec<Outline> {
+    scenario
         .obstacles
         .iter()
         .zip(&summary.obstacles)
-        .map(|(o, s)| {
+        .enumerate()
+        .map(|(k, (o, s))| {
             let axes = o.safety.semi_axes_m();
+            let moving = o.is_moving();
+            let track = moving.then(|| {
+                rows.iter()
+                    .step_by(15)
+                    .filter_map(|r| r.obstacle_positions_ned_m.get(k).map(|p| view.project(p)))
+                    .collect()
+            });
             Outline {
                 id: o.id.clone(),
-                centre: point(&o.position_at(s.time_of_min_s)),
-                semi_axes: (axes.x, axes[axis]),
+                label: format!(
+                    "{}: d_safe at t = {:.1} s (closest approach; ○ ownship then)",
+                    o.id, s.time_of_min_s
+                ),
+                centre: view.project(&o.position_at(s.time_of_min_s)),
+                semi_axes: (axes.x, axes[view.axis()]),
+                ownship: row_at(rows, s.time_of_min_s).map(|r| view.project(&r.position_ned_m)),
+                color: PALETTE[k % PALETTE.len()],
+                track,
             }
         })
-        .collect();
-    let destination = point(&scenario.destination.position_ned_m);
+        .collect()
+}
 
+/// The ranges of a view that hold the path, the destination and the
+/// obstacles' outlines.
+fn view_ranges(
+    trajectory: &[(f64, f64)],
+    destination: (f64, f64),
+    obstacles: &[Outline],
+) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
     let (mut x_lo, mut x_hi, mut y_lo, mut y_hi) = (
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -133,26 +203,38 @@ fn draw_view<DB: DrawingBackend>(
     };
     trajectory.iter().copied().for_each(&mut include);
     include(destination);
-    for Outline {
-        centre: (cx, cy),
-        semi_axes: (ax, ay),
-        ..
-    } in &obstacles
-    {
+    for o in obstacles {
+        let ((cx, cy), (ax, ay)) = (o.centre, o.semi_axes);
         include((cx - ax, cy - ay));
         include((cx + ax, cy + ay));
     }
-    let x_range = padded(x_lo, x_hi, 0.05, 10.0);
-    let y_range = padded(y_lo, y_hi, 0.15, 10.0);
+    (
+        padded(x_lo, x_hi, 0.05, 10.0),
+        padded(y_lo, y_hi, 0.15, 10.0),
+    )
+}
+
+fn draw_view<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    scenario: &Scenario,
+    rows: &[TrajectoryRow],
+    summary: &RunSummary,
+    view: View,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
+    let trajectory: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|r| view.project(&r.position_ned_m))
+        .collect();
+    let obstacles = outlines(scenario, rows, summary, view);
+    let destination = view.project(&scenario.destination.position_ned_m);
+    let (x_range, y_range) = view_ranges(&trajectory, destination, &obstacles);
     let in_view = |(x, y): &(f64, f64)| x_range.contains(x) && y_range.contains(y);
 
-    let title = match view {
-        View::Top => format!("{} ({}): top view", scenario.name, summary.guidance),
-        View::Side => format!("{} ({}): side view", scenario.name, summary.guidance),
-    };
     let mut chart = ChartBuilder::on(root)
-        .caption(title, (FONT, 26))
+        .caption(title(scenario, summary, view.name()), (FONT, 26))
         .margin(15)
+        .margin_right(RIGHT_MARGIN_PX)
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(x_range.clone(), y_range.clone())?;
@@ -163,13 +245,8 @@ fn draw_view<DB: DrawingBackend>(
         .label_style((FONT, 16))
         .draw()?;
 
-    for (k, outline) in obstacles.iter().enumerate() {
-        let Outline {
-            id,
-            centre: (cx, cy),
-            semi_axes: (ax, ay),
-        } = outline;
-        let color = PALETTE[k % PALETTE.len()];
+    for o in &obstacles {
+        let ((cx, cy), (ax, ay), color) = (o.centre, o.semi_axes, o.color);
         let outline: Vec<(f64, f64)> = (0..=180)
             .map(|i| {
                 let a = f64::from(i) * std::f64::consts::TAU / 180.0;
@@ -178,27 +255,55 @@ fn draw_view<DB: DrawingBackend>(
             .collect();
         chart
             .draw_series(LineSeries::new(outline, color.stroke_width(2)))?
-            .label(format!("{id} (d_safe at closest approach)"))
+            .label(o.label.clone())
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
             });
-        chart.draw_series(std::iter::once(Circle::new((*cx, *cy), 4, color.filled())))?;
-        if scenario.obstacles.get(k).is_some_and(|o| o.is_moving()) {
-            let track: Vec<(f64, f64)> = rows
-                .iter()
-                .step_by(15)
-                .filter_map(|r| r.obstacle_positions_ned_m.get(k).map(&point))
-                .filter(in_view)
-                .collect();
-            chart.draw_series(LineSeries::new(track, color.mix(0.5).stroke_width(1)))?;
+        chart.draw_series(std::iter::once(Circle::new((cx, cy), 4, color.filled())))?;
+        if let Some(at) = o.ownship {
+            chart.draw_series(std::iter::once(Circle::new(at, 7, color.stroke_width(2))))?;
+        }
+        if let Some(track) = &o.track {
+            let track: Vec<(f64, f64)> = track.iter().copied().filter(in_view).collect();
+            let light = lighter(color);
+            chart
+                .draw_series(LineSeries::new(track, light.stroke_width(2)))?
+                .label(format!("{} track", o.id))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], light.stroke_width(2))
+                });
         }
     }
+    draw_path(&mut chart, rows, &trajectory, destination, view, &in_view)?;
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+type ViewChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// The aiming points used, the ownship's path and the destination.
+fn draw_path<DB: DrawingBackend>(
+    chart: &mut ViewChart<'_, DB>,
+    rows: &[TrajectoryRow],
+    trajectory: &[(f64, f64)],
+    destination: (f64, f64),
+    view: View,
+    in_view: &dyn Fn(&(f64, f64)) -> bool,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     // Aiming points of far moving obstacles can lie outside the view: skip those.
     let aiming: Vec<(f64, f64)> = rows
         .iter()
         .filter(|r| matches!(r.target, Target::Obstacle { .. }))
         .step_by(15)
-        .map(|r| point(&r.waypoint_ned_m))
+        .map(|r| view.project(&r.waypoint_ned_m))
         .filter(in_view)
         .collect();
     if !aiming.is_empty() {
@@ -212,7 +317,7 @@ fn draw_view<DB: DrawingBackend>(
             .legend(|(x, y)| Cross::new((x + 10, y), 4, BLACK.stroke_width(1)));
     }
     chart
-        .draw_series(LineSeries::new(trajectory, BLUE.stroke_width(2)))?
+        .draw_series(LineSeries::new(trajectory.to_vec(), BLUE.stroke_width(2)))?
         .label("ownship")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
     chart
@@ -223,14 +328,6 @@ fn draw_view<DB: DrawingBackend>(
         )))?
         .label("destination")
         .legend(|(x, y)| TriangleMarker::new((x + 10, y), 6, BLUE.filled()));
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()?;
-    root.present()?;
     Ok(())
 }
 
@@ -253,13 +350,15 @@ fn draw_command<DB: DrawingBackend>(
         .max(1e-3);
     let mut chart = ChartBuilder::on(root)
         .caption(
-            format!(
-                "{} ({}): command, J = {:.3}",
-                scenario.name, summary.guidance, summary.cost
+            title(
+                scenario,
+                summary,
+                &format!("command, J = {:.3}", summary.cost),
             ),
             (FONT, 26),
         )
         .margin(15)
+        .margin_right(RIGHT_MARGIN_PX)
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(0.0..t_end, 0.0..u_max * 1.08)?;
@@ -269,14 +368,19 @@ fn draw_command<DB: DrawingBackend>(
         .y_desc("|u| [m/s²]")
         .label_style((FONT, 16))
         .draw()?;
-    // Shade the steps spent on aiming points.
+    // Shade the rows spent on aiming points, each as wide as the rows'
+    // spacing (one step, or more when the trajectory is thinned).
+    let row_spacing_s = match rows {
+        [first, second, ..] => second.time_s - first.time_s,
+        _ => 1.0 / scenario.simulation.rate_hz,
+    };
     let maneuvering = rows
         .iter()
         .filter(|r| matches!(r.target, Target::Obstacle { .. }))
         .map(|r| (r.time_s, u_max * 1.08));
     chart.draw_series(maneuvering.map(|(t, h)| {
         Rectangle::new(
-            [(t, 0.0), (t + 1.0 / scenario.simulation.rate_hz, h)],
+            [(t, 0.0), (t + row_spacing_s, h)],
             RGBColor(255, 200, 120).mix(0.35).filled(),
         )
     }))?;
@@ -325,20 +429,25 @@ pub(crate) trait Figure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
 }
 
-/// Writes `figure` as `dir/stem.svg` and `dir/stem.png`; returns both paths.
+/// Writes `figure` as `dir/stem.svg` and `dir/stem.png`, each whole or not
+/// at all (see [`crate::atomic`]); returns both paths.
 pub(crate) fn write_figure(
     dir: &Path,
     stem: &str,
     figure: &impl Figure,
 ) -> Result<[PathBuf; 2], OutputError> {
     let svg = dir.join(format!("{stem}.svg"));
+    let mut text = String::new();
     figure
-        .draw(&SVGBackend::new(&svg, PLOT_SIZE).into_drawing_area())
+        .draw(&SVGBackend::with_string(&mut text, PLOT_SIZE).into_drawing_area())
         .map_err(|e| plot_error(&svg, e))?;
+    write_atomically(&svg, text.as_bytes())?;
     let png = dir.join(format!("{stem}.png"));
+    let temporary = TemporaryPath::new(&png)?;
     figure
-        .draw(&BitMapBackend::new(&png, PLOT_SIZE).into_drawing_area())
+        .draw(&BitMapBackend::new(temporary.path(), PLOT_SIZE).into_drawing_area())
         .map_err(|e| plot_error(&png, e))?;
+    temporary.commit()?;
     Ok([svg, png])
 }
 
@@ -362,6 +471,12 @@ impl Figure for RunFigure<'_> {
     }
 }
 
+/// At most [`MAX_PLOTTED_ROWS`] of `rows`, evenly spaced, the first kept.
+fn thinned(rows: &[TrajectoryRow]) -> Vec<TrajectoryRow> {
+    let stride = rows.len().div_ceil(MAX_PLOTTED_ROWS).max(1);
+    rows.iter().step_by(stride).cloned().collect()
+}
+
 /// Writes `top_view`, `side_view` and `command` plots, each as `.svg` and
 /// `.png`, into `dir`; returns the paths written.
 pub fn write_run_plots(
@@ -371,6 +486,13 @@ pub fn write_run_plots(
     summary: &RunSummary,
 ) -> Result<Vec<PathBuf>, OutputError> {
     ensure_font()?;
+    let thin;
+    let rows = if rows.len() > MAX_PLOTTED_ROWS {
+        thin = thinned(rows);
+        &thin[..]
+    } else {
+        rows
+    };
     let mut written = Vec::new();
     for plot in [Plot::Top, Plot::Side, Plot::Command] {
         let figure = RunFigure {
@@ -382,4 +504,150 @@ pub fn write_run_plots(
         written.extend(write_figure(dir, plot.stem(), &figure)?);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wellclear_sim::TrajectoryRecorder;
+
+    fn flown(name: &str, avoidance: bool) -> (Scenario, Vec<TrajectoryRow>, RunSummary) {
+        let (mut scenario, _) = crate::builtin(name).unwrap().unwrap();
+        scenario.simulation.avoidance = avoidance;
+        let mut recorder = TrajectoryRecorder::new();
+        let summary = wellclear_sim::run(&scenario, &mut recorder).unwrap();
+        (scenario, recorder.rows, summary)
+    }
+
+    fn svg(plot: Plot, (scenario, rows, summary): &(Scenario, Vec<TrajectoryRow>, RunSummary)) -> String {
+        ensure_font().unwrap();
+        let mut text = String::new();
+        let figure = RunFigure {
+            plot,
+            scenario,
+            rows,
+            summary,
+        };
+        figure
+            .draw(&SVGBackend::with_string(&mut text, PLOT_SIZE).into_drawing_area())
+            .unwrap();
+        text
+    }
+
+    /// The texts of an SVG with their right edge, px (estimated: DejaVu
+    /// Sans digits are 0.64 em wide).
+    fn texts(svg: &str) -> Vec<(String, f64)> {
+        svg.split("<text ")
+            .skip(1)
+            .map(|element| {
+                let attribute = |name: &str| {
+                    element
+                        .split(&format!("{name}=\""))
+                        .nth(1)
+                        .and_then(|rest| rest.split('"').next())
+                        .unwrap_or("")
+                        .to_owned()
+                };
+                let content = element
+                    .split_once('>')
+                    .and_then(|(_, rest)| rest.split_once("</text>"))
+                    .map_or("", |(text, _)| text.trim())
+                    .to_owned();
+                let x: f64 = attribute("x").parse().unwrap_or(0.0);
+                let size: f64 = attribute("font-size").parse().unwrap_or(16.0);
+                let width = content.chars().count() as f64 * 0.64 * size;
+                let right = match attribute("text-anchor").as_str() {
+                    "middle" => x + width / 2.0,
+                    "end" => x,
+                    _ => x + width,
+                };
+                (content, right)
+            })
+            .collect()
+    }
+
+    /// Issue 7, finding 13 (a): the PNG top view of D had lost the
+    /// intruder's track (the SVG had it): plotters' bitmap backend drops
+    /// translucent 1-px segments drawn leftwards, and the intruder flies
+    /// towards −x.
+    #[test]
+    fn the_png_top_view_of_d_shows_the_intruders_track() {
+        let run = flown("D", true);
+        ensure_font().unwrap();
+        let (w, h) = PLOT_SIZE;
+        let mut pixels = vec![0u8; (w * h * 3) as usize];
+        let figure = RunFigure {
+            plot: Plot::Top,
+            scenario: &run.0,
+            rows: &run.1,
+            summary: &run.2,
+        };
+        figure
+            .draw(&BitMapBackend::with_buffer(&mut pixels, PLOT_SIZE).into_drawing_area())
+            .unwrap();
+        let RGBColor(r, g, b) = lighter(PALETTE[0]);
+        let track_pixels = pixels
+            .chunks_exact(3)
+            .filter(|p| p[0].abs_diff(r) <= 2 && p[1].abs_diff(g) <= 2 && p[2].abs_diff(b) <= 2)
+            .count();
+        // The track crosses most of the 1000-px plot, 2 px wide.
+        assert!(track_pixels > 1000, "{track_pixels} track pixels");
+    }
+
+    /// Issue 7, finding 13 (b, d, e): titles name the law, shape, seed and
+    /// noise, or "unmitigated"; the cross-section says when it is drawn.
+    #[test]
+    fn titles_name_the_run_and_the_cross_section_its_time() {
+        let run = flown("D", true);
+        let top = svg(Plot::Top, &run);
+        let labels: Vec<String> = texts(&top).into_iter().map(|(t, _)| t).collect();
+        assert!(
+            labels.contains(&"D (spn, ellipsoid, seed 1, noise on): top view".to_owned()),
+            "{labels:?}"
+        );
+        let time = run.2.obstacles[0].time_of_min_s;
+        let legend = format!("intruder: d_safe at t = {time:.1} s (closest approach; ○ ownship then)");
+        assert!(labels.contains(&legend), "{labels:?}");
+        assert!(labels.contains(&"intruder track".to_owned()), "{labels:?}");
+        let command = svg(Plot::Command, &run);
+        let title = format!(
+            "D (spn, ellipsoid, seed 1, noise on): command, J = {:.3}",
+            run.2.cost
+        );
+        assert!(command.contains(&title), "{title}");
+        let unmitigated = texts(&svg(Plot::Side, &flown("D", false)));
+        assert!(
+            unmitigated
+                .iter()
+                .any(|(t, _)| t == "D (unmitigated): side view"),
+            "{unmitigated:?}"
+        );
+    }
+
+    /// Issue 7, finding 13 (c): the last x tick of the command plot was
+    /// clipped ("250.C").
+    #[test]
+    fn no_tick_label_leaves_the_figure() {
+        let run = flown("S", true);
+        for plot in [Plot::Top, Plot::Side, Plot::Command] {
+            let ticks = texts(&svg(plot, &run))
+                .into_iter()
+                .filter(|(text, _)| text.parse::<f64>().is_ok());
+            for (text, right) in ticks {
+                assert!(
+                    right <= f64::from(PLOT_SIZE.0),
+                    "{plot:?}: {text:?} ends at {right} px"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn long_trajectories_are_thinned_for_plots() {
+        let run = flown("A", true);
+        let many: Vec<TrajectoryRow> = run.1.iter().cycle().take(3 * MAX_PLOTTED_ROWS + 1).cloned().collect();
+        let thin = thinned(&many);
+        assert!(thin.len() <= MAX_PLOTTED_ROWS, "{}", thin.len());
+        assert_eq!(thin[0], many[0]);
+    }
 }

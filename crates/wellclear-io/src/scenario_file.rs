@@ -11,7 +11,7 @@ use nalgebra::{Point3, Vector3};
 use serde::Deserialize;
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::{AssessmentOptions, AvoidanceShape, MovingObstacleModel};
-use wellclear_core::ellipsoid::{GeometryError, SafetyEllipsoid};
+use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions, TerminalWeights};
 use wellclear_core::planner::{PlannerOptions, Switching};
 use wellclear_sim::Scenario;
@@ -19,6 +19,7 @@ use wellclear_sim::scenario::{
     DestinationConfig, ObstacleConfig, ScenarioField, ScenarioWarning, SensorConfig,
     SimulationConfig,
 };
+use wellclear_sim::validation::safe_distance_problem;
 
 /// Bad input: a file that cannot be read, parsed or accepted. Its `Display`
 /// is one line naming the file, the key and the reason.
@@ -148,7 +149,8 @@ pub struct SensorSection {
     pub position_sigma_m: Option<f64>,
     /// Velocity noise σ per axis, m/s (default 0).
     pub velocity_sigma_mps: Option<f64>,
-    /// Noise seed (default 1).
+    /// Noise seed (default 1), in `[0, MAX_SEED]`.
+    #[serde(default, deserialize_with = "seed::deserialize")]
     pub seed: Option<u64>,
     /// Predict the last measurement forward between measurements (default true).
     pub extrapolate: Option<bool>,
@@ -159,8 +161,10 @@ pub struct SensorSection {
 #[serde(deny_unknown_fields)]
 pub struct OwnshipSection {
     /// Initial position, NED, m.
+    #[serde(deserialize_with = "three::deserialize")]
     pub position_m: [f64; 3],
     /// Initial velocity, NED, m/s; x is the constant forward speed (> 0).
+    #[serde(deserialize_with = "three::deserialize")]
     pub velocity_mps: [f64; 3],
 }
 
@@ -169,6 +173,7 @@ pub struct OwnshipSection {
 #[serde(deny_unknown_fields)]
 pub struct DestinationSection {
     /// Position, NED, m; ahead of the ownship in x.
+    #[serde(deserialize_with = "three::deserialize")]
     pub position_m: [f64; 3],
     /// Arrival tolerance, m (default 5).
     pub tolerance_m: Option<f64>,
@@ -181,11 +186,118 @@ pub struct ObstacleSection {
     /// Identifier (default `obstacle-N`, 1-based).
     pub id: Option<String>,
     /// Position at t = 0, NED, m.
+    #[serde(deserialize_with = "three::deserialize")]
     pub position_m: [f64; 3],
     /// Constant velocity, NED, m/s (default zero).
+    #[serde(default, deserialize_with = "three::deserialize_optional")]
     pub velocity_mps: Option<[f64; 3]>,
-    /// Safe distances `[d_x, d_y, d_z]`, m, each > 0.
+    /// Safe distances `[d_x, d_y, d_z]`, m, each in
+    /// [`MIN_SAFE_DISTANCE_M`](wellclear_sim::validation::MIN_SAFE_DISTANCE_M),
+    /// [`MAX_SAFE_DISTANCE_M`](wellclear_sim::validation::MAX_SAFE_DISTANCE_M)].
+    #[serde(deserialize_with = "three::deserialize")]
     pub safe_distance_m: [f64; 3],
+}
+
+/// 3-vectors: a TOML array of exactly three numbers. (serde's `[f64; 3]`
+/// reads the first three elements of a longer array and, through the toml
+/// crate, drops the rest without a word.)
+pub mod three {
+    use serde::de::{Deserializer, Error, IgnoredAny, SeqAccess, Visitor};
+
+    struct Three;
+
+    impl<'de> Visitor<'de> for Three {
+        type Value = [f64; 3];
+
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("3 elements")
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<[f64; 3], A::Error> {
+            let mut values = [0.0; 3];
+            let mut count = 0;
+            for value in &mut values {
+                match seq.next_element::<f64>()? {
+                    Some(v) => *value = v,
+                    None => return Err(A::Error::invalid_length(count, &self)),
+                }
+                count += 1;
+            }
+            while seq.next_element::<IgnoredAny>()?.is_some() {
+                count += 1;
+            }
+            if count == 3 {
+                Ok(values)
+            } else {
+                Err(A::Error::invalid_length(count, &self))
+            }
+        }
+    }
+
+    /// `[x, y, z]`; any other length is an error "invalid length N,
+    /// expected 3 elements".
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<[f64; 3], D::Error> {
+        deserializer.deserialize_seq(Three)
+    }
+
+    /// An optional `[x, y, z]` (with `#[serde(default)]`).
+    pub fn deserialize_optional<'de, D: Deserializer<'de>>(
+        deserializer: D,
+    ) -> Result<Option<[f64; 3]>, D::Error> {
+        deserialize(deserializer).map(Some)
+    }
+}
+
+/// Seeds: integers in `[0, MAX_SEED]` (`2⁶³ − 1`), one representation that
+/// TOML, JSON and `--set` all hold.
+pub mod seed {
+    use serde::de::{Deserializer, Error, Unexpected, Visitor};
+    use wellclear_sim::scenario::MAX_SEED;
+
+    struct Seed;
+
+    fn above<E: Error>(value: impl std::fmt::Display) -> E {
+        E::custom(format!(
+            "seed {value} is above the limit of {MAX_SEED} (2^63 - 1): seeds are integers in [0, {MAX_SEED}]"
+        ))
+    }
+
+    impl Visitor<'_> for Seed {
+        type Value = Option<u64>;
+
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "an integer in [0, {MAX_SEED}]")
+        }
+
+        fn visit_i64<E: Error>(self, value: i64) -> Result<Option<u64>, E> {
+            u64::try_from(value)
+                .map(Some)
+                .map_err(|_| E::invalid_value(Unexpected::Signed(value), &self))
+        }
+
+        fn visit_u64<E: Error>(self, value: u64) -> Result<Option<u64>, E> {
+            if value <= MAX_SEED {
+                Ok(Some(value))
+            } else {
+                Err(above(value))
+            }
+        }
+
+        /// `--set sensor.seed=15090661603340918188`: too large for a TOML
+        /// integer, so it arrives as a string of digits.
+        fn visit_str<E: Error>(self, text: &str) -> Result<Option<u64>, E> {
+            if !text.is_empty() && text.bytes().all(|b| b.is_ascii_digit()) {
+                Err(above(text))
+            } else {
+                Err(E::invalid_type(Unexpected::Str(text), &self))
+            }
+        }
+    }
+
+    /// A seed in `[0, MAX_SEED]` (with `#[serde(default)]`).
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Option<u64>, D::Error> {
+        deserializer.deserialize_any(Seed)
+    }
 }
 
 /// A whole scenario file.
@@ -347,20 +459,14 @@ impl ScenarioFile {
         let sensor_defaults = SensorConfig::default();
         let mut obstacles = Vec::with_capacity(self.obstacles.len());
         for (i, o) in self.obstacles.into_iter().enumerate() {
-            let safety =
-                SafetyEllipsoid::try_new(Vector3::from(o.safe_distance_m)).map_err(|e| {
-                    let reason = match e {
-                        GeometryError::InvalidSafeDistance { axis, value } => {
-                            format!("{axis} safe distance must be finite and > 0, got {value}")
-                        }
-                        other => other.to_string(),
-                    };
-                    field_error(
-                        origin,
-                        toml_key(ScenarioField::ObstacleSafeDistance(i)),
-                        reason,
-                    )
-                })?;
+            let key = || toml_key(ScenarioField::ObstacleSafeDistance(i));
+            // The simulator's rule first: it says why a value is out of
+            // range, where the ellipsoid would only fail to build.
+            if let Some(problem) = safe_distance_problem(o.safe_distance_m) {
+                return Err(field_error(origin, key(), problem));
+            }
+            let safety = SafetyEllipsoid::try_new(Vector3::from(o.safe_distance_m))
+                .map_err(|e| field_error(origin, key(), e.to_string()))?;
             obstacles.push(ObstacleConfig::constant_velocity(
                 o.id.unwrap_or_else(|| format!("obstacle-{}", i + 1)),
                 Point3::from(o.position_m),
@@ -656,7 +762,7 @@ safe_distance_m = [300.0, 250.0, 250.0]
             (
                 "safe_distance_m = [300.0, 250.0, 250.0]",
                 "safe_distance_m = [300.0, 250.0]",
-                "obstacle[0].safe_distance_m: invalid length 2, expected an array of length 3",
+                "f.toml:26:19: obstacle[0].safe_distance_m: invalid length 2, expected 3 elements",
             ),
             (
                 "position_m = [2500.0, 100.0, -100.0]",
@@ -832,5 +938,159 @@ safe_distance_m = [300.0, 250.0, 250.0]
         assert_eq!(line_column("ab\ncd", 0), (1, 1));
         assert_eq!(line_column("ab\ncd", 4), (2, 2));
         assert_eq!(line_column("ab", 99), (1, 3));
+    }
+
+    /// Issue 7, finding 3: `position_m = [0,0,0,0]`, `velocity_mps =
+    /// [32,0,0,99,"abc"]` and `safe_distance_m = [50,50,50,-1]` were
+    /// accepted, the extra elements dropped. Every 3-vector key, in a file
+    /// (with its line and column) and through `--set`.
+    #[test]
+    fn every_vector_key_takes_exactly_three_elements() {
+        let cases = [
+            ("ownship.position_m", "position_m = [0.0, 0.0, 0.0]", "position_m = [0,0,0,0]", 4),
+            (
+                "ownship.velocity_mps",
+                "velocity_mps = [32.0, 0.5, 0.5]",
+                r#"velocity_mps = [32,0,0,99,"abc"]"#,
+                5,
+            ),
+            (
+                "destination.position_m",
+                "position_m = [8000.0, 250.0, -10.0]",
+                "position_m = [8000.0, 250.0]",
+                2,
+            ),
+            (
+                "obstacle[0].position_m",
+                "position_m = [2500.0, 100.0, -100.0]",
+                "position_m = [2500.0, 100.0, -100.0, 7.0]",
+                4,
+            ),
+            (
+                "obstacle[0].velocity_mps",
+                "velocity_mps = [0.0, 0.0, 0.0]",
+                "velocity_mps = []",
+                0,
+            ),
+            (
+                "obstacle[0].safe_distance_m",
+                "safe_distance_m = [300.0, 250.0, 250.0]",
+                "safe_distance_m = [50,50,50,-1]",
+                4,
+            ),
+        ];
+        for (key, from, to, length) in cases {
+            let text = VALID.replacen(from, to, 1);
+            assert_ne!(text, VALID, "{key}: {from} not found");
+            let message = error(&text);
+            let (line, _) = line_column(&text, text.find(to).unwrap());
+            let expected =
+                format!("{key}: invalid length {length}, expected 3 elements");
+            assert!(
+                message.starts_with(&format!("f.toml:{line}:")) && message.ends_with(&expected),
+                "{message:?} is not at line {line} or lacks {expected:?}"
+            );
+            let value = to.split_once(" = ").unwrap().1;
+            let message = parse_scenario_with_overrides(VALID, "f.toml", &[format!("{key}={value}")])
+                .unwrap_err()
+                .to_string();
+            assert!(message.ends_with(&expected), "--set {key}: {message:?}");
+        }
+    }
+
+    /// Issue 7, finding 14: seeds are integers in [0, 2⁶³ − 1] everywhere;
+    /// `--set sensor.seed=15090661603340918188` said "invalid type: string,
+    /// expected u64" and a file took it.
+    #[test]
+    fn seeds_above_the_limit_are_refused_in_one_clear_line() {
+        let limit = wellclear_sim::scenario::MAX_SEED;
+        let (s, _) = parse_scenario(&VALID.replacen("seed = 1", &format!("seed = {limit}"), 1), "f.toml").unwrap();
+        assert_eq!(s.sensor.seed, limit);
+        let expected = format!(
+            "sensor.seed: seed 15090661603340918188 is above the limit of {limit} (2^63 - 1): seeds are integers in [0, {limit}]"
+        );
+        let message = error(&VALID.replacen("seed = 1", "seed = 15090661603340918188", 1));
+        assert!(message.starts_with("f.toml:16:8: "), "{message}");
+        assert!(message.ends_with(&expected), "{message}");
+        let message = parse_scenario_with_overrides(VALID, "f.toml", &["sensor.seed=15090661603340918188".into()])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(message, format!("f.toml: {expected}"));
+        let message = error(&VALID.replacen("seed = 1", "seed = -3", 1));
+        assert!(message.ends_with("sensor.seed: invalid value: integer `-3`, expected an integer in [0, 9223372036854775807]"), "{message}");
+    }
+
+    /// Issue 7, finding 15: 1e-300 m safe distances were "numeric overflow
+    /// (inputs too large)".
+    #[test]
+    fn tiny_safe_distances_are_too_small() {
+        let message = error(&VALID.replacen(
+            "[300.0, 250.0, 250.0]",
+            "[1e-300, 250.0, 250.0]",
+            1,
+        ));
+        assert_eq!(
+            message,
+            "f.toml: obstacle[0].safe_distance_m: x safe distance 1e-300 m is too small: must be at least 1e-3 m"
+        );
+        let message = error(&VALID.replacen("[300.0, 250.0, 250.0]", "[300.0, 250.0, 2e6]", 1));
+        assert!(message.ends_with("z safe distance 2e6 m is too large: must be at most 1e6 m"), "{message}");
+    }
+
+    /// The keys of the format, section by section, that a scenario text
+    /// sets or shows in a comment (`# key = value`).
+    fn shown_keys(text: &str) -> Vec<String> {
+        let mut section = String::new();
+        let mut shown = Vec::new();
+        for line in text.lines() {
+            let line = line.trim();
+            if let Some(name) = line.strip_prefix("[[").and_then(|l| l.split_once("]]")) {
+                section = format!("{}.", name.0);
+            } else if let Some(name) = line.strip_prefix('[').and_then(|l| l.split_once(']')) {
+                section = format!("{}.", name.0);
+            } else if let Some((key, _)) = line.trim_start_matches("# ").split_once(" = ") {
+                shown.push(format!("{section}{}", key.trim()));
+            }
+        }
+        shown
+    }
+
+    /// Issue 7, finding 16: `scenarios show S`, "a complete example",
+    /// omitted six keys. Every key of the format (read from the format's
+    /// deserializers, so a new key fails this test until it is shown) is in
+    /// every built-in, set or as a comment giving its default.
+    #[test]
+    fn every_builtin_shows_every_key() {
+        let keys = crate::keys::keys_of::<ScenarioFile>();
+        for (name, text) in crate::BUILTINS {
+            let shown = shown_keys(text);
+            for key in &keys {
+                assert!(shown.contains(key), "built-in {name} does not show {key}");
+            }
+        }
+    }
+
+    /// The README's table of the format lists every key.
+    #[test]
+    fn the_readme_lists_every_key() {
+        let readme = include_str!("../../../README.md");
+        let rows: Vec<&str> = readme.lines().filter(|l| l.starts_with("| `")).collect();
+        for key in crate::keys::keys_of::<ScenarioFile>() {
+            let listed = match key.split_once('.') {
+                None => rows.iter().any(|r| r.starts_with(&format!("| `{key}` |"))),
+                Some((section, leaf)) => {
+                    let table = if section == "obstacle" {
+                        "[[obstacle]]".to_owned()
+                    } else {
+                        format!("[{section}]")
+                    };
+                    rows.iter().any(|r| {
+                        r.starts_with(&format!("| `{table} {leaf}`"))
+                            || (r.starts_with(&format!("| `{table} ")) && r.contains(&format!(", `{leaf}` |")))
+                    })
+                }
+            };
+            assert!(listed, "the README's scenario format does not list {key}");
+        }
     }
 }

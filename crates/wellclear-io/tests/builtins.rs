@@ -26,7 +26,7 @@ fn every_builtin_reaches_its_destination_well_clear() {
             }
             for (case, threshold) in cases {
                 let r = run(&case, &mut NullObserver).unwrap();
-                let label = format!("{name} {} seed {} noise {}", r.guidance, r.seed, r.noise);
+                let label = format!("{name} {}", r.label());
                 assert!(r.reached_destination, "{label}: {r:?}");
                 assert!(r.arrival_error_m.unwrap() < 2.0, "{label}: {r:?}");
                 let separation = r.min_normalized_separation.unwrap();
@@ -54,6 +54,6 @@ fn noise_free_costs_of_the_readme_are_reproduced_exactly() {
         let (mut scenario, _) = builtin(name).unwrap().unwrap();
         scenario.planner.law = law;
         let r = run(&scenario.without_noise(), &mut NullObserver).unwrap();
-        assert_eq!(r.cost, cost, "{name} {}", r.guidance);
+        assert_eq!(r.cost, cost, "{name} {law}");
     }
 }

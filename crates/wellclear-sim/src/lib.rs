@@ -7,6 +7,7 @@
 //! separation). The same seed gives bit-identical results.
 
 pub mod monitor;
+pub mod plausibility;
 pub mod reproduction;
 pub mod run;
 pub mod scenario;

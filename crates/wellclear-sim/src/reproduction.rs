@@ -101,7 +101,7 @@ pub fn reproduce(
         .map(|r| r.arrival_error_m.unwrap_or(f64::INFINITY))
         .reduce(f64::max);
     let all_reached = noise_free.reached_destination && noisy.iter().all(|r| r.reached_destination);
-    let guidance = noise_free.guidance;
+    let guidance = scenario.planner.law;
     Ok((
         ReproductionRow {
             scenario: scenario.name.clone(),

@@ -114,13 +114,19 @@ pub struct ObstacleSummary {
 pub struct RunSummary {
     /// Scenario name.
     pub scenario: String,
-    /// Guidance law (written `spn`, `sor`, `optimal(m=…, n=…)`).
-    pub guidance: GuidanceLaw,
-    /// Avoidance shape (written `ellipsoid` or `sphere`).
-    pub shape: AvoidanceShape,
+    /// Whether the ownship avoided obstacles; `false`: the unmitigated
+    /// baseline, which flies straight to the destination.
+    pub avoidance: bool,
+    /// Guidance law of the avoidance (written `spn`, `sor`,
+    /// `optimal(m=…, n=…)`); `None` (null) for an unmitigated run.
+    pub guidance: Option<GuidanceLaw>,
+    /// Avoidance shape (written `ellipsoid` or `sphere`); `None` (null) for
+    /// an unmitigated run.
+    pub shape: Option<AvoidanceShape>,
     /// Sensor seed.
     pub seed: u64,
-    /// Whether sensor noise was applied.
+    /// Whether sensor noise was applied (never in an unmitigated run, which
+    /// takes no measurements).
     pub noise: bool,
     /// Number of guidance steps.
     pub steps: u64,
@@ -153,6 +159,21 @@ pub struct RunSummary {
     pub max_acceleration_mps2: f64,
     /// Warnings raised by the scenario.
     pub warnings: Vec<String>,
+}
+
+impl RunSummary {
+    /// What flew, in a few words: `spn, ellipsoid, seed 1, noise on`, or
+    /// `unmitigated` (no sensor, no guidance: seed and noise do not matter).
+    pub fn label(&self) -> String {
+        match (self.guidance, self.shape) {
+            (Some(guidance), Some(shape)) => format!(
+                "{guidance}, {shape}, seed {}, noise {}",
+                self.seed,
+                if self.noise { "on" } else { "off" }
+            ),
+            _ => "unmitigated".to_owned(),
+        }
+    }
 }
 
 struct ObstacleStats {
@@ -343,10 +364,11 @@ pub fn run<O: StepObserver + ?Sized>(
     let arrival_error_m = arrival.map(|(_, e)| e);
     Ok(RunSummary {
         scenario: scenario.name.clone(),
-        guidance: scenario.planner.law,
-        shape: scenario.planner.assessment.shape,
+        avoidance,
+        guidance: avoidance.then_some(scenario.planner.law),
+        shape: avoidance.then_some(scenario.planner.assessment.shape),
         seed: scenario.sensor.seed,
-        noise: scenario.sensor.is_noisy(),
+        noise: avoidance && scenario.sensor.is_noisy(),
         steps: step,
         flight_time_s: arrival.map_or(time_s, |(t, _)| t),
         cost,
@@ -402,5 +424,22 @@ mod tests {
             Point3::new(11.0, 4.0, 0.0),
             epsilon = 1e-12
         );
+    }
+
+    /// Issue 7, finding 13 (b): an unmitigated run said "guidance spn, shape
+    /// ellipsoid".
+    #[test]
+    fn an_unmitigated_run_says_so() {
+        let mut s = crate::scenario::tests::scenario();
+        let mitigated = run(&s, &mut NullObserver).unwrap();
+        assert!(mitigated.avoidance);
+        assert_eq!(mitigated.guidance, Some(GuidanceLaw::ProportionalNavigation));
+        assert_eq!(mitigated.label(), "spn, ellipsoid, seed 1, noise on");
+        s.simulation.avoidance = false;
+        let unmitigated = run(&s, &mut NullObserver).unwrap();
+        assert!(!unmitigated.avoidance);
+        assert_eq!((unmitigated.guidance, unmitigated.shape), (None, None));
+        assert!(!unmitigated.noise, "no measurement is taken");
+        assert_eq!(unmitigated.label(), "unmitigated");
     }
 }

@@ -17,8 +17,15 @@ pub const MAX_POSITION_M: f64 = 1e7;
 pub const MAX_SPEED_MPS: f64 = 1e4;
 /// Largest accepted safe distance, m.
 pub const MAX_SAFE_DISTANCE_M: f64 = 1e6;
+/// Smallest accepted safe distance, m (1 mm): smaller than any object a
+/// sensor resolves; at 10⁻³⁰⁰ m the ellipsoid's metric `1/d²` overflows.
+pub const MIN_SAFE_DISTANCE_M: f64 = 1e-3;
 /// Largest accepted simulation rate, Hz.
 pub const MAX_RATE_HZ: f64 = 1e4;
+/// Smallest accepted simulation rate, Hz: below it one step spans more than
+/// a second of flight and the monitors, which sample each step, step over
+/// encounters.
+pub const MIN_RATE_HZ: f64 = 1.0;
 /// Largest accepted number of simulation steps (max time × rate).
 pub const MAX_STEPS: f64 = 1e8;
 /// Largest accepted seed, `2⁶³ − 1` (`i64::MAX`): every seed — a scenario's
@@ -30,6 +37,21 @@ pub const MAX_STEPS: f64 = 1e8;
 /// assert_eq!(wellclear_sim::scenario::MAX_SEED, i64::MAX as u64);
 /// ```
 pub const MAX_SEED: u64 = i64::MAX as u64;
+/// Accepted range of the floor on the time to go in the gains, s. Below
+/// 1 ms the gains (∝ 1/t_go²) exceed 10⁶ s⁻² and one noisy measurement next
+/// to a waypoint commands millions of m/s² (at 10⁻³⁰⁰ s, 10¹¹ m/s² and a
+/// cost of 10¹⁹); above 1000 s the gains vanish and the guidance does
+/// nothing within any encounter.
+pub const TIME_TO_GO_FLOOR_RANGE_S: (f64, f64) = (1e-3, 1e3);
+/// Largest accepted criticality horizon `t_safe` and escape lead time, s
+/// (10⁴ s, 2.8 h): longer than any encounter the simulator is meant for;
+/// larger values change nothing but the range of the arithmetic.
+pub const MAX_HORIZON_S: f64 = 1e4;
+/// Largest accepted position noise σ, m: 10 km, beyond it the measurements
+/// carry no information about the encounter.
+pub const MAX_POSITION_SIGMA_M: f64 = 1e4;
+/// Largest accepted velocity noise σ, m/s (a tenth of [`MAX_SPEED_MPS`]).
+pub const MAX_VELOCITY_SIGMA_MPS: f64 = 1e3;
 
 /// A value of a [`Scenario`]. `Display` gives its path in the `Scenario`
 /// struct; files name it by their own keys.
@@ -202,6 +224,70 @@ fn check_non_negative(field: ScenarioField, value: f64) -> Result<(), ScenarioEr
     }
 }
 
+/// A limit as people write it: `0.001`, `1000`, `0`; `1e-300`, `1e6` beyond.
+fn limit_text(value: f64) -> String {
+    if value == 0.0 || (1e-3..1e5).contains(&value.abs()) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
+}
+
+/// `value` within `[lo, hi]` (in `unit`), named by `field`.
+fn check_within(
+    field: ScenarioField,
+    value: f64,
+    (lo, hi): (f64, f64),
+    unit: &str,
+) -> Result<(), ScenarioError> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(ScenarioError::new(
+            field,
+            format!(
+                "must be within [{}, {}] {unit}, got {}",
+                limit_text(lo),
+                limit_text(hi),
+                limit_text(value)
+            ),
+        ))
+    }
+}
+
+/// The problem with safe distances `[d_x, d_y, d_z]`, m, if any: each must
+/// be finite and within [[`MIN_SAFE_DISTANCE_M`], [`MAX_SAFE_DISTANCE_M`]].
+/// The one rule of safe distances, for files that check them before they
+/// build the ellipsoid.
+///
+/// ```
+/// use wellclear_sim::validation::safe_distance_problem;
+/// assert_eq!(safe_distance_problem([300.0, 250.0, 250.0]), None);
+/// assert_eq!(
+///     safe_distance_problem([300.0, 1e-300, 250.0]).unwrap(),
+///     "y safe distance 1e-300 m is too small: must be at least 1e-3 m"
+/// );
+/// ```
+pub fn safe_distance_problem(axes_m: [f64; 3]) -> Option<String> {
+    axes_m.iter().zip(["x", "y", "z"]).find_map(|(&d, axis)| {
+        if !(d.is_finite() && d > 0.0) {
+            Some(format!(
+                "{axis} safe distance must be finite and > 0, got {d}"
+            ))
+        } else if d < MIN_SAFE_DISTANCE_M {
+            Some(format!(
+                "{axis} safe distance {d:e} m is too small: must be at least {MIN_SAFE_DISTANCE_M:e} m"
+            ))
+        } else if d > MAX_SAFE_DISTANCE_M {
+            Some(format!(
+                "{axis} safe distance {d:e} m is too large: must be at most {MAX_SAFE_DISTANCE_M:e} m"
+            ))
+        } else {
+            None
+        }
+    })
+}
+
 impl Scenario {
     /// Checks every value the simulation relies on; returns warnings for
     /// questionable but runnable values (an obstacle that starts inside its
@@ -210,14 +296,36 @@ impl Scenario {
     /// the one place of their rules.
     pub fn validate(&self) -> Result<Vec<ScenarioWarning>, ScenarioError> {
         self.planner.validate().map_err(ScenarioError::of_planner)?;
+        self.validate_planner_bounds()?;
         self.validate_timing()?;
         self.validate_ownship_and_destination()?;
         let mut warnings = Vec::new();
         for (i, obstacle) in self.obstacles.iter().enumerate() {
             self.validate_obstacle(i, obstacle)?;
             warnings.extend(self.starts_inside(i, obstacle));
+            warnings.extend(self.arrives_inside(i, obstacle));
         }
         Ok(warnings)
+    }
+
+    /// The sanity limits of the planner's options, beyond the core's domain
+    /// checks (which accept any positive floor or horizon).
+    fn validate_planner_bounds(&self) -> Result<(), ScenarioError> {
+        use ScenarioField::*;
+        let assessment = &self.planner.assessment;
+        check_within(
+            MinTimeToGo,
+            self.planner.guidance.min_time_to_go_s,
+            TIME_TO_GO_FLOOR_RANGE_S,
+            "s",
+        )?;
+        check_within(SafeTime, assessment.t_safe_s, (0.0, MAX_HORIZON_S), "s")?;
+        check_within(
+            EscapeLeadTime,
+            assessment.escape_lead_time_s,
+            (0.0, MAX_HORIZON_S),
+            "s",
+        )
     }
 
     /// The simulation and sensor rates, the stop time and the noise.
@@ -229,6 +337,15 @@ impl Scenario {
                 SimulationRate,
                 format!(
                     "{} Hz is above the limit of {MAX_RATE_HZ} Hz",
+                    self.simulation.rate_hz
+                ),
+            ));
+        }
+        if self.simulation.rate_hz < MIN_RATE_HZ {
+            return Err(ScenarioError::new(
+                SimulationRate,
+                format!(
+                    "{} Hz is below the limit of {MIN_RATE_HZ} Hz",
                     self.simulation.rate_hz
                 ),
             ));
@@ -247,7 +364,19 @@ impl Scenario {
             ));
         }
         check_non_negative(PositionSigma, self.sensor.position_sigma_m)?;
-        check_non_negative(VelocitySigma, self.sensor.velocity_sigma_mps)
+        check_within(
+            PositionSigma,
+            self.sensor.position_sigma_m,
+            (0.0, MAX_POSITION_SIGMA_M),
+            "m",
+        )?;
+        check_non_negative(VelocitySigma, self.sensor.velocity_sigma_mps)?;
+        check_within(
+            VelocitySigma,
+            self.sensor.velocity_sigma_mps,
+            (0.0, MAX_VELOCITY_SIGMA_MPS),
+            "m/s",
+        )
     }
 
     /// The ownship's state, the destination, and the number of steps the
@@ -289,6 +418,12 @@ impl Scenario {
             ));
         }
         check_positive(ArrivalTolerance, destination.arrival_tolerance_m)?;
+        check_within(
+            ArrivalTolerance,
+            destination.arrival_tolerance_m,
+            (0.0, MAX_POSITION_M),
+            "m",
+        )?;
         let steps = self.max_time_s() * self.simulation.rate_hz;
         if !(steps <= MAX_STEPS) {
             return Err(ScenarioError::new(
@@ -341,10 +476,10 @@ impl Scenario {
                 }
             }
         }
-        if obstacle.safety.semi_axes_m().max() > MAX_SAFE_DISTANCE_M {
+        if let Some(problem) = safe_distance_problem(obstacle.safety.semi_axes_m().into()) {
             return Err(ScenarioError::new(
                 ScenarioField::ObstacleSafeDistance(i),
-                format!("must be at most {MAX_SAFE_DISTANCE_M:e} m"),
+                problem,
             ));
         }
         if obstacle.id.trim().is_empty() {
@@ -375,6 +510,29 @@ impl Scenario {
             ),
         })
     }
+
+    /// The warning for obstacle `i` if the destination lies inside its
+    /// ellipsoid when the ownship nominally arrives (at constant forward
+    /// speed, [`Scenario::nominal_flight_time_s`]): the guidance cannot
+    /// both reach the destination and stay clear.
+    fn arrives_inside(&self, i: usize, obstacle: &ObstacleConfig) -> Option<ScenarioWarning> {
+        let arrival_s = self.nominal_flight_time_s();
+        let relative_position_m =
+            obstacle.position_at(arrival_s) - self.destination.position_ned_m;
+        let normalized = obstacle.safety.normalized_distance(&relative_position_m);
+        let when = if obstacle.is_moving() {
+            format!(" when the ownship nominally arrives (t = {arrival_s:.1} s)")
+        } else {
+            String::new()
+        };
+        (normalized < 1.0).then(|| ScenarioWarning {
+            field: ScenarioField::Obstacle(i),
+            message: format!(
+                "the destination lies inside the safety ellipsoid of obstacle {i} (\"{}\"){when} (normalized separation {normalized:.3}): the ownship cannot reach it and stay clear",
+                obstacle.id
+            ),
+        })
+    }
 }
 
 #[cfg(test)]
@@ -382,6 +540,7 @@ mod tests {
     use super::*;
     use crate::scenario::tests::{scenario, set_obstacle};
     use nalgebra::{Point3, Vector3};
+    use wellclear_core::ellipsoid::SafetyEllipsoid;
 
     #[test]
     fn valid_scenario_passes() {
@@ -478,6 +637,46 @@ mod tests {
                 ScenarioField::ObstacleId(1),
                 Box::new(|s| s.obstacles.push(s.obstacles[0].clone())),
             ),
+            // The sanity limits (issue 7, findings 7, 10 and 15).
+            (
+                ScenarioField::MinTimeToGo,
+                Box::new(|s| s.planner.guidance.min_time_to_go_s = 1e-300),
+            ),
+            (
+                ScenarioField::MinTimeToGo,
+                Box::new(|s| s.planner.guidance.min_time_to_go_s = 1e4),
+            ),
+            (
+                ScenarioField::SafeTime,
+                Box::new(|s| s.planner.assessment.t_safe_s = 1e9),
+            ),
+            (
+                ScenarioField::EscapeLeadTime,
+                Box::new(|s| s.planner.assessment.escape_lead_time_s = 1e9),
+            ),
+            (
+                ScenarioField::SimulationRate,
+                Box::new(|s| s.simulation.rate_hz = 0.001),
+            ),
+            (
+                ScenarioField::PositionSigma,
+                Box::new(|s| s.sensor.position_sigma_m = 1e300),
+            ),
+            (
+                ScenarioField::VelocitySigma,
+                Box::new(|s| s.sensor.velocity_sigma_mps = 1e300),
+            ),
+            (
+                ScenarioField::ArrivalTolerance,
+                Box::new(|s| s.destination.arrival_tolerance_m = 1e300),
+            ),
+            (
+                ScenarioField::ObstacleSafeDistance(0),
+                Box::new(|s| {
+                    s.obstacles[0].safety =
+                        SafetyEllipsoid::try_new(Vector3::new(300.0, 1e-6, 250.0)).unwrap();
+                }),
+            ),
         ];
         for (field, mutate) in cases {
             let mut s = scenario();
@@ -501,5 +700,50 @@ mod tests {
                 .to_string()
                 .starts_with("obstacle 0 (\"a\") starts with the ownship inside")
         );
+    }
+
+    #[test]
+    fn the_limits_are_inclusive_and_say_why() {
+        let mut s = scenario();
+        s.planner.guidance.min_time_to_go_s = 1e-3;
+        s.sensor.position_sigma_m = MAX_POSITION_SIGMA_M;
+        s.simulation.rate_hz = MIN_RATE_HZ;
+        s.sensor.rate_hz = MIN_RATE_HZ;
+        assert_eq!(s.validate(), Ok(vec![]));
+        s.planner.guidance.min_time_to_go_s = 1e-300;
+        assert_eq!(
+            s.validate().unwrap_err().reason,
+            "must be within [0.001, 1000] s, got 1e-300"
+        );
+    }
+
+    /// Issue 7, finding 11: a destination inside an ellipsoid warned
+    /// nothing, and the run missed by 147 m at 174 m/s².
+    #[test]
+    fn a_destination_inside_an_ellipsoid_is_a_warning() {
+        let mut s = scenario();
+        set_obstacle(&mut s, [7900.0, 250.0, -10.0], [0.0; 3]);
+        let warnings = s.validate().unwrap();
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert_eq!(warnings[0].field, ScenarioField::Obstacle(0));
+        assert!(
+            warnings[0]
+                .message
+                .starts_with("the destination lies inside the safety ellipsoid of obstacle 0 (\"a\") (normalized"),
+            "{}",
+            warnings[0]
+        );
+        // A moving obstacle: where it is when the ownship nominally arrives
+        // (250 s), not where it starts.
+        set_obstacle(&mut s, [7900.0 - 250.0 * 10.0, 250.0, -10.0], [10.0, 0.0, 0.0]);
+        let warnings = s.validate().unwrap();
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(
+            warnings[0].message.contains("when the ownship nominally arrives (t = 250.0 s)"),
+            "{}",
+            warnings[0]
+        );
+        set_obstacle(&mut s, [7900.0, 250.0, -10.0], [10.0, 0.0, 0.0]);
+        assert_eq!(s.validate(), Ok(vec![]), "it has left by then");
     }
 }

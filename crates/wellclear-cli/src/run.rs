@@ -1,0 +1,128 @@
+//! `wellclear run`: one scenario, a summary, and optionally every output.
+
+use std::path::PathBuf;
+
+use wellclear_core::guidance::GuidanceLaw;
+use wellclear_sim::RunSummary;
+
+use crate::load::load_scenario;
+use crate::names;
+use crate::outputs::{TrajectoryArgs, check_trajectory_size, fly, prepare_out_dir, write_outputs};
+
+/// Options of `wellclear run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Scenario: a TOML file, `-` for stdin, or a built-in name (see
+    /// `wellclear scenarios`).
+    scenario: String,
+    /// Override the scenario's guidance law.
+    #[arg(long, value_parser = names::guidance_law())]
+    guidance: Option<GuidanceLaw>,
+    /// Override the sensor noise seed, an integer in [0, 2^63 - 1].
+    #[arg(long, allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u64).range(..=wellclear_sim::scenario::MAX_SEED))]
+    seed: Option<u64>,
+    /// Switch sensor noise off.
+    #[arg(long)]
+    no_noise: bool,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    json: bool,
+    /// Write trajectory.csv, summary.json and plots into this folder.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    trajectory: TrajectoryArgs,
+    /// Override a scenario key before running, e.g. `--set avoidance.shape=sphere`
+    /// or `--set 'obstacle[0].safe_distance_m=[600.0,600.0,100.0]'` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+}
+
+/// `wellclear run`: everything is checked (the scenario, the output folder,
+/// the size of the trajectory) before the run, and every file is written
+/// whole or not at all.
+pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    let mut loaded = load_scenario(&args.scenario, &args.overrides)?;
+    let scenario = &mut loaded.scenario;
+    if let Some(guidance) = args.guidance {
+        scenario.planner.law = guidance;
+    }
+    if let Some(seed) = args.seed {
+        scenario.sensor.seed = seed;
+    }
+    if args.no_noise {
+        *scenario = scenario.clone().without_noise();
+    }
+    let every = args.trajectory.trajectory_every;
+    if let Some(dir) = &args.out {
+        check_trajectory_size(&loaded.scenario, &loaded.origin, every)?;
+        prepare_out_dir(dir)?;
+    }
+    loaded.print_warnings();
+    let record_every = args.out.as_ref().map(|_| every);
+    let flight = fly(&loaded.scenario, &loaded.origin, record_every, true)?;
+    if let Some(dir) = &args.out {
+        write_outputs(dir, &loaded.scenario, &flight)?;
+    }
+    if args.json {
+        crate::out!(
+            "{}\n",
+            wellclear_io::output::summary_json(&flight.summary)?
+        )?;
+    } else {
+        crate::out!("{}", human_summary(&flight.summary, &flight.implausible))?;
+        if let Some(dir) = &args.out {
+            crate::out!("outputs written to {}\n", dir.display())?;
+        }
+    }
+    Ok(())
+}
+
+/// A few lines for a person: what flew, how it ended, what it cost, each
+/// obstacle's closest approach, and the run's plausibility warnings (the
+/// scenario's own warnings went to stderr when it was loaded).
+fn human_summary(s: &RunSummary, implausible: &[String]) -> String {
+    let mut out = format!("scenario {} ({})\n", s.scenario, s.label());
+    match s.arrival_error_m {
+        Some(error) => out.push_str(&format!(
+            "  {} the destination at t = {:.2} s, arrival error {:.3} m\n",
+            if s.reached_destination {
+                "reached"
+            } else {
+                "missed"
+            },
+            s.flight_time_s,
+            error
+        )),
+        None => out.push_str(&format!(
+            "  did not pass the destination before t = {:.2} s\n",
+            s.flight_time_s
+        )),
+    }
+    out.push_str(&format!(
+        "  cost J = {:.3} m²/s³ (trapezoidal ∫‖u‖² dt), max |u| = {:.3} m/s², {} steps\n",
+        s.cost, s.max_acceleration_mps2, s.steps
+    ));
+    match s.first_maneuver_time_s {
+        Some(t) => out.push_str(&format!(
+            "  maneuvered from t = {t:.2} s, {:.2} s on aiming points\n",
+            s.maneuver_time_s
+        )),
+        None => out.push_str("  no maneuver\n"),
+    }
+    for o in &s.obstacles {
+        out.push_str(&format!(
+            "  {}: min normalized separation {:.4} at t = {:.2} s, min distance {:.1} m{}\n",
+            o.id,
+            o.min_normalized_separation,
+            o.time_of_min_s,
+            o.min_distance_m,
+            if o.violated { " — VIOLATED" } else { "" }
+        ));
+    }
+    for warning in implausible {
+        out.push_str(&format!("  warning: {warning}\n"));
+    }
+    out
+}

@@ -1,0 +1,212 @@
+//! Whether a run's motion is physically plausible.
+//!
+//! The simulated ownship is the paper's double integrator: it obeys any
+//! command, so a badly posed scenario (a wall a millimetre thick and 2000 km
+//! wide, a destination inside an ellipsoid, a tiny time-to-go floor) can
+//! send it 1000 km sideways at 25 km/s and still "reach the destination".
+//! [`PlausibilityCheck`] watches a run and names what no aircraft could fly:
+//! commands beyond [`MAX_PLAUSIBLE_ACCELERATION_MPS2`], a lateral speed above
+//! the forward speed, a path that strays far beyond the obstacles' size.
+//! These are warnings, not limits: real limits come with vehicle dynamics
+//! (a later layer), and the run itself is unchanged.
+
+use crate::run::{RunSummary, StepObserver, StepRecord};
+use crate::scenario::Scenario;
+
+/// Standard gravity, m/s².
+pub const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
+
+/// Largest plausible commanded acceleration, m/s² (5 g): above the peaks of
+/// the paper's scenarios under the paper's sensor noise (at most 32 m/s²,
+/// 3.3 g, over SPN and SOR, noise seeds 1–20 of S, D, H and A), and beyond
+/// what small UAVs fly.
+pub const MAX_PLAUSIBLE_ACCELERATION_MPS2: f64 = 5.0 * STANDARD_GRAVITY_MPS2;
+
+/// A path may stray from the straight line to the destination by this many
+/// times the largest lateral (y or z) safe distance of the obstacles before
+/// it is called implausible: passing an ellipsoid whose centre is on the
+/// line takes at most one.
+pub const MAX_PLAUSIBLE_EXCURSION_FACTOR: f64 = 3.0;
+
+/// The largest value of a quantity over a run, and when.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Peak {
+    value: f64,
+    time_s: f64,
+}
+
+impl Peak {
+    fn update(&mut self, value: f64, time_s: f64) {
+        if value > self.value {
+            *self = Self { value, time_s };
+        }
+    }
+}
+
+/// A [`StepObserver`] that records the peaks of a run's command, lateral
+/// speed and lateral excursion, and turns those beyond plausible bounds
+/// into warnings.
+///
+/// ```
+/// use wellclear_sim::plausibility::PlausibilityCheck;
+/// # use nalgebra::{Point3, Vector3};
+/// # use wellclear_sim::scenario::*;
+/// # let scenario = wellclear_sim::Scenario {
+/// #     name: "x".into(), description: String::new(), planner: Default::default(),
+/// #     simulation: SimulationConfig::default(), sensor: SensorConfig::default(),
+/// #     ownship: wellclear_core::OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0)),
+/// #     destination: DestinationConfig::at(Point3::new(3200.0, 0.0, 0.0)), obstacles: vec![],
+/// # };
+/// let mut check = PlausibilityCheck::new(&scenario);
+/// wellclear_sim::run(&scenario, &mut check).unwrap();
+/// assert!(check.warnings().is_empty()); // a straight flight
+/// ```
+#[derive(Clone, Debug)]
+pub struct PlausibilityCheck {
+    forward_speed_mps: f64,
+    start_ned_m: nalgebra::Point3<f64>,
+    /// Lateral (y, z) change of the straight line per metre of x.
+    line_slope: nalgebra::Vector2<f64>,
+    /// `None` without obstacles: nothing to go around, no excursion bound.
+    max_excursion_m: Option<f64>,
+    acceleration: Peak,
+    lateral_speed: Peak,
+    excursion: Peak,
+}
+
+impl PlausibilityCheck {
+    /// A check of a run of `scenario`.
+    pub fn new(scenario: &Scenario) -> Self {
+        let start = scenario.ownship.position_ned_m;
+        let towards = scenario.destination.position_ned_m - start;
+        let largest_lateral_safe_distance_m = scenario
+            .obstacles
+            .iter()
+            .map(|o| {
+                let axes = o.safety.semi_axes_m();
+                axes.y.max(axes.z)
+            })
+            .reduce(f64::max);
+        Self {
+            forward_speed_mps: scenario.ownship.velocity_ned_mps.x,
+            start_ned_m: start,
+            line_slope: nalgebra::Vector2::new(towards.y, towards.z) / towards.x,
+            max_excursion_m: largest_lateral_safe_distance_m
+                .map(|d| MAX_PLAUSIBLE_EXCURSION_FACTOR * d),
+            acceleration: Peak::default(),
+            lateral_speed: Peak::default(),
+            excursion: Peak::default(),
+        }
+    }
+
+    /// One line per bound the run left, with the peak and its time.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut warnings = Vec::new();
+        let a = self.acceleration;
+        if a.value > MAX_PLAUSIBLE_ACCELERATION_MPS2 {
+            warnings.push(format!(
+                "implausible motion: the command reaches {:.1} m/s² ({:.1} g) at t = {:.2} s, beyond {:.0} g (the simulated vehicle has no acceleration limit yet)",
+                a.value,
+                a.value / STANDARD_GRAVITY_MPS2,
+                a.time_s,
+                MAX_PLAUSIBLE_ACCELERATION_MPS2 / STANDARD_GRAVITY_MPS2
+            ));
+        }
+        let v = self.lateral_speed;
+        if v.value > self.forward_speed_mps {
+            warnings.push(format!(
+                "implausible motion: the lateral speed reaches {:.1} m/s at t = {:.2} s, above the forward speed of {:.1} m/s",
+                v.value, v.time_s, self.forward_speed_mps
+            ));
+        }
+        let e = self.excursion;
+        if let Some(limit) = self.max_excursion_m.filter(|limit| e.value > *limit) {
+            warnings.push(format!(
+                "implausible motion: the path strays {:.0} m from the straight line to the destination at t = {:.2} s, more than {MAX_PLAUSIBLE_EXCURSION_FACTOR} times the largest lateral safe distance ({:.0} m)",
+                e.value,
+                e.time_s,
+                limit / MAX_PLAUSIBLE_EXCURSION_FACTOR
+            ));
+        }
+        warnings
+    }
+
+    /// Appends [`Self::warnings`] to the summary's warnings.
+    pub fn add_warnings_to(&self, summary: &mut RunSummary) {
+        summary.warnings.extend(self.warnings());
+    }
+}
+
+impl StepObserver for PlausibilityCheck {
+    fn on_step(&mut self, record: &StepRecord<'_>) {
+        let t = record.time_s;
+        let own = record.ownship;
+        self.acceleration
+            .update(record.plan.acceleration_ned_mps2.norm(), t);
+        let v = own.velocity_ned_mps;
+        self.lateral_speed.update(v.y.hypot(v.z), t);
+        let p = own.position_ned_m - self.start_ned_m;
+        let line = self.line_slope * p.x;
+        self.excursion
+            .update((nalgebra::Vector2::new(p.y, p.z) - line).norm(), t);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::{NullObserver, run};
+    use crate::scenario::tests::scenario;
+    use nalgebra::Vector3;
+    use wellclear_core::ellipsoid::SafetyEllipsoid;
+
+    #[test]
+    fn a_paper_like_run_is_plausible() {
+        let s = scenario();
+        let mut check = PlausibilityCheck::new(&s);
+        run(&s, &mut check).unwrap();
+        assert_eq!(check.warnings(), Vec::<String>::new());
+    }
+
+    /// Issue 7, finding 12: a thin wall sent the ownship 1010 km sideways at
+    /// ~25 km/s (|u| 18 932 m/s²) without a word.
+    #[test]
+    fn a_thin_wall_is_implausible() {
+        let mut s = scenario();
+        s.obstacles[0].safety = SafetyEllipsoid::try_new(Vector3::new(1e-3, 1e6, 1e6)).unwrap();
+        let mut check = PlausibilityCheck::new(&s);
+        let mut summary = run(&s, &mut check).unwrap();
+        let warnings = check.warnings();
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.contains("the command reaches") && w.contains("beyond 5 g")),
+            "{warnings:?}"
+        );
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.contains("above the forward speed of 32.0 m/s")),
+            "{warnings:?}"
+        );
+        check.add_warnings_to(&mut summary);
+        assert_eq!(summary.warnings, warnings);
+        // The run itself is the same with or without the check.
+        let plain = run(&s, &mut NullObserver).unwrap();
+        assert_eq!(plain.cost, summary.cost);
+    }
+
+    #[test]
+    fn a_path_far_beyond_the_obstacles_is_implausible() {
+        let mut check = PlausibilityCheck::new(&scenario());
+        // Largest lateral safe distance 250 m: 3 × 250 = 750 m allowed.
+        check.excursion.update(751.0, 12.0);
+        let warnings = check.warnings();
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(
+            warnings[0].contains("strays 751 m") && warnings[0].contains("(250 m)"),
+            "{}",
+            warnings[0]
+        );
+    }
+}
