@@ -60,7 +60,10 @@ fn owned_by_demo(key: &str) -> Option<&'static str> {
 /// before anything runs or is written.
 fn load_all(args: &DemoArgs) -> anyhow::Result<Vec<(String, Loaded)>> {
     for entry in &args.overrides {
-        let key = entry.split_once('=').map_or(entry.as_str(), |(k, _)| k).trim();
+        let key = entry
+            .split_once('=')
+            .map_or(entry.as_str(), |(k, _)| k)
+            .trim();
         if let Some(reason) = owned_by_demo(key) {
             return Err(BadInput(format!("--set {entry}: {reason}")).into());
         }

@@ -66,10 +66,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         write_outputs(dir, &loaded.scenario, &flight)?;
     }
     if args.json {
-        crate::out!(
-            "{}\n",
-            wellclear_io::output::summary_json(&flight.summary)?
-        )?;
+        crate::out!("{}\n", wellclear_io::output::summary_json(&flight.summary)?)?;
     } else {
         crate::out!("{}", human_summary(&flight.summary, &flight.implausible))?;
         if let Some(dir) = &args.out {

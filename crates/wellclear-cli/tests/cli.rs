@@ -22,6 +22,15 @@ fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     path
 }
 
+/// `text` without the TOML section that starts with `header`.
+fn without_section(text: &str, header: &str) -> String {
+    let start = text.find(header).unwrap();
+    let end = text[start + 1..]
+        .find("\n[")
+        .map_or(text.len(), |i| start + 2 + i);
+    format!("{}{}", &text[..start], &text[end..])
+}
+
 fn json(output: &Output) -> serde_json::Value {
     serde_json::from_str(&stdout(output)).unwrap_or_else(|e| panic!("{e}: {}", stdout(output)))
 }
@@ -178,7 +187,7 @@ fn bad_input_is_one_line_and_exit_code_2() {
         ),
         (
             "missing.toml",
-            valid.replacen("[destination]\nposition_m = [8000.0, 250.0, -10.0]", "", 1),
+            without_section(&valid, "[destination]"),
             "missing field `destination`",
         ),
         (
@@ -388,4 +397,516 @@ fn mc_report_names_the_guidance_law() {
         "{}",
         stdout(&out)
     );
+}
+
+/// Runs the binary with stdout a pipe whose reader is gone before it writes.
+fn with_closed_stdout(args: &[&str]) -> Output {
+    let mut child = std::process::Command::new(common::binary())
+        .args(args)
+        // No progress lines: the test is about stdout.
+        .env("WELLCLEAR_PROGRESS_SECONDS", "1e6")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    child.wait_with_output().unwrap()
+}
+
+/// Issue 7, finding 1: `wellclear demo | head -1` exited 101 ("failed
+/// printing to stdout: Broken pipe"), `run … | head` and `scenarios … |
+/// head` sometimes. They end quietly, as ripgrep does, and the demo's files
+/// are all written (they come before the table).
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    let dir = scratch("pipe");
+    let demo_dir = dir.join("demo");
+    let run_dir = dir.join("run");
+    let cases: [&[&str]; 6] = [
+        &["demo", "--seeds", "2", "--out", demo_dir.to_str().unwrap()],
+        &["run", "S"],
+        &["run", "D", "--json", "--out", run_dir.to_str().unwrap()],
+        &["scenarios", "show", "S"],
+        &["scenarios"],
+        &["run", "S", "--no-noise", "--set", "sensor.seed=2"],
+    ];
+    for args in cases {
+        let out = with_closed_stdout(args);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {}", stderr(&out));
+        assert_eq!(stderr(&out), "", "{args:?}");
+    }
+    assert!(demo_dir.join("reproduction.json").exists());
+    assert!(demo_dir.join("D-sor").join("top_view.png").exists());
+    assert!(run_dir.join("trajectory.csv").exists());
+}
+
+/// Issue 7, finding 3, through the binary: a 4-element position was
+/// accepted, its fourth element dropped.
+#[test]
+fn a_vector_of_four_is_refused_with_its_line() {
+    let dir = scratch("vector");
+    let valid = stdout(&wellclear(&["scenarios", "show", "S"]));
+    let file = write(
+        &dir,
+        "four.toml",
+        &valid.replacen("position_m = [0.0, 0.0, 0.0]", "position_m = [0,0,0,0]", 1),
+    );
+    let out = wellclear(&["run", file.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("four.toml:")
+            && err.ends_with("ownship.position_m: invalid length 4, expected 3 elements\n"),
+        "{err}"
+    );
+}
+
+/// A scenario file with `n` static obstacles in a row ahead.
+fn many_obstacles(n: usize) -> String {
+    let mut text = String::from(
+        "name = \"many\"\n[ownship]\nposition_m = [0.0, 0.0, 0.0]\nvelocity_mps = [32.0, 0.0, 0.0]\n\
+         [destination]\nposition_m = [8000.0, 0.0, 0.0]\n",
+    );
+    for i in 0..n {
+        text.push_str(&format!(
+            "[[obstacle]]\nposition_m = [{}.0, 5000.0, 0.0]\nsafe_distance_m = [10.0, 10.0, 10.0]\n",
+            i
+        ));
+    }
+    text
+}
+
+/// Issue 7, finding 5: a far destination or 10⁴ obstacles with `--out`
+/// wrote trajectory.csv towards 7–12 GB without a word. Refused before the
+/// run, naming the `--trajectory-every` that fits, with nothing written.
+#[test]
+fn a_trajectory_too_large_is_refused_before_the_run() {
+    let dir = scratch("large");
+    let out_dir = dir.join("out");
+    let far = wellclear(&[
+        "run",
+        "S",
+        "--set",
+        "destination.position_m=[9.9e6, 0.0, 0.0]",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(far.status.code(), Some(2), "{}", stderr(&far));
+    let err = stderr(&far);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("trajectory.csv would be about 10.0 GB")
+            && err.contains("above the limit of 1 GB: pass --trajectory-every 10 (or more)"),
+        "{err}"
+    );
+    let file = write(&dir, "many.toml", &many_obstacles(10_000));
+    let crowded = wellclear(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(crowded.status.code(), Some(2), "{}", stderr(&crowded));
+    assert!(
+        stderr(&crowded).contains("40015 columns"),
+        "{}",
+        stderr(&crowded)
+    );
+    assert!(!out_dir.exists(), "nothing is written");
+}
+
+/// `--trajectory-every N` keeps steps 0, N, 2N, …; the files are renamed
+/// into place whole (no temporary is left).
+#[test]
+fn trajectory_every_thins_the_rows() {
+    let dir = scratch("every");
+    let out = wellclear(&[
+        "run",
+        "D",
+        "--trajectory-every",
+        "10",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+    let times: Vec<f64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(times.len(), 1876, "18751 steps, every 10th");
+    assert!((times[1] - 10.0 / 75.0).abs() < 1e-12, "{}", times[1]);
+    let names: Vec<String> = std::fs::read_dir(&*dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
+    let zero = wellclear(&["run", "D", "--trajectory-every", "0"]);
+    assert_eq!(zero.status.code(), Some(2));
+}
+
+/// Issue 7, finding 5: no progress on a long single run. Off a terminal a
+/// run prints a progress line in steps at most every
+/// `WELLCLEAR_PROGRESS_SECONDS` (0 here: at every update).
+#[test]
+fn a_single_run_reports_progress_in_steps() {
+    let out = std::process::Command::new(common::binary())
+        .args(["run", "S", "--json"])
+        .env("WELLCLEAR_PROGRESS_SECONDS", "0")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.lines()
+            .any(|l| l.starts_with("progress: 4096/18751 steps (21.8 %)")),
+        "{err}"
+    );
+    assert!(err.lines().all(|l| l.starts_with("progress: ")), "{err}");
+}
+
+/// Issue 7, finding 6: `demo --scenarios S,X` (or `S,`, or an override
+/// that only S can take) wrote S's 16 files, then exited 2. Everything is
+/// checked first: nothing is written, one line, exit 2.
+#[test]
+fn demo_checks_every_scenario_before_writing() {
+    let dir = scratch("demo-bad");
+    let out_dir = dir.join("out");
+    let out_arg = out_dir.to_str().unwrap();
+    let cases: [(&[&str], &str); 4] = [
+        (&["--scenarios", "S,X"], "no built-in scenario named \"X\""),
+        (&["--scenarios", "S,"], "--scenarios S,: an empty name"),
+        (
+            &["--set", "obstacle[1].id=x"],
+            "built-in D: --set obstacle[1].id=x: obstacle[1] does not exist (1 present)",
+        ),
+        (&["--scenarios", "S,s"], "S is listed twice"),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["demo", "--seeds", "2", "--out", out_arg];
+        args.extend_from_slice(extra);
+        let out = wellclear(&args);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+        assert!(!out_dir.exists(), "{args:?} wrote {}", out_dir.display());
+    }
+}
+
+/// Issue 7, finding 7: user errors on the run side exited 1 ("File exists
+/// (os error 17): File exists (os error 17)"), and 1e300 sensor sigmas
+/// passed validation, then failed with "numeric overflow" three times.
+#[test]
+fn user_errors_of_run_exit_2_in_one_line() {
+    let dir = scratch("user");
+    let file = write(&dir, "afile", "x");
+    let sub = file.join("sub");
+    let cases: [(Vec<&str>, &str); 5] = [
+        (
+            vec!["run", "S", "--out", file.to_str().unwrap()],
+            "afile: it is a file, not a folder",
+        ),
+        (
+            vec!["run", "S", "--out", sub.to_str().unwrap()],
+            "afile is a file, not a folder",
+        ),
+        (
+            vec!["demo", "--seeds", "2", "--out", file.to_str().unwrap()],
+            "afile: it is a file, not a folder",
+        ),
+        (
+            vec!["run", "S", "--set", "sensor.position_sigma_m=1e300"],
+            "built-in S: sensor.position_sigma_m: must be within [0, 10000] m, got 1e300",
+        ),
+        (
+            vec!["run", "S", "--set", "sensor.velocity_sigma_mps=1e300"],
+            "built-in S: sensor.velocity_sigma_mps: must be within [0, 1000] m/s, got 1e300",
+        ),
+    ];
+    for (args, expected) in cases {
+        let out = wellclear(&args);
+        let err = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+        assert!(!err.contains("os error 17"), "{args:?}: {err}");
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x", "untouched");
+}
+
+/// Issue 7, finding 9: `demo --set guidance.law=sor` (or `optimal`, or
+/// `sensor.seed=5`) gave the default results while the header listed the
+/// override. Refused, saying what to use instead.
+#[test]
+fn demo_refuses_the_keys_it_sets_itself() {
+    for (entry, hint) in [
+        ("guidance.law=sor", "wellclear run NAME --guidance LAW"),
+        ("guidance.law=optimal", "demo flies both spn and sor itself"),
+        ("guidance.m=3", "demo flies both spn and sor itself"),
+        ("sensor.seed=5", "wellclear run NAME --seed SEED"),
+        ("name=D", "named by --scenarios"),
+    ] {
+        // An output folder of its own: a binary that took the key would
+        // write there, not into the repository.
+        let dir = scratch("demo-owned");
+        let out_dir = dir.join("out");
+        let out_arg = out_dir.to_str().unwrap();
+        let out = wellclear(&["demo", "--seeds", "2", "--out", out_arg, "--set", entry]);
+        let err = stderr(&out);
+        assert!(!out_dir.exists(), "{entry}");
+        assert_eq!(out.status.code(), Some(2), "{entry}: {err}");
+        assert_eq!(err.lines().count(), 1, "{entry}: {err}");
+        assert!(err.starts_with(&format!("error: --set {entry}: ")), "{err}");
+        assert!(err.contains(hint), "{entry}: {err}");
+    }
+}
+
+/// Issue 7, finding 10: `min_time_to_go_s = 1e-300` gave a cost of 6.8e19
+/// and |u| of 1e11 m/s².
+#[test]
+fn the_time_to_go_floor_has_sanity_bounds() {
+    for (value, shown) in [("1e-300", "1e-300"), ("1e6", "1e6")] {
+        let entry = format!("guidance.min_time_to_go_s={value}");
+        let out = wellclear(&["run", "S", "--set", &entry]);
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        assert_eq!(
+            stderr(&out),
+            format!(
+                "error: built-in S: guidance.min_time_to_go_s: must be within [0.001, 1000] s, got {shown}\n"
+            )
+        );
+    }
+}
+
+/// Issue 7, finding 11: a destination inside an ellipsoid warned nothing.
+#[test]
+fn a_destination_inside_an_ellipsoid_warns_at_load() {
+    let out = wellclear(&[
+        "run",
+        "S",
+        "--json",
+        "--set",
+        "obstacle[1].position_m=[7900.0, 250.0, -10.0]",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.starts_with(
+            "warning: built-in S: the destination lies inside the safety ellipsoid of obstacle 1 (\"obstacle-2\")"
+        ),
+        "{err}"
+    );
+    let warnings = &json(&out)["warnings"];
+    assert!(
+        warnings[0]
+            .as_str()
+            .unwrap()
+            .starts_with("the destination lies inside"),
+        "{warnings}"
+    );
+}
+
+/// Issue 7, finding 12: a thin wall sent the ownship 1010 km sideways at
+/// ~25 km/s and it "reached the destination" without a word. The summary
+/// and the JSON's `warnings` say what no aircraft could fly.
+#[test]
+fn implausible_motion_is_warned_in_the_summary_and_the_json() {
+    let wall = ["--set", "obstacle[0].safe_distance_m=[1e-3, 1e6, 1e6]"];
+    let mut args = vec!["run", "S", "--no-noise"];
+    args.extend_from_slice(&wall);
+    let human = wellclear(&args);
+    assert!(human.status.success(), "{}", stderr(&human));
+    let text = stdout(&human);
+    assert!(
+        text.contains("  warning: implausible motion: the command reaches"),
+        "{text}"
+    );
+    assert!(
+        text.contains("above the forward speed of 32.0 m/s"),
+        "{text}"
+    );
+    args.push("--json");
+    let v = json(&wellclear(&args));
+    let warnings: Vec<&str> = v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert!(
+        warnings
+            .iter()
+            .filter(|w| w.starts_with("implausible motion"))
+            .count()
+            >= 2,
+        "{warnings:?}"
+    );
+    // The paper's scenarios are plausible.
+    for name in ["S", "D", "H", "A"] {
+        for guidance in ["spn", "sor"] {
+            let v = json(&wellclear(&["run", name, "--guidance", guidance, "--json"]));
+            assert_eq!(v["warnings"], serde_json::json!([]), "{name} {guidance}");
+        }
+    }
+}
+
+/// Issue 7, finding 13 (b, e): the unmitigated run's summary said guidance
+/// spn, shape ellipsoid; plots did not name the run or its seed.
+#[test]
+fn summaries_and_plots_name_what_flew() {
+    let v = json(&wellclear(&[
+        "run",
+        "D",
+        "--json",
+        "--set",
+        "simulation.avoidance=false",
+    ]));
+    assert_eq!(v["avoidance"], false);
+    assert_eq!(v["guidance"], serde_json::Value::Null);
+    assert_eq!(v["shape"], serde_json::Value::Null);
+    let text = stdout(&wellclear(&[
+        "run",
+        "D",
+        "--set",
+        "simulation.avoidance=false",
+    ]));
+    assert!(text.starts_with("scenario D (unmitigated)\n"), "{text}");
+    let dir = scratch("titles");
+    let out = wellclear(&[
+        "demo",
+        "--seeds",
+        "2",
+        "--scenarios",
+        "D",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let command = std::fs::read_to_string(dir.join("D-sor").join("command.svg")).unwrap();
+    assert!(
+        command.contains("D (sor, ellipsoid, seed 1, noise on): command, J = "),
+        "the D/SOR command plot names its seed"
+    );
+    let top = std::fs::read_to_string(dir.join("D-spn").join("top_view.svg")).unwrap();
+    assert!(
+        top.contains("intruder: d_safe at t = "),
+        "the cross-section says when"
+    );
+}
+
+/// Issue 7, finding 14: seeds are integers in [0, 2⁶³ − 1] everywhere.
+#[test]
+fn seeds_are_63_bit_integers() {
+    let v = json(&wellclear(&[
+        "run",
+        "S",
+        "--json",
+        "--seed",
+        "9223372036854775807",
+    ]));
+    assert_eq!(v["seed"], 9_223_372_036_854_775_807_u64);
+    let out = wellclear(&["run", "S", "--seed", "9223372036854775808"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out)
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with("9223372036854775808 is not in 0..=9223372036854775807"),
+        "{}",
+        stderr(&out)
+    );
+    let out = wellclear(&["run", "S", "--set", "sensor.seed=15090661603340918188"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        stderr(&out),
+        "error: built-in S: sensor.seed: seed 15090661603340918188 is above the limit of 9223372036854775807 (2^63 - 1): seeds are integers in [0, 9223372036854775807]\n"
+    );
+}
+
+/// Issue 7, finding 15: 1e-300 m safe distances were "numeric overflow
+/// (inputs too large)"; `--seeds -5` was "unexpected argument".
+#[test]
+fn messages_say_what_is_wrong() {
+    let out = wellclear(&[
+        "run",
+        "S",
+        "--set",
+        "obstacle[0].safe_distance_m=[1e-300, 250.0, 250.0]",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        stderr(&out),
+        "error: built-in S: obstacle[0].safe_distance_m: x safe distance 1e-300 m is too small: must be at least 1e-3 m\n"
+    );
+    let dir = scratch("negative");
+    let out_dir = dir.join("out");
+    for args in [
+        &["demo", "--seeds", "-5", "--out", out_dir.to_str().unwrap()][..],
+        &["run", "S", "--trajectory-every", "-5"],
+    ] {
+        let out = wellclear(args);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(
+            stderr(&out).starts_with("error: invalid value '-5' for '--"),
+            "{args:?}: {}",
+            stderr(&out)
+        );
+    }
+}
+
+/// Issue 7, finding 16: `-` reads the scenario from stdin, as `probe` does.
+#[test]
+fn run_reads_a_scenario_from_stdin() {
+    use std::io::Write;
+    let text = stdout(&wellclear(&["scenarios", "show", "D"]));
+    let mut child = std::process::Command::new(common::binary())
+        .args(["run", "-", "--json", "--no-noise"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(text.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(json(&out)["scenario"], "D");
+    let mut child = std::process::Command::new(common::binary())
+        .args(["run", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(b"name = 3\n")
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).starts_with("error: stdin:1:8: name: invalid type"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+/// `scenarios show` prints each built-in exactly (the io tests check that
+/// every built-in shows every key of the format).
+#[test]
+fn scenarios_show_prints_the_builtin_text() {
+    for (name, text) in wellclear_io::BUILTINS {
+        let out = wellclear(&["scenarios", "show", name]);
+        assert!(out.status.success());
+        assert_eq!(stdout(&out), text, "{name}");
+    }
 }

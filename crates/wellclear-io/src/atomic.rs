@@ -38,10 +38,7 @@ fn temporary_for(target: &Path) -> Result<PathBuf, OutputError> {
         .extension()
         .map(|e| format!(".{}", e.to_string_lossy()))
         .unwrap_or_default();
-    Ok(target.with_file_name(format!(
-        ".{stem}.{}.partial{extension}",
-        std::process::id()
-    )))
+    Ok(target.with_file_name(format!(".{stem}.{}.partial{extension}", std::process::id())))
 }
 
 impl AtomicFile {
@@ -159,12 +156,30 @@ pub fn write_atomically(target: &Path, bytes: &[u8]) -> Result<PathBuf, OutputEr
 mod tests {
     use super::*;
 
-    fn scratch(tag: &str) -> PathBuf {
+    /// A scratch folder, removed with its files when dropped (also when a
+    /// test fails), so the tests leave nothing in the temp directory.
+    struct Scratch(PathBuf);
+
+    impl Drop for Scratch {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    impl std::ops::Deref for Scratch {
+        type Target = Path;
+
+        fn deref(&self) -> &Path {
+            &self.0
+        }
+    }
+
+    fn scratch(tag: &str) -> Scratch {
         let dir =
             std::env::temp_dir().join(format!("wellclear-atomic-{}-{tag}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
-        dir
+        Scratch(dir)
     }
 
     #[test]
@@ -177,11 +192,10 @@ mod tests {
         assert_eq!(file.commit().unwrap(), target);
         assert_eq!(std::fs::read(&target).unwrap(), b"x,y\n1,2\n");
         assert_eq!(
-            std::fs::read_dir(&dir).unwrap().count(),
+            std::fs::read_dir(&*dir).unwrap().count(),
             1,
             "no temporary left"
         );
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
@@ -194,8 +208,7 @@ mod tests {
             file.write_all(b"half").unwrap();
         }
         assert_eq!(std::fs::read(&target).unwrap(), b"old");
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
-        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(std::fs::read_dir(&*dir).unwrap().count(), 1);
     }
 
     #[test]
@@ -211,7 +224,7 @@ mod tests {
             let temporary = TemporaryPath::new(&dir.join("b.png")).unwrap();
             std::fs::write(temporary.path(), b"half").unwrap();
         }
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "only a.png");
+        assert_eq!(std::fs::read_dir(&*dir).unwrap().count(), 1, "only a.png");
     }
 
     #[test]

@@ -145,7 +145,10 @@ struct OneKey<'a> {
 impl<'de> MapAccess<'de> for OneKey<'_> {
     type Error = Stop;
 
-    fn next_key_seed<K: DeserializeSeed<'de>>(&mut self, seed: K) -> Result<Option<K::Value>, Stop> {
+    fn next_key_seed<K: DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, Stop> {
         match self.probe.as_ref().and_then(|p| p.path.first()) {
             Some(key) => seed
                 .deserialize(de::value::StrDeserializer::<Stop>::new(key))

@@ -136,8 +136,11 @@ impl TrajectoryEstimate {
     /// least row interval, in steps, that makes it fit (this estimate was
     /// made with one row every `every_steps`).
     pub fn thinning_within_limit(&self, every_steps: u64) -> Option<u64> {
-        (self.bytes > MAX_TRAJECTORY_BYTES)
-            .then(|| every_steps.max(1).saturating_mul(self.bytes.div_ceil(MAX_TRAJECTORY_BYTES)))
+        (self.bytes > MAX_TRAJECTORY_BYTES).then(|| {
+            every_steps
+                .max(1)
+                .saturating_mul(self.bytes.div_ceil(MAX_TRAJECTORY_BYTES))
+        })
     }
 }
 

@@ -143,7 +143,11 @@ fn row_at(rows: &[TrajectoryRow], time_s: f64) -> Option<&TrajectoryRow> {
         .into_iter()
         .flatten()
         .filter_map(|i| rows.get(i))
-        .min_by(|a, b| (a.time_s - time_s).abs().total_cmp(&(b.time_s - time_s).abs()))
+        .min_by(|a, b| {
+            (a.time_s - time_s)
+                .abs()
+                .total_cmp(&(b.time_s - time_s).abs())
+        })
 }
 
 fn outlines(
@@ -286,8 +290,11 @@ fn draw_view<DB: DrawingBackend>(
     Ok(())
 }
 
-type ViewChart<'a, DB> =
-    ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+type ViewChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
 
 /// The aiming points used, the ownship's path and the destination.
 fn draw_path<DB: DrawingBackend>(
@@ -519,7 +526,10 @@ mod tests {
         (scenario, recorder.rows, summary)
     }
 
-    fn svg(plot: Plot, (scenario, rows, summary): &(Scenario, Vec<TrajectoryRow>, RunSummary)) -> String {
+    fn svg(
+        plot: Plot,
+        (scenario, rows, summary): &(Scenario, Vec<TrajectoryRow>, RunSummary),
+    ) -> String {
         ensure_font().unwrap();
         let mut text = String::new();
         let figure = RunFigure {
@@ -606,7 +616,8 @@ mod tests {
             "{labels:?}"
         );
         let time = run.2.obstacles[0].time_of_min_s;
-        let legend = format!("intruder: d_safe at t = {time:.1} s (closest approach; ○ ownship then)");
+        let legend =
+            format!("intruder: d_safe at t = {time:.1} s (closest approach; ○ ownship then)");
         assert!(labels.contains(&legend), "{labels:?}");
         assert!(labels.contains(&"intruder track".to_owned()), "{labels:?}");
         let command = svg(Plot::Command, &run);
@@ -645,7 +656,13 @@ mod tests {
     #[test]
     fn long_trajectories_are_thinned_for_plots() {
         let run = flown("A", true);
-        let many: Vec<TrajectoryRow> = run.1.iter().cycle().take(3 * MAX_PLOTTED_ROWS + 1).cloned().collect();
+        let many: Vec<TrajectoryRow> = run
+            .1
+            .iter()
+            .cycle()
+            .take(3 * MAX_PLOTTED_ROWS + 1)
+            .cloned()
+            .collect();
         let thin = thinned(&many);
         assert!(thin.len() <= MAX_PLOTTED_ROWS, "{}", thin.len());
         assert_eq!(thin[0], many[0]);

@@ -295,7 +295,9 @@ pub mod seed {
     }
 
     /// A seed in `[0, MAX_SEED]` (with `#[serde(default)]`).
-    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Option<u64>, D::Error> {
+    pub fn deserialize<'de, D: Deserializer<'de>>(
+        deserializer: D,
+    ) -> Result<Option<u64>, D::Error> {
         deserializer.deserialize_any(Seed)
     }
 }
@@ -947,7 +949,12 @@ safe_distance_m = [300.0, 250.0, 250.0]
     #[test]
     fn every_vector_key_takes_exactly_three_elements() {
         let cases = [
-            ("ownship.position_m", "position_m = [0.0, 0.0, 0.0]", "position_m = [0,0,0,0]", 4),
+            (
+                "ownship.position_m",
+                "position_m = [0.0, 0.0, 0.0]",
+                "position_m = [0,0,0,0]",
+                4,
+            ),
             (
                 "ownship.velocity_mps",
                 "velocity_mps = [32.0, 0.5, 0.5]",
@@ -984,16 +991,16 @@ safe_distance_m = [300.0, 250.0, 250.0]
             assert_ne!(text, VALID, "{key}: {from} not found");
             let message = error(&text);
             let (line, _) = line_column(&text, text.find(to).unwrap());
-            let expected =
-                format!("{key}: invalid length {length}, expected 3 elements");
+            let expected = format!("{key}: invalid length {length}, expected 3 elements");
             assert!(
                 message.starts_with(&format!("f.toml:{line}:")) && message.ends_with(&expected),
                 "{message:?} is not at line {line} or lacks {expected:?}"
             );
             let value = to.split_once(" = ").unwrap().1;
-            let message = parse_scenario_with_overrides(VALID, "f.toml", &[format!("{key}={value}")])
-                .unwrap_err()
-                .to_string();
+            let message =
+                parse_scenario_with_overrides(VALID, "f.toml", &[format!("{key}={value}")])
+                    .unwrap_err()
+                    .to_string();
             assert!(message.ends_with(&expected), "--set {key}: {message:?}");
         }
     }
@@ -1004,7 +1011,11 @@ safe_distance_m = [300.0, 250.0, 250.0]
     #[test]
     fn seeds_above_the_limit_are_refused_in_one_clear_line() {
         let limit = wellclear_sim::scenario::MAX_SEED;
-        let (s, _) = parse_scenario(&VALID.replacen("seed = 1", &format!("seed = {limit}"), 1), "f.toml").unwrap();
+        let (s, _) = parse_scenario(
+            &VALID.replacen("seed = 1", &format!("seed = {limit}"), 1),
+            "f.toml",
+        )
+        .unwrap();
         assert_eq!(s.sensor.seed, limit);
         let expected = format!(
             "sensor.seed: seed 15090661603340918188 is above the limit of {limit} (2^63 - 1): seeds are integers in [0, {limit}]"
@@ -1012,9 +1023,13 @@ safe_distance_m = [300.0, 250.0, 250.0]
         let message = error(&VALID.replacen("seed = 1", "seed = 15090661603340918188", 1));
         assert!(message.starts_with("f.toml:16:8: "), "{message}");
         assert!(message.ends_with(&expected), "{message}");
-        let message = parse_scenario_with_overrides(VALID, "f.toml", &["sensor.seed=15090661603340918188".into()])
-            .unwrap_err()
-            .to_string();
+        let message = parse_scenario_with_overrides(
+            VALID,
+            "f.toml",
+            &["sensor.seed=15090661603340918188".into()],
+        )
+        .unwrap_err()
+        .to_string();
         assert_eq!(message, format!("f.toml: {expected}"));
         let message = error(&VALID.replacen("seed = 1", "seed = -3", 1));
         assert!(message.ends_with("sensor.seed: invalid value: integer `-3`, expected an integer in [0, 9223372036854775807]"), "{message}");
@@ -1024,17 +1039,16 @@ safe_distance_m = [300.0, 250.0, 250.0]
     /// (inputs too large)".
     #[test]
     fn tiny_safe_distances_are_too_small() {
-        let message = error(&VALID.replacen(
-            "[300.0, 250.0, 250.0]",
-            "[1e-300, 250.0, 250.0]",
-            1,
-        ));
+        let message = error(&VALID.replacen("[300.0, 250.0, 250.0]", "[1e-300, 250.0, 250.0]", 1));
         assert_eq!(
             message,
             "f.toml: obstacle[0].safe_distance_m: x safe distance 1e-300 m is too small: must be at least 1e-3 m"
         );
         let message = error(&VALID.replacen("[300.0, 250.0, 250.0]", "[300.0, 250.0, 2e6]", 1));
-        assert!(message.ends_with("z safe distance 2e6 m is too large: must be at most 1e6 m"), "{message}");
+        assert!(
+            message.ends_with("z safe distance 2e6 m is too large: must be at most 1e6 m"),
+            "{message}"
+        );
     }
 
     /// The keys of the format, section by section, that a scenario text
@@ -1086,7 +1100,8 @@ safe_distance_m = [300.0, 250.0, 250.0]
                     };
                     rows.iter().any(|r| {
                         r.starts_with(&format!("| `{table} {leaf}`"))
-                            || (r.starts_with(&format!("| `{table} ")) && r.contains(&format!(", `{leaf}` |")))
+                            || (r.starts_with(&format!("| `{table} "))
+                                && r.contains(&format!(", `{leaf}` |")))
                     })
                 }
             };

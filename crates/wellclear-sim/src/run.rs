@@ -433,7 +433,10 @@ mod tests {
         let mut s = crate::scenario::tests::scenario();
         let mitigated = run(&s, &mut NullObserver).unwrap();
         assert!(mitigated.avoidance);
-        assert_eq!(mitigated.guidance, Some(GuidanceLaw::ProportionalNavigation));
+        assert_eq!(
+            mitigated.guidance,
+            Some(GuidanceLaw::ProportionalNavigation)
+        );
         assert_eq!(mitigated.label(), "spn, ellipsoid, seed 1, noise on");
         s.simulation.avoidance = false;
         let unmitigated = run(&s, &mut NullObserver).unwrap();

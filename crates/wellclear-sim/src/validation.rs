@@ -517,8 +517,7 @@ impl Scenario {
     /// both reach the destination and stay clear.
     fn arrives_inside(&self, i: usize, obstacle: &ObstacleConfig) -> Option<ScenarioWarning> {
         let arrival_s = self.nominal_flight_time_s();
-        let relative_position_m =
-            obstacle.position_at(arrival_s) - self.destination.position_ned_m;
+        let relative_position_m = obstacle.position_at(arrival_s) - self.destination.position_ned_m;
         let normalized = obstacle.safety.normalized_distance(&relative_position_m);
         let when = if obstacle.is_moving() {
             format!(" when the ownship nominally arrives (t = {arrival_s:.1} s)")
@@ -727,19 +726,25 @@ mod tests {
         assert_eq!(warnings.len(), 1, "{warnings:?}");
         assert_eq!(warnings[0].field, ScenarioField::Obstacle(0));
         assert!(
-            warnings[0]
-                .message
-                .starts_with("the destination lies inside the safety ellipsoid of obstacle 0 (\"a\") (normalized"),
+            warnings[0].message.starts_with(
+                "the destination lies inside the safety ellipsoid of obstacle 0 (\"a\") (normalized"
+            ),
             "{}",
             warnings[0]
         );
         // A moving obstacle: where it is when the ownship nominally arrives
         // (250 s), not where it starts.
-        set_obstacle(&mut s, [7900.0 - 250.0 * 10.0, 250.0, -10.0], [10.0, 0.0, 0.0]);
+        set_obstacle(
+            &mut s,
+            [7900.0 - 250.0 * 10.0, 250.0, -10.0],
+            [10.0, 0.0, 0.0],
+        );
         let warnings = s.validate().unwrap();
         assert_eq!(warnings.len(), 1, "{warnings:?}");
         assert!(
-            warnings[0].message.contains("when the ownship nominally arrives (t = 250.0 s)"),
+            warnings[0]
+                .message
+                .contains("when the ownship nominally arrives (t = 250.0 s)"),
             "{}",
             warnings[0]
         );

@@ -1,20 +1,52 @@
 //! Helpers shared by the binary's integration tests.
 #![allow(dead_code, clippy::unwrap_used)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Runs the real `wellclear` binary.
-pub fn wellclear(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_wellclear"))
-        .args(args)
-        .output()
-        .unwrap()
+/// The binary under test: the one cargo built, or `WELLCLEAR_TEST_BINARY`
+/// (to show that a regression test fails on an older binary).
+pub fn binary() -> PathBuf {
+    std::env::var_os("WELLCLEAR_TEST_BINARY").map_or_else(
+        || PathBuf::from(env!("CARGO_BIN_EXE_wellclear")),
+        PathBuf::from,
+    )
 }
 
-/// A fresh, empty folder under the system temp dir.
-pub fn scratch(tag: &str) -> PathBuf {
+/// Runs the real `wellclear` binary.
+pub fn wellclear(args: &[&str]) -> Output {
+    Command::new(binary()).args(args).output().unwrap()
+}
+
+/// A fresh, empty folder under the system temp dir, removed (with all it
+/// holds) when dropped, so the tests leave no `wellclear-test-*` behind.
+/// Derefs to its path.
+#[derive(Debug)]
+pub struct Scratch(PathBuf);
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+/// A [`Scratch`] folder named after `tag`, the process and a counter.
+pub fn scratch(tag: &str) -> Scratch {
     static COUNTER: AtomicUsize = AtomicUsize::new(0);
     let dir = std::env::temp_dir().join(format!(
         "wellclear-test-{}-{}-{tag}",
@@ -23,5 +55,5 @@ pub fn scratch(tag: &str) -> PathBuf {
     ));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    dir
+    Scratch(dir)
 }
