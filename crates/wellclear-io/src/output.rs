@@ -99,6 +99,8 @@ impl TrajectoryEstimate {
     /// let (d, _) = wellclear_io::builtin("D").unwrap().unwrap();
     /// let every_step = TrajectoryEstimate::of(&d, 1);
     /// assert_eq!((every_step.steps, every_step.rows, every_step.columns), (18751, 18751, 19));
+    /// // 6.6 MB estimated; D writes 4.6 MB (the estimate errs high).
+    /// assert_eq!(every_step.bytes, 6_638_080);
     /// assert_eq!(TrajectoryEstimate::of(&d, 10).rows, 1876);
     /// assert!(every_step.thinning_within_limit(1).is_none());
     /// ```

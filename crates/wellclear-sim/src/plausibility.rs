@@ -5,10 +5,16 @@
 //! wide, a destination inside an ellipsoid, a tiny time-to-go floor) can
 //! send it 1000 km sideways at 25 km/s and still "reach the destination".
 //! [`PlausibilityCheck`] watches a run and names what no aircraft could fly:
-//! commands beyond [`MAX_PLAUSIBLE_ACCELERATION_MPS2`], a lateral speed above
-//! the forward speed, a path that strays far beyond the obstacles' size.
-//! These are warnings, not limits: real limits come with vehicle dynamics
-//! (a later layer), and the run itself is unchanged.
+//! commands beyond [`MAX_PLAUSIBLE_ACCELERATION_MPS2`] and a lateral speed
+//! above the forward speed. These are warnings, not limits: real limits come
+//! with vehicle dynamics (a later layer), and the run itself is unchanged.
+//!
+//! There is no bound on how far the path strays from the straight line to
+//! the destination: the path without obstacles is not that line (SPN turns
+//! an initial lateral velocity towards the destination over the whole
+//! flight: with S's 0.5 m/s and a destination 9900 km ahead it strays 240 km
+//! on commands below 4 m/s²), so such a bound fires on sound runs, and the
+//! absurd ones are caught by their commands and speeds.
 
 use crate::run::{RunSummary, StepObserver, StepRecord};
 use crate::scenario::Scenario;
@@ -21,12 +27,6 @@ pub const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
 /// 3.3 g, over SPN and SOR, noise seeds 1–20 of S, D, H and A), and beyond
 /// what small UAVs fly.
 pub const MAX_PLAUSIBLE_ACCELERATION_MPS2: f64 = 5.0 * STANDARD_GRAVITY_MPS2;
-
-/// A path may stray from the straight line to the destination by this many
-/// times the largest lateral (y or z) safe distance of the obstacles before
-/// it is called implausible: passing an ellipsoid whose centre is on the
-/// line takes at most one.
-pub const MAX_PLAUSIBLE_EXCURSION_FACTOR: f64 = 3.0;
 
 /// The largest value of a quantity over a run, and when.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -43,9 +43,8 @@ impl Peak {
     }
 }
 
-/// A [`StepObserver`] that records the peaks of a run's command, lateral
-/// speed and lateral excursion, and turns those beyond plausible bounds
-/// into warnings.
+/// A [`StepObserver`] that records the peaks of a run's command and
+/// lateral speed, and turns those beyond plausible bounds into warnings.
 ///
 /// ```
 /// use wellclear_sim::plausibility::PlausibilityCheck;
@@ -64,38 +63,17 @@ impl Peak {
 #[derive(Clone, Debug)]
 pub struct PlausibilityCheck {
     forward_speed_mps: f64,
-    start_ned_m: nalgebra::Point3<f64>,
-    /// Lateral (y, z) change of the straight line per metre of x.
-    line_slope: nalgebra::Vector2<f64>,
-    /// `None` without obstacles: nothing to go around, no excursion bound.
-    max_excursion_m: Option<f64>,
     acceleration: Peak,
     lateral_speed: Peak,
-    excursion: Peak,
 }
 
 impl PlausibilityCheck {
     /// A check of a run of `scenario`.
     pub fn new(scenario: &Scenario) -> Self {
-        let start = scenario.ownship.position_ned_m;
-        let towards = scenario.destination.position_ned_m - start;
-        let largest_lateral_safe_distance_m = scenario
-            .obstacles
-            .iter()
-            .map(|o| {
-                let axes = o.safety.semi_axes_m();
-                axes.y.max(axes.z)
-            })
-            .reduce(f64::max);
         Self {
             forward_speed_mps: scenario.ownship.velocity_ned_mps.x,
-            start_ned_m: start,
-            line_slope: nalgebra::Vector2::new(towards.y, towards.z) / towards.x,
-            max_excursion_m: largest_lateral_safe_distance_m
-                .map(|d| MAX_PLAUSIBLE_EXCURSION_FACTOR * d),
             acceleration: Peak::default(),
             lateral_speed: Peak::default(),
-            excursion: Peak::default(),
         }
     }
 
@@ -119,15 +97,6 @@ impl PlausibilityCheck {
                 v.value, v.time_s, self.forward_speed_mps
             ));
         }
-        let e = self.excursion;
-        if let Some(limit) = self.max_excursion_m.filter(|limit| e.value > *limit) {
-            warnings.push(format!(
-                "implausible motion: the path strays {:.0} m from the straight line to the destination at t = {:.2} s, more than {MAX_PLAUSIBLE_EXCURSION_FACTOR} times the largest lateral safe distance ({:.0} m)",
-                e.value,
-                e.time_s,
-                limit / MAX_PLAUSIBLE_EXCURSION_FACTOR
-            ));
-        }
         warnings
     }
 
@@ -145,10 +114,6 @@ impl StepObserver for PlausibilityCheck {
             .update(record.plan.acceleration_ned_mps2.norm(), t);
         let v = own.velocity_ned_mps;
         self.lateral_speed.update(v.y.hypot(v.z), t);
-        let p = own.position_ned_m - self.start_ned_m;
-        let line = self.line_slope * p.x;
-        self.excursion
-            .update((nalgebra::Vector2::new(p.y, p.z) - line).norm(), t);
     }
 }
 
@@ -194,19 +159,5 @@ mod tests {
         // The run itself is the same with or without the check.
         let plain = run(&s, &mut NullObserver).unwrap();
         assert_eq!(plain.cost, summary.cost);
-    }
-
-    #[test]
-    fn a_path_far_beyond_the_obstacles_is_implausible() {
-        let mut check = PlausibilityCheck::new(&scenario());
-        // Largest lateral safe distance 250 m: 3 × 250 = 750 m allowed.
-        check.excursion.update(751.0, 12.0);
-        let warnings = check.warnings();
-        assert_eq!(warnings.len(), 1, "{warnings:?}");
-        assert!(
-            warnings[0].contains("strays 751 m") && warnings[0].contains("(250 m)"),
-            "{}",
-            warnings[0]
-        );
     }
 }
