@@ -337,8 +337,8 @@ pub struct Scenario {
 }
 
 pub use crate::validation::{
-    MAX_POSITION_M, MAX_RATE_HZ, MAX_SAFE_DISTANCE_M, MAX_SPEED_MPS, MAX_STEPS, ScenarioError,
-    ScenarioField, ScenarioWarning,
+    MAX_POSITION_M, MAX_RATE_HZ, MAX_SAFE_DISTANCE_M, MAX_SEED, MAX_SPEED_MPS, MAX_STEPS,
+    ScenarioError, ScenarioField, ScenarioWarning,
 };
 
 impl Scenario {

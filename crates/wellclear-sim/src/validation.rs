@@ -21,6 +21,15 @@ pub const MAX_SAFE_DISTANCE_M: f64 = 1e6;
 pub const MAX_RATE_HZ: f64 = 1e4;
 /// Largest accepted number of simulation steps (max time × rate).
 pub const MAX_STEPS: f64 = 1e8;
+/// Largest accepted seed, `2⁶³ − 1` (`i64::MAX`): every seed — a scenario's
+/// `sensor.seed`, `run --seed`, a Monte Carlo master or derived seed — is an
+/// integer in `[0, MAX_SEED]`, so it is a TOML integer and round-trips
+/// through `summary.json`, scenario files and `--set`.
+///
+/// ```
+/// assert_eq!(wellclear_sim::scenario::MAX_SEED, i64::MAX as u64);
+/// ```
+pub const MAX_SEED: u64 = i64::MAX as u64;
 
 /// A value of a [`Scenario`]. `Display` gives its path in the `Scenario`
 /// struct; files name it by their own keys.
