@@ -7,7 +7,7 @@ use wellclear_core::assessment::AvoidanceShape;
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
 use wellclear_sim::SimError;
-use wellclear_sim::scenario::{PathError, ScenarioField};
+use wellclear_sim::scenario::{MAX_SEED, PathError, ScenarioField};
 
 use crate::encounter::{
     Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission, TrackBoundsConfig,
@@ -165,26 +165,113 @@ impl Default for McConfig {
     }
 }
 
-fn check_range(key: &str, range: [f64; 2]) -> Result<(), McError> {
-    if range.iter().all(|v| v.is_finite()) && range[0] <= range[1] {
+/// Most encounters in one run: a merge keeps 8 bytes per encounter and run
+/// (the median cost, the separation CDFs), 4 GB at this limit with two
+/// shapes; a larger evaluation is several runs with their own seeds.
+pub const MAX_ENCOUNTERS: u64 = 100_000_000;
+/// Fewest bootstrap resamples: the 2.5 % and 97.5 % percentiles need a few
+/// hundred resamples beyond them.
+pub const MIN_BOOTSTRAP_RESAMPLES: u64 = 1000;
+/// Most bootstrap resamples: each costs a few binomial draws per standard
+/// and shape, and 8 bytes while it is sorted (about 1 s and 8 MB at this
+/// limit); more only refine the third digit of the interval.
+pub const MAX_BOOTSTRAP_RESAMPLES: u64 = 1_000_000;
+/// Lowest guidance (and monitor) rate, Hz. The monitor sees the relative
+/// state only at the steps, so a step must not carry it across a volume:
+/// with the fastest relative motion the limits below allow (ownship
+/// [`MAX_MISSION_SPEED_MPS`] plus intruder [`MAX_INTRUDER_SPEED_MPS`] = 450
+/// m/s horizontally; [`MAX_INTRUDER_VERTICAL_RATE_MPS`] vertically), a
+/// 0.1 s step moves it 45 m and 5 m, under a third of the smallest volume's
+/// extent (NMAC: 152.4 m radius, 30.48 m half-height), so the sampled
+/// closest approach is within half a step (22.5 m) of the true one.
+pub const MIN_RATE_HZ: f64 = 10.0;
+/// Highest guidance rate, Hz: 13 times the paper's 75 Hz, and the cost of an
+/// encounter grows with it.
+pub const MAX_RATE_HZ: f64 = 1000.0;
+/// Fastest ownship, m/s (about 290 kt).
+pub const MAX_MISSION_SPEED_MPS: f64 = 150.0;
+/// Longest mission, s (2.8 h; an encounter lasts twice as long at most).
+pub const MAX_MISSION_TIME_S: f64 = 1e4;
+/// Fastest geometric intruder, m/s (about 580 kt; the MIT LL models stop at
+/// 300 kt, 154.3 m/s).
+pub const MAX_INTRUDER_SPEED_MPS: f64 = 300.0;
+/// Fastest geometric climb or descent, m/s (about 9800 ft/min; the MIT LL
+/// models' vertical rates stop at 2000 ft/min, 10.2 m/s).
+pub const MAX_INTRUDER_VERTICAL_RATE_MPS: f64 = 50.0;
+/// Largest horizontal miss distance, m (82 times the DO-365 DWC radius).
+pub const MAX_HMD_M: f64 = 1e5;
+/// Largest vertical miss distance, m, either way.
+pub const MAX_VMD_M: f64 = 1e4;
+/// Largest approach angle, degrees, either way.
+pub const MAX_APPROACH_DEG: f64 = 360.0;
+/// Longest `t_safe_s`, s: a look-ahead longer than the longest mission.
+pub const MAX_T_SAFE_S: f64 = MAX_MISSION_TIME_S;
+
+/// Checks that `range` is `[low, high]` with `min <= low <= high <= max`.
+fn check_range(key: &str, range: [f64; 2], [min, max]: [f64; 2]) -> Result<(), McError> {
+    let [low, high] = range;
+    if low.is_finite() && high.is_finite() && min <= low && low <= high && high <= max {
         Ok(())
     } else {
         Err(config_error(
             key,
-            format!(
-                "[{}, {}] must be finite with low <= high",
-                range[0], range[1]
-            ),
+            format!("[{low}, {high}] must be finite with {min} <= low <= high <= {max}"),
         ))
     }
 }
 
+/// Checks that `value` is in `[min, max]` (an integer count).
+fn check_count(key: &str, value: u64, min: u64, max: u64) -> Result<(), McError> {
+    if value < min {
+        Err(config_error(
+            key,
+            format!("{value}: must be at least {min}"),
+        ))
+    } else if value > max {
+        Err(config_error(key, format!("{value}: must be at most {max}")))
+    } else {
+        Ok(())
+    }
+}
+
+/// Checks that `value` is finite and in `(0, max]` (`[min, max]` with a
+/// minimum).
+fn check_value(
+    key: &str,
+    value: f64,
+    min: Option<f64>,
+    max: f64,
+    unit: &str,
+) -> Result<(), McError> {
+    let low_ok = match min {
+        Some(min) => value >= min,
+        None => value > 0.0,
+    };
+    if value.is_finite() && low_ok && value <= max {
+        return Ok(());
+    }
+    let range = match min {
+        Some(min) => format!("[{min}, {max}]"),
+        None => format!("(0, {max}]"),
+    };
+    Err(config_error(
+        key,
+        format!("{value}{unit}: must be in {range}{unit}"),
+    ))
+}
+
 impl McConfig {
-    /// Checks every value; the simulator checks the rest per scenario.
+    /// Checks every value against its range (docs/monte-carlo.md lists
+    /// them); the simulator checks the rest on one encounter's scenario.
     pub fn validate(&self) -> Result<(), McError> {
-        if self.encounters == 0 {
-            return Err(config_error("encounters", "must be at least 1"));
-        }
+        check_count("encounters", self.encounters, 1, MAX_ENCOUNTERS)?;
+        check_count("seed", self.seed, 0, MAX_SEED)?;
+        check_count(
+            "bootstrap_resamples",
+            self.bootstrap_resamples,
+            MIN_BOOTSTRAP_RESAMPLES,
+            MAX_BOOTSTRAP_RESAMPLES,
+        )?;
         if self.shapes.is_empty() {
             return Err(config_error("shapes", "needs at least one shape"));
         }
@@ -198,55 +285,24 @@ impl McConfig {
         }
         SafetyEllipsoid::try_new(Vector3::from(self.safe_distance_m))
             .map_err(|e| config_error("safe_distance_m", e.to_string()))?;
-        if self.bootstrap_resamples < 1000 {
-            return Err(config_error("bootstrap_resamples", "must be at least 1000"));
-        }
-        if !(self.mission.speed_mps.is_finite() && self.mission.speed_mps > 0.0) {
-            return Err(config_error("mission.speed_mps", "must be finite and > 0"));
-        }
-        if !(self.mission.mission_time_s.is_finite()
-            && self.mission.mission_time_s > 0.0
-            && self.mission.mission_time_s <= 1e5)
-        {
-            return Err(config_error(
-                "mission.mission_time_s",
-                "must be in (0, 1e5]",
-            ));
-        }
-        check_range("geometry.cpa_time_s", self.geometry.cpa_time_s)?;
-        check_range("geometry.hmd_m", self.geometry.hmd_m)?;
-        check_range("geometry.vmd_m", self.geometry.vmd_m)?;
-        check_range("geometry.approach_deg", self.geometry.approach_deg)?;
-        check_range("geometric.speed_mps", self.geometric.speed_mps)?;
-        check_range(
-            "geometric.vertical_rate_mps",
-            self.geometric.vertical_rate_mps,
+        check_value("t_safe_s", self.t_safe_s, None, MAX_T_SAFE_S, " s")?;
+        check_value(
+            "rate_hz",
+            self.rate_hz,
+            Some(MIN_RATE_HZ),
+            MAX_RATE_HZ,
+            " Hz",
         )?;
+        self.validate_encounters()?;
         self.track_bounds
             .validate()
             .map_err(|e| config_error(&format!("track_bounds.{}", e.field), e.reason))?;
-        if self.geometry.hmd_m[0] < 0.0 {
-            return Err(config_error(
-                "geometry.hmd_m",
-                "must be >= 0 (the side is random)",
-            ));
-        }
-        let [t0, t1] = self.geometry.cpa_time_s;
-        if t0 < 0.0 || t1 > self.mission.mission_time_s {
-            return Err(config_error(
-                "geometry.cpa_time_s",
-                format!(
-                    "must lie within the mission, [0, {}] s",
-                    self.mission.mission_time_s
-                ),
-            ));
-        }
         // The remaining values are checked by building one scenario.
         let probe = Encounter {
             index: 0,
             model: SourceName::Geometric,
             mission: self.mission,
-            cpa_time_s: t0,
+            cpa_time_s: self.geometry.cpa_time_s[0],
             hmd_m: 0.0,
             vmd_m: 0.0,
             approach_deg: 0.0,
@@ -263,6 +319,50 @@ impl McConfig {
             .validate()
             .map_err(|e| config_error(config_key(e.field), e.reason))?;
         Ok(())
+    }
+
+    /// The mission, the geometry ranges and the geometric intruders.
+    fn validate_encounters(&self) -> Result<(), McError> {
+        check_value(
+            "mission.speed_mps",
+            self.mission.speed_mps,
+            None,
+            MAX_MISSION_SPEED_MPS,
+            " m/s",
+        )?;
+        check_value(
+            "mission.mission_time_s",
+            self.mission.mission_time_s,
+            None,
+            MAX_MISSION_TIME_S,
+            " s",
+        )?;
+        let g = &self.geometry;
+        check_range(
+            "geometry.cpa_time_s",
+            g.cpa_time_s,
+            [0.0, self.mission.mission_time_s],
+        )?;
+        check_range("geometry.hmd_m", g.hmd_m, [0.0, MAX_HMD_M])?;
+        check_range("geometry.vmd_m", g.vmd_m, [-MAX_VMD_M, MAX_VMD_M])?;
+        check_range(
+            "geometry.approach_deg",
+            g.approach_deg,
+            [-MAX_APPROACH_DEG, MAX_APPROACH_DEG],
+        )?;
+        check_range(
+            "geometric.speed_mps",
+            self.geometric.speed_mps,
+            [0.0, MAX_INTRUDER_SPEED_MPS],
+        )?;
+        check_range(
+            "geometric.vertical_rate_mps",
+            self.geometric.vertical_rate_mps,
+            [
+                -MAX_INTRUDER_VERTICAL_RATE_MPS,
+                MAX_INTRUDER_VERTICAL_RATE_MPS,
+            ],
+        )
     }
 
     /// The intruder source; parses the embedded model file.
@@ -410,11 +510,245 @@ mod tests {
                 },
             ),
         ];
-        for (key, config) in cases {
+        for (key, config) in cases.into_iter().chain(beyond_the_limits()) {
             match config.validate() {
                 Err(McError::Config { key: k, .. }) => assert_eq!(k, key),
                 other => panic!("{key}: {other:?}"),
             }
         }
+    }
+
+    /// One configuration per limit, just beyond it.
+    fn beyond_the_limits() -> Vec<(&'static str, McConfig)> {
+        let with_geometry = |geometry: GeometryRanges| McConfig {
+            geometry,
+            ..small()
+        };
+        let with_intruder = |geometric: GeometricIntruder| McConfig {
+            geometric,
+            ..small()
+        };
+        let with_mission = |mission: Mission| McConfig {
+            mission,
+            geometry: GeometryRanges {
+                cpa_time_s: [0.0, 0.0],
+                ..GeometryRanges::default()
+            },
+            ..small()
+        };
+        vec![
+            (
+                "encounters",
+                McConfig {
+                    encounters: MAX_ENCOUNTERS + 1,
+                    ..small()
+                },
+            ),
+            (
+                "encounters",
+                McConfig {
+                    encounters: u64::MAX,
+                    ..small()
+                },
+            ),
+            (
+                "seed",
+                McConfig {
+                    seed: MAX_SEED + 1,
+                    ..small()
+                },
+            ),
+            (
+                "bootstrap_resamples",
+                McConfig {
+                    bootstrap_resamples: MAX_BOOTSTRAP_RESAMPLES + 1,
+                    ..small()
+                },
+            ),
+            (
+                "rate_hz",
+                McConfig {
+                    rate_hz: 0.001,
+                    sensor: McSensor {
+                        rate_hz: 0.001,
+                        ..McSensor::default()
+                    },
+                    ..small()
+                },
+            ),
+            (
+                "rate_hz",
+                McConfig {
+                    rate_hz: MIN_RATE_HZ - 0.5,
+                    sensor: McSensor {
+                        rate_hz: 5.0,
+                        ..McSensor::default()
+                    },
+                    ..small()
+                },
+            ),
+            (
+                "rate_hz",
+                McConfig {
+                    rate_hz: MAX_RATE_HZ * 2.0,
+                    ..small()
+                },
+            ),
+            (
+                "t_safe_s",
+                McConfig {
+                    t_safe_s: MAX_T_SAFE_S * 2.0,
+                    ..small()
+                },
+            ),
+            (
+                "mission.speed_mps",
+                with_mission(Mission {
+                    speed_mps: MAX_MISSION_SPEED_MPS + 1.0,
+                    ..Mission::default()
+                }),
+            ),
+            (
+                "mission.mission_time_s",
+                with_mission(Mission {
+                    mission_time_s: MAX_MISSION_TIME_S + 1.0,
+                    ..Mission::default()
+                }),
+            ),
+            (
+                "mission.mission_time_s",
+                with_mission(Mission {
+                    mission_time_s: f64::NAN,
+                    ..Mission::default()
+                }),
+            ),
+            (
+                "geometry.hmd_m",
+                with_geometry(GeometryRanges {
+                    hmd_m: [0.0, MAX_HMD_M * 2.0],
+                    ..GeometryRanges::default()
+                }),
+            ),
+            (
+                "geometry.hmd_m",
+                with_geometry(GeometryRanges {
+                    hmd_m: [-1.0, 5.0],
+                    ..GeometryRanges::default()
+                }),
+            ),
+            (
+                "geometry.vmd_m",
+                with_geometry(GeometryRanges {
+                    vmd_m: [-MAX_VMD_M * 2.0, 0.0],
+                    ..GeometryRanges::default()
+                }),
+            ),
+            (
+                "geometry.approach_deg",
+                with_geometry(GeometryRanges {
+                    approach_deg: [0.0, 720.0],
+                    ..GeometryRanges::default()
+                }),
+            ),
+            (
+                "geometry.cpa_time_s",
+                with_geometry(GeometryRanges {
+                    cpa_time_s: [-1.0, 100.0],
+                    ..GeometryRanges::default()
+                }),
+            ),
+            (
+                "geometric.speed_mps",
+                with_intruder(GeometricIntruder {
+                    speed_mps: [10.0, MAX_INTRUDER_SPEED_MPS + 1.0],
+                    ..GeometricIntruder::default()
+                }),
+            ),
+            (
+                "geometric.vertical_rate_mps",
+                with_intruder(GeometricIntruder {
+                    vertical_rate_mps: [-MAX_INTRUDER_VERTICAL_RATE_MPS - 1.0, 0.0],
+                    ..GeometricIntruder::default()
+                }),
+            ),
+        ]
+    }
+
+    #[test]
+    fn the_limits_themselves_are_valid() {
+        let config = McConfig {
+            encounters: MAX_ENCOUNTERS,
+            seed: MAX_SEED,
+            bootstrap_resamples: MAX_BOOTSTRAP_RESAMPLES,
+            rate_hz: MIN_RATE_HZ,
+            sensor: McSensor {
+                rate_hz: MIN_RATE_HZ,
+                ..McSensor::default()
+            },
+            geometry: GeometryRanges {
+                hmd_m: [0.0, MAX_HMD_M],
+                vmd_m: [-MAX_VMD_M, MAX_VMD_M],
+                approach_deg: [-MAX_APPROACH_DEG, MAX_APPROACH_DEG],
+                ..GeometryRanges::default()
+            },
+            geometric: GeometricIntruder {
+                speed_mps: [0.0, MAX_INTRUDER_SPEED_MPS],
+                vertical_rate_mps: [
+                    -MAX_INTRUDER_VERTICAL_RATE_MPS,
+                    MAX_INTRUDER_VERTICAL_RATE_MPS,
+                ],
+            },
+            ..small()
+        };
+        assert_eq!(config.validate().map_err(|e| e.to_string()), Ok(()));
+        let fast = McConfig {
+            rate_hz: MAX_RATE_HZ,
+            mission: Mission {
+                speed_mps: MAX_MISSION_SPEED_MPS,
+                mission_time_s: 100.0,
+            },
+            geometry: GeometryRanges {
+                cpa_time_s: [50.0, 60.0],
+                ..GeometryRanges::default()
+            },
+            ..small()
+        };
+        assert_eq!(fast.validate().map_err(|e| e.to_string()), Ok(()));
+    }
+
+    #[test]
+    fn messages_give_the_value_and_the_range() {
+        let message = |config: McConfig| config.validate().unwrap_err().to_string();
+        assert_eq!(
+            message(McConfig {
+                encounters: u64::MAX,
+                ..small()
+            }),
+            "encounters: 18446744073709551615: must be at most 100000000"
+        );
+        assert_eq!(
+            message(McConfig {
+                seed: u64::MAX,
+                ..small()
+            }),
+            "seed: 18446744073709551615: must be at most 9223372036854775807"
+        );
+        assert_eq!(
+            message(McConfig {
+                rate_hz: 0.001,
+                ..small()
+            }),
+            "rate_hz: 0.001 Hz: must be in [10, 1000] Hz"
+        );
+        assert_eq!(
+            message(McConfig {
+                geometric: GeometricIntruder {
+                    speed_mps: [10.0, 1e6],
+                    ..GeometricIntruder::default()
+                },
+                ..small()
+            }),
+            "geometric.speed_mps: [10, 1000000] must be finite with 0 <= low <= high <= 300"
+        );
     }
 }

@@ -52,32 +52,73 @@ impl Encounters<'_> {
 
 /// Runs encounters `range` in parallel (rayon, on the current pool), in
 /// chunks of `chunk` whose outcomes are handed to `sink` in index order, and
-/// calls `progress` with the number finished after each encounter. Memory
-/// stays bounded by one chunk of outcomes.
+/// calls `progress` after each encounter. Memory stays bounded by one chunk
+/// of outcomes.
 pub fn run_range<E>(
     config: &McConfig,
     encounters: Encounters<'_>,
     range: Range<u64>,
     chunk: u64,
-    mut sink: impl FnMut(&[EncounterOutcome]) -> Result<(), E>,
+    sink: impl FnMut(&[EncounterOutcome]) -> Result<(), E>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(), RunError<E>> {
+    in_chunks(
+        range,
+        chunk,
+        |index| {
+            encounters
+                .get(config, index)
+                .and_then(|e| run_encounter(config, &e))
+        },
+        sink,
+        progress,
+    )
+}
+
+/// Generates (or takes from the given set) encounters `range` as
+/// [`run_range`] runs them: in parallel chunks handed to `sink` in index
+/// order, calling `progress` after each. (An encounter set is written this
+/// way without holding it whole.)
+pub fn generate_range<E>(
+    config: &McConfig,
+    encounters: Encounters<'_>,
+    range: Range<u64>,
+    chunk: u64,
+    sink: impl FnMut(&[Encounter]) -> Result<(), E>,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(), RunError<E>> {
+    in_chunks(
+        range,
+        chunk,
+        |index| encounters.get(config, index),
+        sink,
+        progress,
+    )
+}
+
+/// `make(i)` for every `i` of `range`, in parallel chunks of `chunk`, each
+/// handed to `sink` in index order.
+fn in_chunks<T: Send, E>(
+    range: Range<u64>,
+    chunk: u64,
+    make: impl Fn(u64) -> Result<T, McError> + Sync,
+    mut sink: impl FnMut(&[T]) -> Result<(), E>,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(), RunError<E>> {
     let chunk = chunk.max(1);
     let mut start = range.start;
     while start < range.end {
-        let end = (start + chunk).min(range.end);
-        let outcomes: Vec<EncounterOutcome> = (start..end)
+        let end = start.saturating_add(chunk).min(range.end);
+        let items: Vec<T> = (start..end)
             .into_par_iter()
             .map(|index| {
-                let result = encounters
-                    .get(config, index)
-                    .and_then(|e| run_encounter(config, &e));
+                let item = make(index);
                 progress();
-                result
+                item
             })
             .collect::<Result<_, _>>()
             .map_err(RunError::Mc)?;
-        sink(&outcomes).map_err(RunError::Sink)?;
+        sink(&items).map_err(RunError::Sink)?;
         start = end;
     }
     Ok(())

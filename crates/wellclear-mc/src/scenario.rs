@@ -10,10 +10,116 @@ use wellclear_core::planner::PlannerOptions;
 use wellclear_sim::Scenario;
 use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensorConfig, SimulationConfig};
 
-use crate::config::{McConfig, McError, config_error};
+use wellclear_sim::scenario::{MAX_SEED, ScenarioField};
+
+use crate::config::{
+    MAX_MISSION_SPEED_MPS, MAX_MISSION_TIME_S, McConfig, McError, config_error, config_key,
+};
 use crate::encounter::Encounter;
 
+/// A given encounter (of a replayed set) that cannot be flown: the field of
+/// the encounter, and why.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{key}: {reason}")]
+pub struct InvalidEncounter {
+    /// The encounter's field, as encounter sets name it
+    /// (`intruder.velocity_ned_mps`, `mission.speed_mps`, …).
+    pub key: String,
+    /// Why.
+    pub reason: String,
+}
+
+fn invalid(key: &str, reason: impl Into<String>) -> InvalidEncounter {
+    InvalidEncounter {
+        key: key.to_owned(),
+        reason: reason.into(),
+    }
+}
+
+/// The field of an encounter set that sets a field of the encounter's
+/// scenario; fields the configuration sets keep its keys ([`config_key`]).
+pub fn encounter_key(field: ScenarioField) -> &'static str {
+    use ScenarioField::*;
+    match field {
+        OwnshipPosition | OwnshipVelocity => "mission.speed_mps",
+        MaxTime | DestinationPosition => "mission.mission_time_s",
+        ObstaclePosition(_) => "intruder.position_ned_m",
+        ObstacleVelocity(_) => "intruder.velocity_ned_mps",
+        Obstacle(_) | ObstacleId(_) | ObstaclePath(_) => "intruder",
+        other => config_key(other),
+    }
+}
+
 impl McConfig {
+    /// Checks a given encounter (one of a replayed set) before anything is
+    /// flown: its source is the run's (`self.model`), its numbers are finite
+    /// and in their domains (so its outcome can be merged), its seed is at
+    /// most [`MAX_SEED`], and the scenario of its runs is valid. The
+    /// configuration itself must be valid ([`McConfig::validate`]).
+    pub fn check_encounter(&self, encounter: &Encounter) -> Result<(), InvalidEncounter> {
+        let e = encounter;
+        if e.model != self.model {
+            return Err(invalid(
+                "model",
+                format!(
+                    "{} differs from the set's first encounter ({})",
+                    e.model, self.model
+                ),
+            ));
+        }
+        if e.sensor_seed > MAX_SEED {
+            return Err(invalid(
+                "sensor_seed",
+                format!("{}: must be at most {MAX_SEED} (2^63 - 1)", e.sensor_seed),
+            ));
+        }
+        for (key, value, non_negative) in [
+            ("cpa_time_s", e.cpa_time_s, true),
+            ("hmd_m", e.hmd_m, false),
+            ("vmd_m", e.vmd_m, false),
+            ("approach_deg", e.approach_deg, false),
+            ("intruder_speed_mps", e.intruder_speed_mps, true),
+        ] {
+            if !value.is_finite() || (non_negative && value < 0.0) {
+                let domain = if non_negative {
+                    "finite and >= 0"
+                } else {
+                    "finite"
+                };
+                return Err(invalid(key, format!("{value}: must be {domain}")));
+            }
+        }
+        let mission = &e.mission;
+        if !(mission.speed_mps > 0.0 && mission.speed_mps <= MAX_MISSION_SPEED_MPS) {
+            return Err(invalid(
+                "mission.speed_mps",
+                format!(
+                    "{}: must be in (0, {MAX_MISSION_SPEED_MPS}] m/s",
+                    mission.speed_mps
+                ),
+            ));
+        }
+        if !(mission.mission_time_s > 0.0 && mission.mission_time_s <= MAX_MISSION_TIME_S) {
+            return Err(invalid(
+                "mission.mission_time_s",
+                format!(
+                    "{}: must be in (0, {MAX_MISSION_TIME_S}] s",
+                    mission.mission_time_s
+                ),
+            ));
+        }
+        let scenario =
+            self.scenario(e, self.shapes.first().copied())
+                .map_err(|error| match error {
+                    McError::Path { source, .. } => invalid("intruder", source.0),
+                    other => invalid("encounter", other.to_string()),
+                })?;
+        scenario
+            .validate()
+            .map_err(|error| invalid(encounter_key(error.field), error.reason))?;
+        Ok(())
+    }
+
     /// The simulated scenario of `encounter`: mitigated with `shape`, or
     /// unmitigated (no avoidance) with `None`.
     pub fn scenario(

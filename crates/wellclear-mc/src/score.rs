@@ -112,11 +112,17 @@ mod tests {
         assert!(o.unmitigated.min_horizontal_m < 1.0);
         let ellipsoid = o.mitigated[0].outcome;
         assert_eq!(o.mitigated[0].shape, AvoidanceShape::Ellipsoid);
-        assert!(
-            !ellipsoid.violated[Standard::Nmac] && !ellipsoid.violated[Standard::AstmF3442],
-            "{ellipsoid:?}"
-        );
+        // The ellipsoid is kept and the NMAC avoided; the F3442 cylinder,
+        // which the ellipsoid is inscribed in, need not be (README).
+        assert!(!ellipsoid.violated[Standard::Nmac], "{ellipsoid:?}");
         assert!(ellipsoid.maneuvered && ellipsoid.reached);
         assert!(ellipsoid.min_normalized_separation >= 0.95);
+        // The sphere of the largest semi-axis keeps the cylinder too.
+        let sphere = o.mitigated[1].outcome;
+        assert_eq!(o.mitigated[1].shape, AvoidanceShape::Sphere);
+        assert!(
+            !sphere.violated[Standard::Nmac] && !sphere.violated[Standard::AstmF3442],
+            "{sphere:?}"
+        );
     }
 }

@@ -19,6 +19,7 @@ use crate::derive_seed;
 use crate::model::TrackBounds;
 use crate::outcome::EncounterOutcome;
 use crate::sector::{PerSector, Sector};
+use crate::shard::Shard;
 use crate::source::SourceName;
 
 /// Probabilities of one event, unmitigated and mitigated, and their ratio.
@@ -127,6 +128,10 @@ pub struct McSummary {
     /// The encounters came from a replayed file, not from the generator.
     #[serde(default)]
     pub replayed: bool,
+    /// The shard of the run these encounters are (absent for a whole or
+    /// merged run), so that a merge can name missing and repeated shards.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
 }
 
 /// A 2×2 table of paired events: `[unmitigated event][mitigated event]`.
@@ -241,6 +246,7 @@ impl Accumulator {
                 .and_then(|kind| config.track_bounds.bounds(kind)),
             config: config.clone(),
             replayed: false,
+            shard: None,
         }
     }
 }
