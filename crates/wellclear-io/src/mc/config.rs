@@ -21,6 +21,44 @@ pub fn parse_mc_config(text: &str, origin: &str) -> Result<McConfig, InputError>
 
 /// Reads a Monte Carlo configuration file.
 pub fn load_mc_config(path: &Path) -> Result<McConfig, InputError> {
+    load_mc_config_file(path).map(|file| file.config)
+}
+
+/// A Monte Carlo configuration file as read: the configuration, and which
+/// of its top-level keys the file sets (the others took their defaults).
+#[derive(Clone, Debug, PartialEq)]
+pub struct McConfigFile {
+    /// The file's name, as errors give it.
+    pub origin: String,
+    /// The configuration.
+    pub config: McConfig,
+    /// The top-level keys the file sets (`encounters`, `sensor`, …).
+    pub keys: Vec<String>,
+}
+
+/// Reads a Monte Carlo configuration file, and the keys it sets.
+///
+/// ```
+/// # let dir = std::env::temp_dir().join(format!("wellclear-doc-{}", std::process::id()));
+/// # std::fs::create_dir_all(&dir).unwrap();
+/// let path = dir.join("mc.toml");
+/// std::fs::write(&path, "seed = 7\n[sensor]\nrate_hz = 10.0\n").unwrap();
+/// let file = wellclear_io::mc::load_mc_config_file(&path).unwrap();
+/// assert_eq!(file.config.seed, 7);
+/// assert_eq!(file.keys, ["seed", "sensor"]);
+/// # std::fs::remove_dir_all(&dir).unwrap();
+/// ```
+pub fn load_mc_config_file(path: &Path) -> Result<McConfigFile, InputError> {
     let (origin, text) = crate::scenario_file::read_input(path)?;
-    parse_mc_config(&text, &origin)
+    let config = parse_mc_config(&text, &origin)?;
+    // The text parsed as a configuration, so it is a table.
+    let keys = text
+        .parse::<toml::Table>()
+        .map(|table| table.keys().cloned().collect())
+        .unwrap_or_default();
+    Ok(McConfigFile {
+        origin,
+        config,
+        keys,
+    })
 }

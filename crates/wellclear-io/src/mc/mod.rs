@@ -1,17 +1,21 @@
 //! Files of the Monte Carlo runner, one module per format: the TOML
 //! configuration, encounter sets (JSON Lines), the per-encounter CSV,
-//! `summary.json`, the side-by-side markdown report and the plots.
+//! `summary.json`, the side-by-side markdown report and the plots; and the
+//! output folder they are written to. Every file appears whole or not at
+//! all ([`crate::atomic`]).
 
 mod config;
 mod encounter_set;
+mod folder;
 mod outcomes;
 mod plots;
 mod report;
 mod summary;
 
-pub use config::{load_mc_config, parse_mc_config};
-pub use encounter_set::{read_encounters, write_encounters};
-pub use outcomes::{OutcomeWriter, outcome_header, read_outcomes, run_labels};
+pub use config::{McConfigFile, load_mc_config, load_mc_config_file, parse_mc_config};
+pub use encounter_set::{EncounterSetWriter, load_encounters, read_encounters, write_encounters};
+pub use folder::OutputFolder;
+pub use outcomes::{OutcomeReader, OutcomeWriter, outcome_header, run_labels};
 pub use plots::write_mc_plots;
 pub use report::markdown_report;
 pub use summary::{read_mc_summary, write_mc_summary};

@@ -1,7 +1,7 @@
 //! `encounters.csv`: one row per encounter, written in index order and read
 //! back exactly (for merges).
 
-use std::io::BufWriter;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use wellclear_core::Named;
@@ -10,6 +10,7 @@ use wellclear_mc::outcome::MitigatedRun;
 use wellclear_mc::{EncounterOutcome, McConfig, RunOutcome};
 
 use super::field;
+use crate::atomic::AtomicFile;
 use crate::output::OutputError;
 use crate::scenario_file::InputError;
 
@@ -76,18 +77,18 @@ fn push_run(record: &mut Vec<String>, r: &RunOutcome) {
     record.push(r.reached.to_string());
 }
 
-/// Streams per-encounter outcomes into a CSV file.
+/// Streams per-encounter outcomes into a CSV file, which appears (whole) on
+/// [`OutcomeWriter::finish`].
 pub struct OutcomeWriter {
     path: PathBuf,
-    csv: csv::Writer<BufWriter<std::fs::File>>,
+    csv: csv::Writer<AtomicFile>,
     record: Vec<String>,
 }
 
 impl OutcomeWriter {
-    /// Creates `path` and writes the header.
+    /// Starts writing `path` with the header.
     pub fn create(path: &Path, config: &McConfig) -> Result<Self, OutputError> {
-        let file = std::fs::File::create(path).map_err(|e| OutputError::io(path, e))?;
-        let mut csv = csv::Writer::from_writer(BufWriter::new(file));
+        let mut csv = csv::Writer::from_writer(AtomicFile::create(path)?);
         csv.write_record(outcome_header(config))
             .map_err(|source| OutputError::Csv {
                 path: path.display().to_string(),
@@ -129,105 +130,232 @@ impl OutcomeWriter {
         Ok(())
     }
 
-    /// Flushes the file.
-    pub fn finish(mut self) -> Result<(), OutputError> {
-        self.csv.flush().map_err(|e| OutputError::io(&self.path, e))
+    /// Flushes the file and puts it in place.
+    pub fn finish(self) -> Result<PathBuf, OutputError> {
+        let file = self
+            .csv
+            .into_inner()
+            .map_err(|e| OutputError::io(&self.path, e.into_error()))?;
+        file.commit()
     }
 }
 
-/// Reads `encounters.csv` written for `config`, calling `each` per row.
-pub fn read_outcomes(
-    path: &Path,
+/// The domain of a number column: any finite value, or finite and `>= 0`.
+#[derive(Clone, Copy)]
+enum Domain {
+    Finite,
+    NonNegative,
+}
+
+/// The domains of [`ENCOUNTER_FIELDS`] after the index (`cpa_time_s` …
+/// `intruder_speed_mps`).
+const ENCOUNTER_DOMAINS: [Domain; 5] = [
+    Domain::NonNegative,
+    Domain::Finite,
+    Domain::Finite,
+    Domain::Finite,
+    Domain::NonNegative,
+];
+
+/// Reads a number of `domain`, or says why not.
+fn parse_number(text: &str, domain: Domain) -> Result<f64, String> {
+    let value: f64 = text
+        .parse()
+        .map_err(|_| format!("{text:?} is not a number"))?;
+    if !value.is_finite() {
+        return Err(format!("{text} is not finite"));
+    }
+    match domain {
+        Domain::NonNegative if value < 0.0 => Err(format!("{text} is negative (must be >= 0)")),
+        _ => Ok(value),
+    }
+}
+
+/// Reads an `encounters.csv` written for `config`, whose rows must be the
+/// encounters `expected`, in order: an iterator over its outcomes. Every
+/// number must be finite and in its domain (distances, costs, times and
+/// speeds `>= 0`), so a merge cannot carry a corrupted value into its
+/// summary; an error names the file, the line and the column. A file that
+/// ends early is an error after its last row.
+pub struct OutcomeReader {
+    origin: String,
+    header: Vec<String>,
+    config: McConfig,
+    records: csv::StringRecordsIntoIter<std::fs::File>,
+    expected: Range<u64>,
+    next: u64,
+    line: usize,
+    done: bool,
+}
+
+impl OutcomeReader {
+    /// Opens `path` and checks its header against `config`.
+    pub fn open(path: &Path, config: &McConfig, expected: Range<u64>) -> Result<Self, InputError> {
+        let origin = path.display().to_string();
+        let mut reader =
+            csv::Reader::from_path(path).map_err(|e| field(&origin, "file", e.to_string()))?;
+        let header: Vec<String> = reader
+            .headers()
+            .map_err(|e| field(&origin, "header", e.to_string()))?
+            .iter()
+            .map(str::to_owned)
+            .collect();
+        if header != outcome_header(config) {
+            return Err(field(
+                &origin,
+                "header",
+                "columns do not match the run's configuration",
+            ));
+        }
+        Ok(Self {
+            origin,
+            header,
+            config: config.clone(),
+            records: reader.into_records(),
+            next: expected.start,
+            expected,
+            line: 1,
+            done: false,
+        })
+    }
+
+    /// The encounters the file must hold, as `a–b`.
+    fn span(&self) -> String {
+        format!(
+            "{}–{}",
+            self.expected.start,
+            self.expected.end.saturating_sub(1)
+        )
+    }
+
+    fn row(
+        &mut self,
+        record: Result<csv::StringRecord, csv::Error>,
+    ) -> Result<EncounterOutcome, InputError> {
+        let line = self.line;
+        let record =
+            record.map_err(|e| field(&self.origin, format!("line {line}"), e.to_string()))?;
+        let outcome =
+            parse_row(&record, &self.header, &self.config).map_err(|(column, reason)| {
+                let name = self.header.get(column).map_or("?", String::as_str);
+                field(&self.origin, format!("line {line}: {name}"), reason)
+            })?;
+        if outcome.index != self.next || !self.expected.contains(&outcome.index) {
+            return Err(field(
+                &self.origin,
+                format!("line {line}: index"),
+                format!(
+                    "{} where encounter {} was expected (the file holds encounters {} in order)",
+                    outcome.index,
+                    self.next,
+                    self.span()
+                ),
+            ));
+        }
+        self.next += 1;
+        Ok(outcome)
+    }
+}
+
+impl Iterator for OutcomeReader {
+    type Item = Result<EncounterOutcome, InputError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.done {
+            return None;
+        }
+        self.line += 1;
+        let item = match self.records.next() {
+            Some(record) => self.row(record),
+            None if self.next == self.expected.end => {
+                self.done = true;
+                return None;
+            }
+            None => Err(field(
+                &self.origin,
+                "rows",
+                format!(
+                    "{} rows, expected {} (encounters {})",
+                    self.next - self.expected.start,
+                    self.expected.end - self.expected.start,
+                    self.span()
+                ),
+            )),
+        };
+        self.done = item.is_err();
+        Some(item)
+    }
+}
+
+/// One row of `encounters.csv`, or the column at fault and why.
+fn parse_row(
+    record: &csv::StringRecord,
+    header: &[String],
     config: &McConfig,
-    mut each: impl FnMut(EncounterOutcome) -> Result<(), InputError>,
-) -> Result<(), InputError> {
-    let origin = path.display().to_string();
-    let mut reader =
-        csv::Reader::from_path(path).map_err(|e| field(&origin, "file", e.to_string()))?;
-    let header: Vec<String> = reader
-        .headers()
-        .map_err(|e| field(&origin, "header", e.to_string()))?
-        .iter()
-        .map(str::to_owned)
-        .collect();
-    if header != outcome_header(config) {
-        return Err(field(
-            &origin,
-            "header",
-            "columns do not match the run's configuration",
+) -> Result<EncounterOutcome, (usize, String)> {
+    if record.len() != header.len() {
+        return Err((
+            record.len().min(header.len().saturating_sub(1)),
+            format!("{} fields, expected {}", record.len(), header.len()),
         ));
     }
-    for (n, record) in reader.records().enumerate() {
-        let line = n + 2;
-        let record = record.map_err(|e| field(&origin, format!("line {line}"), e.to_string()))?;
-        let bad = |column: usize, what: &str| {
-            field(
-                &origin,
-                format!("line {line}"),
-                format!("{}: {what}", header.get(column).map_or("?", String::as_str)),
-            )
+    let get = |column: usize| record.get(column).unwrap_or("");
+    let number = |column: usize, domain: Domain| {
+        parse_number(get(column), domain).map_err(|reason| (column, reason))
+    };
+    let boolean = |column: usize| match get(column) {
+        "true" => Ok(true),
+        "false" => Ok(false),
+        other => Err((column, format!("{other:?} is not true/false"))),
+    };
+    let run_at = |k: usize| -> Result<RunOutcome, (usize, String)> {
+        let first = ENCOUNTER_FIELDS.len() + k * COLUMNS_PER_RUN;
+        let mut violated = PerStandard::default();
+        for (standard, v) in violated.iter_mut() {
+            *v = boolean(first + standard.index())?;
+        }
+        let b = first + Standard::ALL.len();
+        let first_maneuver_s = match get(b + 5) {
+            "" => None,
+            _ => Some(number(b + 5, Domain::NonNegative)?),
         };
-        let number = |column: usize| -> Result<f64, InputError> {
-            record
-                .get(column)
-                .and_then(|t| t.parse::<f64>().ok())
-                .ok_or_else(|| bad(column, "not a number"))
-        };
-        let boolean = |column: usize| -> Result<bool, InputError> {
-            match record.get(column) {
-                Some("true") => Ok(true),
-                Some("false") => Ok(false),
-                _ => Err(bad(column, "not true/false")),
-            }
-        };
-        let optional = |column: usize| -> Result<Option<f64>, InputError> {
-            match record.get(column) {
-                Some("") => Ok(None),
-                _ => number(column).map(Some),
-            }
-        };
-        let run_at = |k: usize| -> Result<RunOutcome, InputError> {
-            let first = ENCOUNTER_FIELDS.len() + k * COLUMNS_PER_RUN;
-            let mut violated = PerStandard::default();
-            for (standard, v) in violated.iter_mut() {
-                *v = boolean(first + standard.index())?;
-            }
-            let b = first + Standard::ALL.len();
-            Ok(RunOutcome {
-                violated,
-                min_horizontal_m: number(b)?,
-                vertical_at_min_horizontal_m: number(b + 1)?,
-                min_normalized_separation: number(b + 2)?,
-                cost: number(b + 3)?,
-                maneuvered: boolean(b + 4)?,
-                first_maneuver_s: optional(b + 5)?,
-                reached: boolean(b + 6)?,
-            })
-        };
-        let index = record
-            .get(0)
-            .and_then(|t| t.parse::<u64>().ok())
-            .ok_or_else(|| bad(0, "not an index"))?;
-        let outcome = EncounterOutcome {
-            index,
-            cpa_time_s: number(1)?,
-            hmd_m: number(2)?,
-            vmd_m: number(3)?,
-            approach_deg: number(4)?,
-            intruder_speed_mps: number(5)?,
-            rejected_tracks: record
-                .get(6)
-                .and_then(|t| t.parse::<u32>().ok())
-                .ok_or_else(|| bad(6, "not a count"))?,
-            unmitigated: run_at(0)?,
-            mitigated: config
-                .shapes
-                .iter()
-                .enumerate()
-                .map(|(k, &shape)| run_at(k + 1).map(|outcome| MitigatedRun { shape, outcome }))
-                .collect::<Result<_, _>>()?,
-        };
-        each(outcome)?;
-    }
-    Ok(())
+        Ok(RunOutcome {
+            violated,
+            min_horizontal_m: number(b, Domain::NonNegative)?,
+            vertical_at_min_horizontal_m: number(b + 1, Domain::NonNegative)?,
+            min_normalized_separation: number(b + 2, Domain::NonNegative)?,
+            cost: number(b + 3, Domain::NonNegative)?,
+            maneuvered: boolean(b + 4)?,
+            first_maneuver_s,
+            reached: boolean(b + 6)?,
+        })
+    };
+    let index = get(0)
+        .parse::<u64>()
+        .map_err(|_| (0, format!("{:?} is not an index", get(0))))?;
+    let [cpa_time_s, hmd_m, vmd_m, approach_deg, intruder_speed_mps] = {
+        let mut values = [0.0; 5];
+        for (k, (value, domain)) in values.iter_mut().zip(ENCOUNTER_DOMAINS).enumerate() {
+            *value = number(1 + k, domain)?;
+        }
+        values
+    };
+    Ok(EncounterOutcome {
+        index,
+        cpa_time_s,
+        hmd_m,
+        vmd_m,
+        approach_deg,
+        intruder_speed_mps,
+        rejected_tracks: get(6)
+            .parse::<u32>()
+            .map_err(|_| (6, format!("{:?} is not a count", get(6))))?,
+        unmitigated: run_at(0)?,
+        mitigated: config
+            .shapes
+            .iter()
+            .enumerate()
+            .map(|(k, &shape)| run_at(k + 1).map(|outcome| MitigatedRun { shape, outcome }))
+            .collect::<Result<_, _>>()?,
+    })
 }

@@ -7,10 +7,10 @@ use wellclear_mc::McSummary;
 use crate::output::OutputError;
 use crate::scenario_file::InputError;
 
-/// Writes `summary.json`.
+/// Writes `summary.json` (whole or not at all).
 pub fn write_mc_summary(path: &Path, summary: &McSummary) -> Result<(), OutputError> {
-    let text = serde_json::to_string_pretty(summary)?;
-    std::fs::write(path, text + "\n").map_err(|e| OutputError::io(path, e))
+    let text = serde_json::to_string_pretty(summary)? + "\n";
+    crate::atomic::write_atomically(path, text.as_bytes()).map(|_| ())
 }
 
 /// Reads a `summary.json`.
