@@ -3,7 +3,7 @@
 //! A reader that goes away (`wellclear demo | head -1`) is not a failure of
 //! the command: writing then fails with a broken pipe, which `main` turns
 //! into a quiet exit with status 0, as ripgrep does. Everything the binary
-//! prints on stdout goes through [`write_stdout`] (or the [`out!`] macro), so
+//! prints on stdout goes through [`write_stdout`] (or the [`out!`](crate::out) macro), so
 //! no `println!` can panic on a closed pipe.
 
 use std::io::Write;

@@ -235,7 +235,7 @@ fn mc_results_do_not_depend_on_threads_or_shards() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(
-        text(&out.stderr).contains("encounters"),
+        text(&out.stderr).contains("shards 2–3 of 3 are missing"),
         "{}",
         text(&out.stderr)
     );
@@ -322,7 +322,7 @@ fn mc_bad_input_is_exit_2() {
         ),
         (
             vec!["--encounters".into(), "0".into()],
-            "encounters: must be at least 1",
+            "encounters: 0: must be at least 1",
         ),
         (
             vec!["--config".into(), config.to_str().unwrap().into()],
@@ -338,7 +338,11 @@ fn mc_bad_input_is_exit_2() {
         (vec!["--threads".into(), "0".into()], "--threads"),
     ];
     for (extra, expected) in cases {
-        let mut args = vec!["mc".to_owned(), "--model".into(), "geometric".into()];
+        let mut args = vec!["mc".to_owned()];
+        // A replayed set gives the model itself.
+        if !extra.iter().any(|a| a == "--replay") {
+            args.extend(["--model".into(), "geometric".into()]);
+        }
         args.extend(extra);
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();
         let out = wellclear(&refs);
