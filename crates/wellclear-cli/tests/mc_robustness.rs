@@ -294,6 +294,12 @@ fn a_bad_replay_line_writes_nothing() {
         ]);
         let name = path.file_name().unwrap().to_str().unwrap();
         assert_refused(&out, &[name, "line 6", expected], name);
+        // Said once (it was three times, through every layer).
+        let err = text(&out.stderr);
+        assert!(
+            err.matches("components must be within").count() <= 1,
+            "{err}"
+        );
         assert!(!out_dir.exists(), "{name}: the output folder was created");
         assert!(!saved.exists(), "{name}: the set was written");
         assert_eq!(
@@ -305,9 +311,10 @@ fn a_bad_replay_line_writes_nothing() {
     let _ = std::fs::remove_dir_all(&base);
 }
 
-/// Finding 7: unusable outputs and overflowing noise are user errors.
+/// Finding 7: unusable outputs are user errors, checked before anything is
+/// written.
 #[test]
-fn unusable_outputs_and_huge_noise_are_exit_2() {
+fn unusable_outputs_are_exit_2() {
     let base = scratch("user-errors");
     let file = base.join("afile");
     std::fs::write(&file, "x").unwrap();
@@ -335,15 +342,24 @@ fn unusable_outputs_and_huge_noise_are_exit_2() {
         "checked before anything is written",
     );
     assert!(!base.join("unused").exists());
+    let dirs = shards(&base, &[1], 1);
+    let out = merge(&dirs, &file);
+    assert_refused(&out, &["afile", "not a folder"], "merge --out a file");
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+/// Finding 7: sensor noise that overflows the guidance ("numeric overflow"
+/// three times, exit 1) is refused by the simulator's bounds, reached
+/// through the Monte Carlo validation and named by the configuration's key.
+#[test]
+fn huge_sensor_noise_is_refused_naming_the_mc_key() {
+    let base = scratch("noise");
     for key in ["position_sigma_m", "velocity_sigma_mps"] {
         let config = base.join(format!("{key}.toml"));
         std::fs::write(&config, format!("[sensor]\n{key} = 1e300\n")).unwrap();
         let out = mc(&["--config", &arg(&config)]);
-        assert_refused(&out, &[&format!("sensor.{key}")], key);
+        assert_refused(&out, &[&format!("sensor.{key}"), "1e300"], key);
     }
-    let dirs = shards(&base, &[1], 1);
-    let out = merge(&dirs, &file);
-    assert_refused(&out, &["afile", "not a folder"], "merge --out a file");
     let _ = std::fs::remove_dir_all(&base);
 }
 

@@ -176,7 +176,8 @@ pub const MIN_BOOTSTRAP_RESAMPLES: u64 = 1000;
 /// and shape, and 8 bytes while it is sorted (about 1 s and 8 MB at this
 /// limit); more only refine the third digit of the interval.
 pub const MAX_BOOTSTRAP_RESAMPLES: u64 = 1_000_000;
-/// Lowest guidance (and monitor) rate, Hz. The monitor sees the relative
+/// Lowest guidance (and monitor) rate, Hz; stricter than the simulator's
+/// general limit, for the volumes a Monte Carlo run scores. The monitor sees the relative
 /// state only at the steps, so a step must not carry it across a volume:
 /// with the fastest relative motion the limits below allow (ownship
 /// [`MAX_MISSION_SPEED_MPS`] plus intruder [`MAX_INTRUDER_SPEED_MPS`] = 450
@@ -185,8 +186,8 @@ pub const MAX_BOOTSTRAP_RESAMPLES: u64 = 1_000_000;
 /// extent (NMAC: 152.4 m radius, 30.48 m half-height), so the sampled
 /// closest approach is within half a step (22.5 m) of the true one.
 pub const MIN_RATE_HZ: f64 = 10.0;
-/// Highest guidance rate, Hz: 13 times the paper's 75 Hz, and the cost of an
-/// encounter grows with it.
+/// Highest guidance rate, Hz (stricter than the simulator's): 13 times the
+/// paper's 75 Hz, and the cost of an encounter grows with it.
 pub const MAX_RATE_HZ: f64 = 1000.0;
 /// Fastest ownship, m/s (about 290 kt).
 pub const MAX_MISSION_SPEED_MPS: f64 = 150.0;
@@ -204,8 +205,6 @@ pub const MAX_HMD_M: f64 = 1e5;
 pub const MAX_VMD_M: f64 = 1e4;
 /// Largest approach angle, degrees, either way.
 pub const MAX_APPROACH_DEG: f64 = 360.0;
-/// Longest `t_safe_s`, s: a look-ahead longer than the longest mission.
-pub const MAX_T_SAFE_S: f64 = MAX_MISSION_TIME_S;
 
 /// Checks that `range` is `[low, high]` with `min <= low <= high <= max`.
 fn check_range(key: &str, range: [f64; 2], [min, max]: [f64; 2]) -> Result<(), McError> {
@@ -262,7 +261,10 @@ fn check_value(
 
 impl McConfig {
     /// Checks every value against its range (docs/monte-carlo.md lists
-    /// them); the simulator checks the rest on one encounter's scenario.
+    /// them); the simulator checks the rest (`t_safe_s`, `inflation`,
+    /// `min_time_to_go_s`, the sensor, the safe distances against its own
+    /// limits) on one encounter's scenario, and the error names this
+    /// configuration's key.
     pub fn validate(&self) -> Result<(), McError> {
         check_count("encounters", self.encounters, 1, MAX_ENCOUNTERS)?;
         check_count("seed", self.seed, 0, MAX_SEED)?;
@@ -285,7 +287,6 @@ impl McConfig {
         }
         SafetyEllipsoid::try_new(Vector3::from(self.safe_distance_m))
             .map_err(|e| config_error("safe_distance_m", e.to_string()))?;
-        check_value("t_safe_s", self.t_safe_s, None, MAX_T_SAFE_S, " s")?;
         check_value(
             "rate_hz",
             self.rate_hz,
@@ -591,13 +592,6 @@ mod tests {
                 "rate_hz",
                 McConfig {
                     rate_hz: MAX_RATE_HZ * 2.0,
-                    ..small()
-                },
-            ),
-            (
-                "t_safe_s",
-                McConfig {
-                    t_safe_s: MAX_T_SAFE_S * 2.0,
                     ..small()
                 },
             ),

@@ -44,25 +44,25 @@ pub struct McArgs {
     #[arg(
         long,
         allow_negative_numbers = true,
-        help = with_default("Number of encounters, at most 10^8.", McConfig::default().encounters)
+        help = with_default("Number of encounters, at most 10^8", McConfig::default().encounters)
     )]
     encounters: Option<u64>,
     #[arg(
         long,
         value_parser = names::named::<SourceName>(),
-        help = with_default("Intruder source.", McConfig::default().model)
+        help = with_default("Intruder source", McConfig::default().model)
     )]
     model: Option<SourceName>,
     #[arg(
         long,
         allow_negative_numbers = true,
-        help = with_default("Master seed, 0 to 2^63 - 1.", McConfig::default().seed)
+        help = with_default("Master seed, 0 to 2^63 - 1", McConfig::default().seed)
     )]
     seed: Option<u64>,
     #[arg(
         long,
         value_parser = names::guidance_law(),
-        help = with_default("Guidance law.", McConfig::default().guidance)
+        help = with_default("Guidance law", McConfig::default().guidance)
     )]
     guidance: Option<GuidanceLaw>,
     #[arg(
@@ -70,7 +70,7 @@ pub struct McArgs {
         value_parser = names::named::<AvoidanceShape>(),
         value_delimiter = ',',
         help = with_default(
-            "Avoidance shapes, comma-separated; each is flown on every encounter, the first is the primary result.",
+            "Avoidance shapes, comma-separated; each is flown on every encounter, the first is the primary result",
             joined(&McConfig::default().shapes)
         )
     )]
@@ -82,12 +82,12 @@ pub struct McArgs {
         num_args = 1,
         allow_hyphen_values = true,
         help = with_default(
-            "Intruder safe distances X,Y,Z in m.",
+            "Intruder safe distances X,Y,Z in m",
             joined(&McConfig::default().safe_distance_m)
         )
     )]
     safe_distance_m: Vec<f64>,
-    /// Worker threads [default: all cores]. Does not change the results.
+    /// Worker threads (they do not change the results) [default: all cores]
     #[arg(long, allow_negative_numbers = true)]
     threads: Option<usize>,
     /// Output folder: encounters.csv, summary.json, report.md, plots.
@@ -237,8 +237,8 @@ mod tests {
     #[test]
     fn help_shows_the_defaults_of_the_configuration() {
         assert_eq!(
-            with_default("Seed.", McConfig::default().seed),
-            "Seed. [default: 1]"
+            with_default("Seed", McConfig::default().seed),
+            "Seed [default: 1]"
         );
         assert_eq!(
             joined(&McConfig::default().safe_distance_m),
