@@ -323,7 +323,11 @@ fn unusable_outputs_are_exit_2() {
     let out = mc(&["--out", &arg(&file)]);
     assert_refused(&out, &["afile", "not a folder"], "--out a file");
     let out = mc(&["--out", &arg(&file.join("sub"))]);
-    assert_refused(&out, &["afile/sub"], "--out below a file");
+    assert_refused(
+        &out,
+        &["afile/sub", "is a file, not a folder"],
+        "--out below a file",
+    );
     let out = mc(&["--save-encounters", &arg(&folder)]);
     assert_refused(
         &out,
@@ -481,6 +485,47 @@ fn runs_have_upper_bounds_and_show_progress_off_a_terminal() {
         );
     }
     let _ = std::fs::remove_dir_all(&base);
+}
+
+/// Finding 13b: every run of an inspected encounter says which run it is,
+/// in its `summary.json` and in its plots' titles (they all read
+/// "encounter-N (spn)", and the unmitigated run claimed guidance spn and
+/// shape ellipsoid). The labels come from the run outputs (`wellclear-io`).
+#[test]
+fn inspected_runs_are_labelled() {
+    let dir = scratch("inspect-labels");
+    let out = wellclear(&[
+        "mc",
+        "--model",
+        "geometric",
+        "--encounters",
+        "4",
+        "--inspect",
+        "1",
+        "--out",
+        &arg(&dir),
+    ]);
+    assert_ok(&out, "inspect");
+    for run in ["unmitigated", "ellipsoid", "sphere"] {
+        let run_dir = dir.join("encounter-1").join(run);
+        let summary: serde_json::Value =
+            serde_json::from_str(&read(&run_dir.join("summary.json"))).unwrap();
+        let title = read(&run_dir.join("top_view.svg"));
+        let title = title
+            .split('>')
+            .map(str::trim_start)
+            .find(|t| t.starts_with("encounter-1"))
+            .unwrap_or_else(|| panic!("{run}: no title"));
+        if run == "unmitigated" {
+            assert!(summary["guidance"].is_null(), "{run}: {summary}");
+            assert!(summary["shape"].is_null(), "{run}: {summary}");
+        } else {
+            assert_eq!(summary["shape"], run, "{summary}");
+            assert_eq!(summary["guidance"], "spn", "{summary}");
+        }
+        assert!(title.contains(run), "{run}: {title}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Finding 14: every seed is at most 2⁶³ − 1, so a Monte Carlo seed can be

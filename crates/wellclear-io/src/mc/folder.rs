@@ -33,17 +33,19 @@ impl OutputFolder {
     /// assert!(!base.join("run").exists());
     /// std::fs::write(base.join("afile"), "x").unwrap();
     /// let e = OutputFolder::prepare(&base.join("afile")).unwrap_err();
-    /// assert!(e.to_string().ends_with("afile: exists and is not a folder"));
+    /// assert!(e.to_string().ends_with("afile: it is a file, not a folder"));
     /// # std::fs::remove_dir_all(&base).unwrap();
     /// ```
     pub fn prepare(path: &Path) -> Result<Self, OutputError> {
-        if path.exists() && !path.is_dir() {
+        if let Some(file) = path.ancestors().find(|a| a.exists() && !a.is_dir()) {
+            let reason = if file == path {
+                "it is a file, not a folder".to_owned()
+            } else {
+                format!("{} is a file, not a folder", file.display())
+            };
             return Err(OutputError::io(
                 path,
-                std::io::Error::new(
-                    std::io::ErrorKind::NotADirectory,
-                    "exists and is not a folder",
-                ),
+                std::io::Error::new(std::io::ErrorKind::NotADirectory, reason),
             ));
         }
         let created = path
@@ -111,14 +113,18 @@ mod tests {
     }
 
     #[test]
-    fn below_a_file_is_an_error_with_the_reason_once() {
+    fn below_a_file_is_an_error_naming_the_file() {
         let base = scratch("file");
         std::fs::write(base.join("afile"), "x").unwrap();
         let message = OutputFolder::prepare(&base.join("afile/sub"))
             .unwrap_err()
             .to_string();
-        assert!(message.contains("afile/sub: "), "{message}");
-        assert_eq!(message.matches("os error").count(), 1, "{message}");
+        let file = base.join("afile").display().to_string();
+        assert!(
+            message.ends_with(&format!("afile/sub: {file} is a file, not a folder")),
+            "{message}"
+        );
+        assert!(!base.join("afile/sub").exists());
         std::fs::remove_dir_all(&base).unwrap();
     }
 }
