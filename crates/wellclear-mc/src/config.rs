@@ -176,9 +176,10 @@ pub const MIN_BOOTSTRAP_RESAMPLES: u64 = 1000;
 /// and shape, and 8 bytes while it is sorted (about 1 s and 8 MB at this
 /// limit); more only refine the third digit of the interval.
 pub const MAX_BOOTSTRAP_RESAMPLES: u64 = 1_000_000;
-/// Lowest guidance (and monitor) rate, Hz; stricter than the simulator's
-/// general limit, for the volumes a Monte Carlo run scores. The monitor sees the relative
-/// state only at the steps, so a step must not carry it across a volume:
+/// Lowest guidance (and monitor) rate, Hz: stricter than the simulator's
+/// general limit, for the volumes a Monte Carlo run scores. The monitor
+/// sees the relative state only at the steps, so a step must not carry it
+/// across a volume:
 /// with the fastest relative motion the limits below allow (ownship
 /// [`MAX_MISSION_SPEED_MPS`] plus intruder [`MAX_INTRUDER_SPEED_MPS`] = 450
 /// m/s horizontally; [`MAX_INTRUDER_VERTICAL_RATE_MPS`] vertically), a
@@ -233,8 +234,8 @@ fn check_count(key: &str, value: u64, min: u64, max: u64) -> Result<(), McError>
     }
 }
 
-/// Checks that `value` is finite and in `(0, max]` (`[min, max]` with a
-/// minimum).
+/// Checks that `value` is finite and in `[min, max]`, or in `(0, max]`
+/// without a minimum.
 fn check_value(
     key: &str,
     value: f64,
@@ -257,6 +258,25 @@ fn check_value(
         key,
         format!("{value}{unit}: must be in {range}{unit}"),
     ))
+}
+
+/// Checks a mission against [`MAX_MISSION_SPEED_MPS`] and
+/// [`MAX_MISSION_TIME_S`] (the configuration's, or a replayed encounter's).
+pub(crate) fn check_mission(mission: &Mission) -> Result<(), McError> {
+    check_value(
+        "mission.speed_mps",
+        mission.speed_mps,
+        None,
+        MAX_MISSION_SPEED_MPS,
+        " m/s",
+    )?;
+    check_value(
+        "mission.mission_time_s",
+        mission.mission_time_s,
+        None,
+        MAX_MISSION_TIME_S,
+        " s",
+    )
 }
 
 impl McConfig {
@@ -324,20 +344,7 @@ impl McConfig {
 
     /// The mission, the geometry ranges and the geometric intruders.
     fn validate_encounters(&self) -> Result<(), McError> {
-        check_value(
-            "mission.speed_mps",
-            self.mission.speed_mps,
-            None,
-            MAX_MISSION_SPEED_MPS,
-            " m/s",
-        )?;
-        check_value(
-            "mission.mission_time_s",
-            self.mission.mission_time_s,
-            None,
-            MAX_MISSION_TIME_S,
-            " s",
-        )?;
+        check_mission(&self.mission)?;
         let g = &self.geometry;
         check_range(
             "geometry.cpa_time_s",

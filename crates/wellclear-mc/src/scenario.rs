@@ -12,9 +12,7 @@ use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensorConfig, S
 
 use wellclear_sim::scenario::{MAX_SEED, ScenarioField};
 
-use crate::config::{
-    MAX_MISSION_SPEED_MPS, MAX_MISSION_TIME_S, McConfig, McError, config_error, config_key,
-};
+use crate::config::{McConfig, McError, check_mission, config_error, config_key};
 use crate::encounter::Encounter;
 
 /// A given encounter (of a replayed set) that cannot be flown: the field of
@@ -89,25 +87,10 @@ impl McConfig {
                 return Err(invalid(key, format!("{value}: must be {domain}")));
             }
         }
-        let mission = &e.mission;
-        if !(mission.speed_mps > 0.0 && mission.speed_mps <= MAX_MISSION_SPEED_MPS) {
-            return Err(invalid(
-                "mission.speed_mps",
-                format!(
-                    "{}: must be in (0, {MAX_MISSION_SPEED_MPS}] m/s",
-                    mission.speed_mps
-                ),
-            ));
-        }
-        if !(mission.mission_time_s > 0.0 && mission.mission_time_s <= MAX_MISSION_TIME_S) {
-            return Err(invalid(
-                "mission.mission_time_s",
-                format!(
-                    "{}: must be in (0, {MAX_MISSION_TIME_S}] s",
-                    mission.mission_time_s
-                ),
-            ));
-        }
+        check_mission(&e.mission).map_err(|error| match error {
+            McError::Config { key, reason } => InvalidEncounter { key, reason },
+            other => invalid("mission", other.to_string()),
+        })?;
         let scenario =
             self.scenario(e, self.shapes.first().copied())
                 .map_err(|error| match error {
@@ -174,5 +157,71 @@ impl McConfig {
                 safety,
             }],
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::small;
+    use crate::encounter::Intruder;
+    use crate::runner::Encounters;
+    use crate::source::SourceName;
+
+    #[test]
+    fn a_generated_encounter_passes_and_each_bad_field_is_named() {
+        let config = small();
+        let source = config.source().unwrap();
+        let good = Encounters::Generated(&source).get(&config, 2).unwrap();
+        assert_eq!(config.check_encounter(&good), Ok(()));
+        type Edit = Box<dyn Fn(&mut Encounter)>;
+        let cases: Vec<(&str, Edit)> = vec![
+            (
+                "model",
+                Box::new(|e| e.model = SourceName::Model(crate::model::ModelKind::Fwse)),
+            ),
+            ("sensor_seed", Box::new(|e| e.sensor_seed = u64::MAX)),
+            ("cpa_time_s", Box::new(|e| e.cpa_time_s = -1.0)),
+            ("hmd_m", Box::new(|e| e.hmd_m = f64::INFINITY)),
+            (
+                "intruder_speed_mps",
+                Box::new(|e| e.intruder_speed_mps = f64::NAN),
+            ),
+            ("mission.speed_mps", Box::new(|e| e.mission.speed_mps = 1e6)),
+            (
+                "intruder.velocity_ned_mps",
+                Box::new(|e| {
+                    e.intruder = Intruder::ConstantVelocity {
+                        position_ned_m: [1e4, 0.0, 0.0],
+                        velocity_ned_mps: [1e300, 0.0, 0.0],
+                    }
+                }),
+            ),
+            (
+                "intruder.position_ned_m",
+                Box::new(|e| {
+                    e.intruder = Intruder::ConstantVelocity {
+                        position_ned_m: [1e9, 0.0, 0.0],
+                        velocity_ned_mps: [0.0; 3],
+                    }
+                }),
+            ),
+            (
+                "intruder",
+                Box::new(|e| {
+                    e.intruder = Intruder::Sampled {
+                        time_step_s: 1.0,
+                        positions_ned_m: vec![[0.0; 3]],
+                        velocities_ned_mps: vec![[0.0; 3]],
+                    }
+                }),
+            ),
+        ];
+        for (key, edit) in cases {
+            let mut e = good.clone();
+            edit(&mut e);
+            let error = config.check_encounter(&e).unwrap_err();
+            assert_eq!(error.key, key, "{error}");
+        }
     }
 }

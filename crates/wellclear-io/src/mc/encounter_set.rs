@@ -153,3 +153,54 @@ pub fn read_encounters<R: BufRead, E: std::fmt::Display>(
     }
     Ok(encounters)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LINE: &str = r#"{"index":0,"model":"geometric","mission":{"speed_mps":32.0,"mission_time_s":200.0},"cpa_time_s":100.0,"hmd_m":0.0,"vmd_m":0.0,"approach_deg":180.0,"intruder_speed_mps":40.0,"sensor_seed":7,"intruder":{"kind":"constant_velocity","position_ned_m":[7200.0,0.0,0.0],"velocity_ned_mps":[-40.0,0.0,0.0]}}"#;
+
+    fn read(text: &str) -> Result<Vec<Encounter>, String> {
+        read_encounters(text.as_bytes(), "set.jsonl", |_| Ok::<(), String>(()))
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn errors_name_the_line_once() {
+        let second = LINE.replace("\"index\":0", "\"index\":1");
+        assert_eq!(read(&format!("{LINE}\n{second}\n")).unwrap().len(), 2);
+        assert_eq!(
+            read(&format!("{LINE}\n{LINE}\n")).unwrap_err(),
+            "set.jsonl: line 2: index: 0 out of order, expected 1"
+        );
+        let error = read(&format!("{LINE}\n{{\"index\": 1,\n")).unwrap_err();
+        assert!(
+            error.starts_with("set.jsonl: line 2: column 12: EOF while parsing"),
+            "{error}"
+        );
+        assert!(!error.contains("at line"), "{error}");
+        assert_eq!(
+            read("\n\n").unwrap_err(),
+            "set.jsonl: encounters: the file holds no encounter"
+        );
+        // A byte-order mark only at the start of the file.
+        assert!(read(&format!("{LINE}\n\u{feff}{second}\n")).is_err());
+    }
+
+    #[test]
+    fn a_set_is_written_whole_and_a_folder_is_refused() {
+        let dir = std::env::temp_dir().join(format!("wellclear-set-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let set = read(LINE).unwrap();
+        let path = dir.join("set.jsonl");
+        write_encounters(&path, &set).unwrap();
+        // Written back with the rejected-track count it defaulted to.
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().count(), 1);
+        assert!(text.contains("\"rejected_tracks\":0"), "{text}");
+        assert_eq!(read(&text).unwrap(), set);
+        let error = EncounterSetWriter::create(&dir).unwrap_err().to_string();
+        assert!(error.ends_with(": is a folder"), "{error}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

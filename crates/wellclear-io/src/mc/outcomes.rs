@@ -359,3 +359,120 @@ fn parse_row(
             .collect::<Result<_, _>>()?,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use wellclear_core::assessment::AvoidanceShape;
+
+    fn outcome(index: u64) -> EncounterOutcome {
+        let run = |cost: f64| RunOutcome {
+            violated: PerStandard::from_fn(|s| s == Standard::Do365),
+            min_horizontal_m: 250.0 + index as f64,
+            vertical_at_min_horizontal_m: 0.1 + 0.2,
+            min_normalized_separation: 1.0 / 3.0,
+            cost,
+            maneuvered: cost > 0.0,
+            first_maneuver_s: (cost > 0.0).then_some(41.5),
+            reached: true,
+        };
+        EncounterOutcome {
+            index,
+            cpa_time_s: 100.0,
+            hmd_m: -12.5,
+            vmd_m: 3.0,
+            approach_deg: 181.0,
+            intruder_speed_mps: 40.0,
+            rejected_tracks: 2,
+            unmitigated: run(0.0),
+            mitigated: vec![MitigatedRun {
+                shape: AvoidanceShape::Sphere,
+                outcome: run(std::f64::consts::PI),
+            }],
+        }
+    }
+
+    fn config() -> McConfig {
+        McConfig {
+            shapes: vec![AvoidanceShape::Sphere],
+            ..McConfig::default()
+        }
+    }
+
+    fn written(tag: &str, outcomes: &[EncounterOutcome]) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("wellclear-outcomes-{}-{tag}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("encounters.csv");
+        let mut writer = OutcomeWriter::create(&path, &config()).unwrap();
+        writer.write(outcomes).unwrap();
+        writer.finish().unwrap();
+        path
+    }
+
+    fn read(path: &Path, expected: Range<u64>) -> Result<Vec<EncounterOutcome>, String> {
+        OutcomeReader::open(path, &config(), expected)
+            .map_err(|e| e.to_string())?
+            .collect::<Result<_, _>>()
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn outcomes_round_trip_exactly() {
+        let outcomes: Vec<EncounterOutcome> = (5..9).map(outcome).collect();
+        let path = written("round-trip", &outcomes);
+        assert_eq!(read(&path, 5..9).unwrap(), outcomes);
+        let _ = std::fs::remove_dir_all(path.parent().unwrap());
+    }
+
+    #[test]
+    fn rows_outside_the_range_or_missing_are_named() {
+        let path = written("range", &(5..9).map(outcome).collect::<Vec<_>>());
+        let origin = path.display().to_string();
+        assert_eq!(
+            read(&path, 4..9).unwrap_err(),
+            format!(
+                "{origin}: line 2: index: 5 where encounter 4 was expected (the file holds encounters 4–8 in order)"
+            )
+        );
+        assert_eq!(
+            read(&path, 5..10).unwrap_err(),
+            format!("{origin}: rows: 4 rows, expected 5 (encounters 5–9)")
+        );
+        let _ = std::fs::remove_dir_all(path.parent().unwrap());
+    }
+
+    #[test]
+    fn every_number_is_finite_and_in_its_domain() {
+        let path = written("domain", &[outcome(0)]);
+        let origin = path.display().to_string();
+        let good = std::fs::read_to_string(&path).unwrap();
+        let header: Vec<String> = outcome_header(&config());
+        for (column, value, reason) in [
+            ("sphere_cost", "NaN", "NaN is not finite"),
+            ("sphere_cost", "-1", "-1 is negative (must be >= 0)"),
+            ("unmitigated_min_horizontal_m", "inf", "inf is not finite"),
+            ("hmd_m", "1e400", "1e400 is not finite"),
+            ("vmd_m", "x", "\"x\" is not a number"),
+            (
+                "sphere_first_maneuver_s",
+                "-2",
+                "-2 is negative (must be >= 0)",
+            ),
+            ("sphere_reached", "yes", "\"yes\" is not true/false"),
+            ("rejected_tracks", "-1", "\"-1\" is not a count"),
+        ] {
+            let at = header.iter().position(|h| h == column).unwrap();
+            let mut lines: Vec<String> = good.lines().map(str::to_owned).collect();
+            let mut fields: Vec<&str> = lines[1].split(',').collect();
+            fields[at] = value;
+            lines[1] = fields.join(",");
+            std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+            assert_eq!(
+                read(&path, 0..1).unwrap_err(),
+                format!("{origin}: line 2: {column}: {reason}"),
+            );
+        }
+        let _ = std::fs::remove_dir_all(path.parent().unwrap());
+    }
+}
