@@ -10,10 +10,99 @@ use wellclear_core::planner::PlannerOptions;
 use wellclear_sim::Scenario;
 use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensorConfig, SimulationConfig};
 
-use crate::config::{McConfig, McError, config_error};
+use wellclear_sim::scenario::{MAX_SEED, ScenarioField};
+
+use crate::config::{McConfig, McError, check_mission, config_error, config_key};
 use crate::encounter::Encounter;
 
+/// A given encounter (of a replayed set) that cannot be flown: the field of
+/// the encounter, and why.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{key}: {reason}")]
+pub struct InvalidEncounter {
+    /// The encounter's field, as encounter sets name it
+    /// (`intruder.velocity_ned_mps`, `mission.speed_mps`, …).
+    pub key: String,
+    /// Why.
+    pub reason: String,
+}
+
+fn invalid(key: &str, reason: impl Into<String>) -> InvalidEncounter {
+    InvalidEncounter {
+        key: key.to_owned(),
+        reason: reason.into(),
+    }
+}
+
+/// The field of an encounter set that sets a field of the encounter's
+/// scenario; fields the configuration sets keep its keys ([`config_key`]).
+pub fn encounter_key(field: ScenarioField) -> &'static str {
+    use ScenarioField::*;
+    match field {
+        OwnshipPosition | OwnshipVelocity => "mission.speed_mps",
+        MaxTime | DestinationPosition => "mission.mission_time_s",
+        ObstaclePosition(_) => "intruder.position_ned_m",
+        ObstacleVelocity(_) => "intruder.velocity_ned_mps",
+        Obstacle(_) | ObstacleId(_) | ObstaclePath(_) => "intruder",
+        other => config_key(other),
+    }
+}
+
 impl McConfig {
+    /// Checks a given encounter (one of a replayed set) before anything is
+    /// flown: its source is the run's (`self.model`), its numbers are finite
+    /// and in their domains (so its outcome can be merged), its seed is at
+    /// most [`MAX_SEED`], and the scenario of its runs is valid. The
+    /// configuration itself must be valid ([`McConfig::validate`]).
+    pub fn check_encounter(&self, encounter: &Encounter) -> Result<(), InvalidEncounter> {
+        let e = encounter;
+        if e.model != self.model {
+            return Err(invalid(
+                "model",
+                format!(
+                    "{} differs from the set's first encounter ({})",
+                    e.model, self.model
+                ),
+            ));
+        }
+        if e.sensor_seed > MAX_SEED {
+            return Err(invalid(
+                "sensor_seed",
+                format!("{}: must be at most {MAX_SEED} (2^63 - 1)", e.sensor_seed),
+            ));
+        }
+        for (key, value, non_negative) in [
+            ("cpa_time_s", e.cpa_time_s, true),
+            ("hmd_m", e.hmd_m, false),
+            ("vmd_m", e.vmd_m, false),
+            ("approach_deg", e.approach_deg, false),
+            ("intruder_speed_mps", e.intruder_speed_mps, true),
+        ] {
+            if !value.is_finite() || (non_negative && value < 0.0) {
+                let domain = if non_negative {
+                    "finite and >= 0"
+                } else {
+                    "finite"
+                };
+                return Err(invalid(key, format!("{value}: must be {domain}")));
+            }
+        }
+        check_mission(&e.mission).map_err(|error| match error {
+            McError::Config { key, reason } => InvalidEncounter { key, reason },
+            other => invalid("mission", other.to_string()),
+        })?;
+        let scenario =
+            self.scenario(e, self.shapes.first().copied())
+                .map_err(|error| match error {
+                    McError::Path { source, .. } => invalid("intruder", source.0),
+                    other => invalid("encounter", other.to_string()),
+                })?;
+        scenario
+            .validate()
+            .map_err(|error| invalid(encounter_key(error.field), error.reason))?;
+        Ok(())
+    }
+
     /// The simulated scenario of `encounter`: mitigated with `shape`, or
     /// unmitigated (no avoidance) with `None`.
     pub fn scenario(
@@ -68,5 +157,71 @@ impl McConfig {
                 safety,
             }],
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::small;
+    use crate::encounter::Intruder;
+    use crate::runner::Encounters;
+    use crate::source::SourceName;
+
+    #[test]
+    fn a_generated_encounter_passes_and_each_bad_field_is_named() {
+        let config = small();
+        let source = config.source().unwrap();
+        let good = Encounters::Generated(&source).get(&config, 2).unwrap();
+        assert_eq!(config.check_encounter(&good), Ok(()));
+        type Edit = Box<dyn Fn(&mut Encounter)>;
+        let cases: Vec<(&str, Edit)> = vec![
+            (
+                "model",
+                Box::new(|e| e.model = SourceName::Model(crate::model::ModelKind::Fwse)),
+            ),
+            ("sensor_seed", Box::new(|e| e.sensor_seed = u64::MAX)),
+            ("cpa_time_s", Box::new(|e| e.cpa_time_s = -1.0)),
+            ("hmd_m", Box::new(|e| e.hmd_m = f64::INFINITY)),
+            (
+                "intruder_speed_mps",
+                Box::new(|e| e.intruder_speed_mps = f64::NAN),
+            ),
+            ("mission.speed_mps", Box::new(|e| e.mission.speed_mps = 1e6)),
+            (
+                "intruder.velocity_ned_mps",
+                Box::new(|e| {
+                    e.intruder = Intruder::ConstantVelocity {
+                        position_ned_m: [1e4, 0.0, 0.0],
+                        velocity_ned_mps: [1e300, 0.0, 0.0],
+                    }
+                }),
+            ),
+            (
+                "intruder.position_ned_m",
+                Box::new(|e| {
+                    e.intruder = Intruder::ConstantVelocity {
+                        position_ned_m: [1e9, 0.0, 0.0],
+                        velocity_ned_mps: [0.0; 3],
+                    }
+                }),
+            ),
+            (
+                "intruder",
+                Box::new(|e| {
+                    e.intruder = Intruder::Sampled {
+                        time_step_s: 1.0,
+                        positions_ned_m: vec![[0.0; 3]],
+                        velocities_ned_mps: vec![[0.0; 3]],
+                    }
+                }),
+            ),
+        ];
+        for (key, edit) in cases {
+            let mut e = good.clone();
+            edit(&mut e);
+            let error = config.check_encounter(&e).unwrap_err();
+            assert_eq!(error.key, key, "{error}");
+        }
     }
 }

@@ -1,0 +1,248 @@
+//! `wellclear mc` and `wellclear mc merge`: their options, and how the
+//! options make a configuration. The commands live one per file: `run`
+//! (generated or replayed encounters), `inspect`, `merge`; `outputs` writes
+//! what a run and a merge share.
+
+mod inspect;
+mod merge;
+mod outputs;
+mod run;
+
+use std::path::PathBuf;
+
+use wellclear_core::assessment::AvoidanceShape;
+use wellclear_core::guidance::GuidanceLaw;
+use wellclear_io::mc::load_mc_config_file;
+use wellclear_mc::{McConfig, McError, Shard, SourceName};
+
+use crate::{BadInput, names};
+
+pub use merge::merge;
+pub use run::run;
+
+/// `TEXT [default: VALUE]`, as clap prints a default: the value comes from
+/// [`McConfig::default`], the one place defaults are set.
+fn with_default(text: &str, default: impl std::fmt::Display) -> String {
+    format!("{text} [default: {default}]")
+}
+
+fn joined<T: std::fmt::Display>(values: &[T]) -> String {
+    values
+        .iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// Options of `wellclear mc`; each overrides the `--config` file.
+#[derive(Debug, clap::Args)]
+pub struct McArgs {
+    /// A TOML file with the same settings and more (see
+    /// docs/monte-carlo.md); options given here override it.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        help = with_default("Number of encounters, at most 10^8", McConfig::default().encounters)
+    )]
+    encounters: Option<u64>,
+    #[arg(
+        long,
+        value_parser = names::named::<SourceName>(),
+        help = with_default("Intruder source", McConfig::default().model)
+    )]
+    model: Option<SourceName>,
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        help = with_default("Master seed, 0 to 2^63 - 1", McConfig::default().seed)
+    )]
+    seed: Option<u64>,
+    #[arg(
+        long,
+        value_parser = names::guidance_law(),
+        help = with_default("Guidance law", McConfig::default().guidance)
+    )]
+    guidance: Option<GuidanceLaw>,
+    #[arg(
+        long,
+        value_parser = names::named::<AvoidanceShape>(),
+        value_delimiter = ',',
+        help = with_default(
+            "Avoidance shapes, comma-separated; each is flown on every encounter, the first is the primary result",
+            joined(&McConfig::default().shapes)
+        )
+    )]
+    shape: Vec<AvoidanceShape>,
+    #[arg(
+        long,
+        value_name = "X,Y,Z",
+        value_delimiter = ',',
+        num_args = 1,
+        allow_hyphen_values = true,
+        help = with_default(
+            "Intruder safe distances X,Y,Z in m",
+            joined(&McConfig::default().safe_distance_m)
+        )
+    )]
+    safe_distance_m: Vec<f64>,
+    /// Worker threads (they do not change the results) [default: all cores]
+    #[arg(long, allow_negative_numbers = true)]
+    threads: Option<usize>,
+    /// Output folder: encounters.csv, summary.json, report.md, plots.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print summary.json on stdout instead of the report.
+    #[arg(long)]
+    json: bool,
+    /// Run only shard K of N (1-based): a contiguous block of encounters;
+    /// run every K from 1 to N, then `mc merge` their folders.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
+    /// Also write the encounters run as JSON Lines, to share or replay.
+    #[arg(long, value_name = "FILE")]
+    save_encounters: Option<PathBuf>,
+    /// Replay the encounters of a JSON Lines file (`-`: stdin) instead of
+    /// generating them; the set gives their number and model.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["encounters", "model"])]
+    replay: Option<PathBuf>,
+    /// Only fly encounter INDEX (repeatable) and write each of its runs
+    /// (trajectory, summary, plots) to `<out>/encounter-INDEX/<run>/`.
+    #[arg(
+        long,
+        value_name = "INDEX",
+        requires = "out",
+        allow_negative_numbers = true,
+        conflicts_with_all = ["shard", "json", "save_encounters"]
+    )]
+    inspect: Vec<u64>,
+}
+
+/// `wellclear mc merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// Shard output folders: every shard of one run, in any order.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Output folder of the merged run (not one of the shards').
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// The encounter set, when the shards replayed one (`-`: stdin).
+    #[arg(long, value_name = "FILE")]
+    replay: Option<PathBuf>,
+    /// Print summary.json on stdout instead of the report.
+    #[arg(long)]
+    json: bool,
+}
+
+fn bad(message: impl Into<String>) -> anyhow::Error {
+    BadInput(message.into()).into()
+}
+
+/// A Monte Carlo error: the user's (exit 2) unless a run itself failed.
+fn mc_error(error: McError) -> anyhow::Error {
+    match error {
+        McError::Config { .. } | McError::Path { .. } | McError::Model(_) => bad(error.to_string()),
+        other => other.into(),
+    }
+}
+
+/// The configuration of `args`: the `--config` file's (or the defaults),
+/// overridden by the options. With `--replay` the set gives the number of
+/// encounters and their model, so a file that sets either is refused.
+fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
+    let mut config = match &args.config {
+        Some(path) => {
+            let file = load_mc_config_file(path)?;
+            if args.replay.is_some()
+                && let Some(key) = file
+                    .keys
+                    .iter()
+                    .find(|k| *k == "encounters" || *k == "model")
+            {
+                return Err(bad(format!(
+                    "{}: {key}: not with --replay (the set gives the encounters and their model)",
+                    file.origin
+                )));
+            }
+            file.config
+        }
+        None => McConfig::default(),
+    };
+    if let Some(n) = args.encounters {
+        config.encounters = n;
+    }
+    if let Some(model) = args.model {
+        config.model = model;
+    }
+    if let Some(seed) = args.seed {
+        config.seed = seed;
+    }
+    if let Some(guidance) = args.guidance {
+        config.guidance = guidance;
+    }
+    if !args.shape.is_empty() {
+        config.shapes = args.shape.clone();
+    }
+    if !args.safe_distance_m.is_empty() {
+        let [x, y, z] = args.safe_distance_m[..] else {
+            return Err(bad(format!(
+                "--safe-distance-m: expected X,Y,Z (3 values), got {}",
+                args.safe_distance_m.len()
+            )));
+        };
+        config.safe_distance_m = [x, y, z];
+    }
+    Ok(config)
+}
+
+/// The `--shard` of a run of `encounters`: at most one shard per encounter,
+/// so no shard is empty.
+fn parse_shard(text: &str, encounters: u64) -> anyhow::Result<Shard> {
+    let shard: Shard = text
+        .parse()
+        .map_err(|e: wellclear_mc::shard::ParseShardError| bad(format!("--shard {e}")))?;
+    if shard.count > encounters {
+        return Err(bad(format!(
+            "--shard {text}: {} shards of {encounters} encounters would leave some empty",
+            shard.count
+        )));
+    }
+    Ok(shard)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_are_parsed_and_checked_against_the_run() {
+        assert_eq!(
+            parse_shard("2/8", 1000).unwrap(),
+            Shard { index: 2, count: 8 }
+        );
+        assert_eq!(
+            parse_shard("4/3", 10).unwrap_err().to_string(),
+            "--shard 4/3: expected K/N with 1 <= K <= N"
+        );
+        assert!(
+            parse_shard("1/9", 8)
+                .unwrap_err()
+                .to_string()
+                .contains("leave some empty")
+        );
+    }
+
+    #[test]
+    fn help_shows_the_defaults_of_the_configuration() {
+        assert_eq!(
+            with_default("Seed", McConfig::default().seed),
+            "Seed [default: 1]"
+        );
+        assert_eq!(
+            joined(&McConfig::default().safe_distance_m),
+            "609.6,609.6,76.2"
+        );
+    }
+}
