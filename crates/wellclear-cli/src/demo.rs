@@ -97,7 +97,7 @@ fn load_all(args: &DemoArgs) -> anyhow::Result<Vec<(String, Loaded)>> {
 /// every file, and prints the table last (a closed stdout loses no file).
 pub fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     let scenarios = load_all(args)?;
-    prepare_out_dir(&args.out)?;
+    let folder = prepare_out_dir(&args.out)?;
     for (_, loaded) in &scenarios {
         loaded.print_warnings();
     }
@@ -136,6 +136,7 @@ pub fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     write_atomically(&args.out.join("reproduction.md"), table.as_bytes())?;
     let json = serde_json::to_string_pretty(&rows)? + "\n";
     write_atomically(&args.out.join("reproduction.json"), json.as_bytes())?;
+    folder.keep();
     crate::out!(
         "Reproduction of the paper's §4.1 ({} noise seeds; cost J = trapezoidal ∫‖u‖² dt, no ½, no terminal term){}\n\n",
         args.seeds,

@@ -5,6 +5,7 @@ use std::io::IsTerminal;
 use std::path::Path;
 
 use anyhow::Context;
+use wellclear_io::OutputFolder;
 use wellclear_io::output::{MAX_TRAJECTORY_BYTES, TrajectoryEstimate};
 use wellclear_sim::plausibility::PlausibilityCheck;
 use wellclear_sim::trajectory::TrajectoryRow;
@@ -126,20 +127,13 @@ pub fn check_trajectory_size(scenario: &Scenario, origin: &str, every: u64) -> a
     }
 }
 
-/// Creates the output folder `dir` (and its parents), before anything runs:
-/// a path that is a file, or runs through one, is bad input.
-pub fn prepare_out_dir(dir: &Path) -> anyhow::Result<()> {
-    let shown = dir.display();
-    if let Some(file) = dir.ancestors().find(|a| a.exists() && !a.is_dir()) {
-        let reason = if file == dir {
-            "it is a file, not a folder".to_owned()
-        } else {
-            format!("{} is a file, not a folder", file.display())
-        };
-        return Err(BadInput(format!("--out {shown}: {reason}")).into());
-    }
-    std::fs::create_dir_all(dir)
-        .map_err(|e| BadInput(format!("--out {shown}: cannot create the folder: {e}")).into())
+/// Creates the output folder `dir` (and its parents) and checks that it can
+/// be written, before anything runs: a path that is a file, runs through
+/// one or cannot be written is bad input. Every command's `--out` goes
+/// through here; dropped without [`OutputFolder::keep`] (the command
+/// failed), the folders it created are removed again.
+pub fn prepare_out_dir(dir: &Path) -> anyhow::Result<OutputFolder> {
+    OutputFolder::prepare(dir).map_err(|e| BadInput(format!("--out {e}")).into())
 }
 
 /// Writes `trajectory.csv`, `summary.json` and the plots of a flight into

@@ -55,15 +55,19 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         *scenario = scenario.clone().without_noise();
     }
     let every = args.trajectory.trajectory_every;
-    if let Some(dir) = &args.out {
-        check_trajectory_size(&loaded.scenario, &loaded.origin, every)?;
-        prepare_out_dir(dir)?;
-    }
+    let folder = match &args.out {
+        Some(dir) => {
+            check_trajectory_size(&loaded.scenario, &loaded.origin, every)?;
+            Some(prepare_out_dir(dir)?)
+        }
+        None => None,
+    };
     loaded.print_warnings();
     let record_every = args.out.as_ref().map(|_| every);
     let flight = fly(&loaded.scenario, &loaded.origin, record_every, true)?;
-    if let Some(dir) = &args.out {
-        write_outputs(dir, &loaded.scenario, &flight)?;
+    if let Some(folder) = folder {
+        write_outputs(folder.path(), &loaded.scenario, &flight)?;
+        folder.keep();
     }
     if args.json {
         crate::out!("{}\n", wellclear_io::output::summary_json(&flight.summary)?)?;

@@ -367,6 +367,48 @@ fn huge_sensor_noise_is_refused_naming_the_mc_key() {
     let _ = std::fs::remove_dir_all(&base);
 }
 
+/// Finding 3, in the Monte Carlo configuration: arrays of the wrong length
+/// were cut to size without a word (`safe_distance_m = [1, 2, 3, 4]` ran
+/// as `[1, 2, 3]`); every fixed-length array now says how many it expects.
+#[test]
+fn configuration_arrays_of_the_wrong_length_are_refused() {
+    let base = scratch("array-length");
+    let cases = [
+        (
+            "safe_distance_m = [50, 50, 50, -1]\n",
+            "safe_distance_m",
+            "invalid length 4, expected 3 elements",
+        ),
+        (
+            "safe_distance_m = [50, 50]\n",
+            "safe_distance_m",
+            "invalid length 2, expected 3 elements",
+        ),
+        (
+            "[geometry]\nhmd_m = [0, 1, 2]\n",
+            "hmd_m",
+            "invalid length 3, expected 2 elements",
+        ),
+        (
+            "[geometric]\nspeed_mps = [10]\n",
+            "speed_mps",
+            "invalid length 1, expected 2 elements",
+        ),
+        (
+            "[track_bounds]\naltitude_m = [0, 10, 20]\n",
+            "altitude_m",
+            "invalid length 3, expected 2 elements",
+        ),
+    ];
+    for (i, (toml, key, reason)) in cases.iter().enumerate() {
+        let config = base.join(format!("case-{i}.toml"));
+        std::fs::write(&config, toml).unwrap();
+        let out = mc(&["--config", &arg(&config)]);
+        assert_refused(&out, &[&arg(&config), key, reason], toml);
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}
+
 /// Finding 8: a merge rejects non-finite and out-of-domain numbers, naming
 /// the file, the line and the column.
 #[test]

@@ -131,15 +131,41 @@ impl GuidanceLaw {
 }
 
 /// `spn`, `sor` or `optimal(m=…, n=…)`, the weights in Rust's shortest
-/// round-trip form (`inf` for infinity): the name files, reports and the
-/// command line use.
+/// round-trip form (`inf` for infinity, exponent notation outside
+/// [10⁻⁵, 10¹⁶) so that `m = 1e300` is not 301 digits): the name files,
+/// reports and the command line use.
+///
+/// ```
+/// use wellclear_core::guidance::{GuidanceLaw, TerminalWeights};
+/// let law = |m, n| GuidanceLaw::Optimal(TerminalWeights::try_new(m, n).unwrap());
+/// assert_eq!(law(1e300, 2.5e-9).to_string(), "optimal(m=1e300, n=2.5e-9)");
+/// assert_eq!(law(1000.0, 0.0).to_string(), "optimal(m=1000, n=0)");
+/// ```
 impl std::fmt::Display for GuidanceLaw {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::ProportionalNavigation => f.write_str("spn"),
             Self::OptimalRendezvous => f.write_str("sor"),
-            Self::Optimal(w) => write!(f, "optimal(m={}, n={})", w.m, w.n),
+            Self::Optimal(w) => {
+                f.write_str("optimal(m=")?;
+                write_weight(f, w.m)?;
+                f.write_str(", n=")?;
+                write_weight(f, w.n)?;
+                f.write_str(")")
+            }
         }
+    }
+}
+
+/// One terminal weight, shortest round-trip digits; exponent notation for
+/// very large or small magnitudes, where plain decimals run to hundreds of
+/// digits.
+fn write_weight(f: &mut std::fmt::Formatter<'_>, weight: f64) -> std::fmt::Result {
+    let magnitude = weight.abs();
+    if weight.is_finite() && weight != 0.0 && !(1e-5..1e16).contains(&magnitude) {
+        write!(f, "{weight:e}")
+    } else {
+        write!(f, "{weight}")
     }
 }
 
@@ -680,6 +706,8 @@ mod tests {
                 GuidanceLaw::Optimal(weights(m, n)),
             ] {
                 let text = law.to_string();
+                // Exponent notation keeps extreme weights short.
+                prop_assert!(text.len() <= 64, "{}", text);
                 let back: GuidanceLaw = text.parse().unwrap();
                 prop_assert_eq!(back, law, "{}", text);
                 if let (GuidanceLaw::Optimal(a), GuidanceLaw::Optimal(b)) = (back, law) {

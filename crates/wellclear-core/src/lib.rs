@@ -24,6 +24,8 @@
 pub mod assessment;
 pub mod ellipsoid;
 pub mod enum_map;
+#[cfg(feature = "serde")]
+pub mod exact_array;
 pub mod guidance;
 pub mod named;
 pub mod planner;

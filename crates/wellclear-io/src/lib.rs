@@ -6,6 +6,7 @@
 
 pub mod atomic;
 pub mod builtin;
+pub mod folder;
 pub mod keys;
 pub mod mc;
 pub mod output;
@@ -15,6 +16,7 @@ pub mod report;
 pub mod scenario_file;
 
 pub use builtin::{BUILTINS, builtin, builtin_text};
+pub use folder::OutputFolder;
 pub use output::OutputError;
 pub use scenario_file::{InputError, ScenarioFile, load_scenario, parse_scenario};
 

@@ -161,10 +161,10 @@ pub struct SensorSection {
 #[serde(deny_unknown_fields)]
 pub struct OwnshipSection {
     /// Initial position, NED, m.
-    #[serde(deserialize_with = "three::deserialize")]
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub position_m: [f64; 3],
     /// Initial velocity, NED, m/s; x is the constant forward speed (> 0).
-    #[serde(deserialize_with = "three::deserialize")]
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub velocity_mps: [f64; 3],
 }
 
@@ -173,7 +173,7 @@ pub struct OwnshipSection {
 #[serde(deny_unknown_fields)]
 pub struct DestinationSection {
     /// Position, NED, m; ahead of the ownship in x.
-    #[serde(deserialize_with = "three::deserialize")]
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub position_m: [f64; 3],
     /// Arrival tolerance, m (default 5).
     pub tolerance_m: Option<f64>,
@@ -186,66 +186,19 @@ pub struct ObstacleSection {
     /// Identifier (default `obstacle-N`, 1-based).
     pub id: Option<String>,
     /// Position at t = 0, NED, m.
-    #[serde(deserialize_with = "three::deserialize")]
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub position_m: [f64; 3],
     /// Constant velocity, NED, m/s (default zero).
-    #[serde(default, deserialize_with = "three::deserialize_optional")]
+    #[serde(
+        default,
+        deserialize_with = "wellclear_core::exact_array::deserialize_optional"
+    )]
     pub velocity_mps: Option<[f64; 3]>,
     /// Safe distances `[d_x, d_y, d_z]`, m, each in
     /// [`MIN_SAFE_DISTANCE_M`](wellclear_sim::validation::MIN_SAFE_DISTANCE_M),
     /// [`MAX_SAFE_DISTANCE_M`](wellclear_sim::validation::MAX_SAFE_DISTANCE_M)].
-    #[serde(deserialize_with = "three::deserialize")]
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub safe_distance_m: [f64; 3],
-}
-
-/// 3-vectors: a TOML array of exactly three numbers. (serde's `[f64; 3]`
-/// reads the first three elements of a longer array and, through the toml
-/// crate, drops the rest without a word.)
-pub mod three {
-    use serde::de::{Deserializer, Error, IgnoredAny, SeqAccess, Visitor};
-
-    struct Three;
-
-    impl<'de> Visitor<'de> for Three {
-        type Value = [f64; 3];
-
-        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str("3 elements")
-        }
-
-        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<[f64; 3], A::Error> {
-            let mut values = [0.0; 3];
-            let mut count = 0;
-            for value in &mut values {
-                match seq.next_element::<f64>()? {
-                    Some(v) => *value = v,
-                    None => return Err(A::Error::invalid_length(count, &self)),
-                }
-                count += 1;
-            }
-            while seq.next_element::<IgnoredAny>()?.is_some() {
-                count += 1;
-            }
-            if count == 3 {
-                Ok(values)
-            } else {
-                Err(A::Error::invalid_length(count, &self))
-            }
-        }
-    }
-
-    /// `[x, y, z]`; any other length is an error "invalid length N,
-    /// expected 3 elements".
-    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<[f64; 3], D::Error> {
-        deserializer.deserialize_seq(Three)
-    }
-
-    /// An optional `[x, y, z]` (with `#[serde(default)]`).
-    pub fn deserialize_optional<'de, D: Deserializer<'de>>(
-        deserializer: D,
-    ) -> Result<Option<[f64; 3]>, D::Error> {
-        deserialize(deserializer).map(Some)
-    }
 }
 
 /// Seeds: integers in `[0, MAX_SEED]` (`2⁶³ − 1`), one representation that
@@ -547,6 +500,7 @@ pub fn toml_key(field: ScenarioField) -> String {
         SensorRate => "sensor.rate_hz".to_owned(),
         PositionSigma => "sensor.position_sigma_m".to_owned(),
         VelocitySigma => "sensor.velocity_sigma_mps".to_owned(),
+        SensorSeed => "sensor.seed".to_owned(),
         OwnshipPosition => "ownship.position_m".to_owned(),
         OwnshipVelocity => "ownship.velocity_mps".to_owned(),
         DestinationPosition => "destination.position_m".to_owned(),

@@ -68,6 +68,8 @@ pub fn config_key(field: ScenarioField) -> &'static str {
         SensorRate => "sensor.rate_hz",
         PositionSigma => "sensor.position_sigma_m",
         VelocitySigma => "sensor.velocity_sigma_mps",
+        // The sensor seed of an encounter is derived (63 bits), never set.
+        SensorSeed => "seed",
         OwnshipPosition | OwnshipVelocity => "mission.speed_mps",
         MaxTime | DestinationPosition => "mission.mission_time_s",
         ObstacleSafeDistance(_) => "safe_distance_m",
@@ -117,6 +119,7 @@ pub struct McConfig {
     /// encounter; the first is the primary result.
     pub shapes: Vec<AvoidanceShape>,
     /// Safe distances `[d_x, d_y, d_z]` of the intruder, m.
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub safe_distance_m: [f64; 3],
     /// `t_safe`, s.
     pub t_safe_s: f64,

@@ -34,13 +34,17 @@ use crate::{derive_seed, uniform};
 #[serde(deny_unknown_fields, default)]
 pub struct GeometryRanges {
     /// Time of closest approach, s.
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub cpa_time_s: [f64; 2],
     /// Horizontal miss distance, m (the side, left or right, is a fair coin).
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub hmd_m: [f64; 2],
     /// Vertical miss distance, m (NED: positive = intruder below).
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub vmd_m: [f64; 2],
     /// Approach angle: intruder heading minus ownship heading at the closest
     /// approach, degrees.
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub approach_deg: [f64; 2],
 }
 
@@ -64,8 +68,10 @@ impl Default for GeometryRanges {
 #[serde(deny_unknown_fields, default)]
 pub struct GeometricIntruder {
     /// Horizontal speed, m/s.
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub speed_mps: [f64; 2],
     /// Climb rate, m/s (positive up).
+    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub vertical_rate_mps: [f64; 2],
 }
 
@@ -129,9 +135,17 @@ pub struct TrackBoundsConfig {
     pub reject: bool,
     /// Airspeed `[low, high]`, m/s; absent: the model's
     /// ([`TrackBounds::mit_ll`]).
+    #[serde(
+        default,
+        deserialize_with = "wellclear_core::exact_array::deserialize_optional"
+    )]
     pub airspeed_mps: Option<[f64; 2]>,
     /// Altitude above ground `[low, high]`, m; absent: the model's
     /// ([`TrackBounds::mit_ll`]).
+    #[serde(
+        default,
+        deserialize_with = "wellclear_core::exact_array::deserialize_optional"
+    )]
     pub altitude_m: Option<[f64; 2]>,
     /// Tracks drawn at most for one encounter; beyond, the run fails.
     pub max_attempts: u32,

@@ -109,14 +109,20 @@ fn in_chunks<T: Send, E>(
     let mut start = range.start;
     while start < range.end {
         let end = start.saturating_add(chunk).min(range.end);
-        let items: Vec<T> = (start..end)
+        // Collected whole, then checked in index order: rayon's
+        // `collect::<Result<…>>` returns whichever error a thread met first,
+        // and the message must not depend on the thread count.
+        let results: Vec<Result<T, McError>> = (start..end)
             .into_par_iter()
             .map(|index| {
                 let item = make(index);
                 progress();
                 item
             })
-            .collect::<Result<_, _>>()
+            .collect();
+        let items = results
+            .into_iter()
+            .collect::<Result<Vec<T>, McError>>()
             .map_err(RunError::Mc)?;
         sink(&items).map_err(RunError::Sink)?;
         start = end;
@@ -138,7 +144,7 @@ pub enum RunError<E> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::small;
+    use crate::config::{config_error, small};
 
     #[test]
     fn chunked_parallel_runs_do_not_depend_on_threads_or_chunks() {
@@ -176,5 +182,41 @@ mod tests {
         );
         assert_eq!(collect(2, 5), reference);
         assert_eq!(collect(2, 1), reference);
+    }
+
+    /// Regression: with several failing encounters in a chunk, the error
+    /// reported was whichever a thread met first (encounter 6 on one run,
+    /// 0 on the next); it is the lowest index's.
+    #[test]
+    fn the_first_failing_encounter_is_reported_whatever_the_threads() {
+        let fail_from = |index: u64| -> Result<u64, McError> {
+            if index >= 3 {
+                Err(config_error("test", format!("encounter {index} failed")))
+            } else {
+                std::thread::sleep(std::time::Duration::from_millis(2));
+                Ok(index)
+            }
+        };
+        for threads in [1, 2, 4] {
+            let error = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| {
+                    in_chunks::<u64, std::convert::Infallible>(
+                        0..64,
+                        64,
+                        fail_from,
+                        |_| Ok(()),
+                        &|| {},
+                    )
+                })
+                .unwrap_err();
+            assert_eq!(
+                error.to_string(),
+                "test: encounter 3 failed",
+                "{threads} threads"
+            );
+        }
     }
 }

@@ -79,7 +79,10 @@ pub fn reproduce(
 ) -> Result<(ReproductionRow, RunSummary), SimError> {
     let noise_free = run(&scenario.clone().without_noise(), &mut NullObserver)?;
     progress();
-    let noisy: Vec<RunSummary> = (1..=seeds)
+    // Collected whole, then checked in seed order, so a failure names the
+    // lowest failing seed whatever the thread count (rayon's
+    // `collect::<Result<…>>` keeps whichever error came first).
+    let noisy: Vec<Result<RunSummary, SimError>> = (1..=seeds)
         .into_par_iter()
         .map(|seed| {
             let mut s = scenario.clone();
@@ -88,7 +91,8 @@ pub fn reproduce(
             progress();
             result
         })
-        .collect::<Result<_, _>>()?;
+        .collect();
+    let noisy = noisy.into_iter().collect::<Result<Vec<_>, _>>()?;
     let costs: Vec<f64> = noisy.iter().map(|r| r.cost).collect();
     let (cost_mean, cost_std) = mean_std(&costs);
     let min_noisy = noisy

@@ -77,6 +77,8 @@ pub enum ScenarioField {
     PositionSigma,
     /// `sensor.velocity_sigma_mps`.
     VelocitySigma,
+    /// `sensor.seed`.
+    SensorSeed,
     /// `ownship.position_ned_m`.
     OwnshipPosition,
     /// `ownship.velocity_ned_mps`.
@@ -112,6 +114,7 @@ impl std::fmt::Display for ScenarioField {
             Self::SensorRate => f.write_str("sensor.rate_hz"),
             Self::PositionSigma => f.write_str("sensor.position_sigma_m"),
             Self::VelocitySigma => f.write_str("sensor.velocity_sigma_mps"),
+            Self::SensorSeed => f.write_str("sensor.seed"),
             Self::OwnshipPosition => f.write_str("ownship.position_ned_m"),
             Self::OwnshipVelocity => f.write_str("ownship.velocity_ned_mps"),
             Self::DestinationPosition => f.write_str("destination.position_ned_m"),
@@ -376,7 +379,17 @@ impl Scenario {
             self.sensor.velocity_sigma_mps,
             (0.0, MAX_VELOCITY_SIGMA_MPS),
             "m/s",
-        )
+        )?;
+        if self.sensor.seed > MAX_SEED {
+            return Err(ScenarioError::new(
+                SensorSeed,
+                format!(
+                    "{} is above the limit of {MAX_SEED} (2^63 - 1)",
+                    self.sensor.seed
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The ownship's state, the destination, and the number of steps the
@@ -607,6 +620,10 @@ mod tests {
             (
                 ScenarioField::VelocitySigma,
                 Box::new(|s| s.sensor.velocity_sigma_mps = f64::INFINITY),
+            ),
+            (
+                ScenarioField::SensorSeed,
+                Box::new(|s| s.sensor.seed = MAX_SEED + 1),
             ),
             (
                 ScenarioField::OwnshipVelocity,

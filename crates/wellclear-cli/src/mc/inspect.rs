@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use wellclear_io::mc::{OutputFolder, run_labels};
+use wellclear_io::mc::run_labels;
 use wellclear_mc::McConfig;
 use wellclear_mc::runner::Encounters;
 use wellclear_sim::TrajectoryRecorder;
@@ -31,7 +31,7 @@ pub(super) fn inspect(
             unique.push(index);
         }
     }
-    let folder = OutputFolder::prepare(dir).map_err(|e| bad(format!("--out {e}")))?;
+    let folder = crate::outputs::prepare_out_dir(dir)?;
     let mut lines = String::new();
     for &index in &unique {
         // The runs of one encounter are flown, then written: memory holds

@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use wellclear_io::mc::{OutcomeReader, OutputFolder, read_mc_summary};
+use wellclear_io::mc::{OutcomeReader, read_mc_summary};
 use wellclear_mc::runner::Encounters;
 use wellclear_mc::{McConfig, ShardPart, check_cover};
 
@@ -120,7 +120,7 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         Some(s) => Encounters::Given(s),
         None => Encounters::Generated(&source),
     };
-    let folder = OutputFolder::prepare(&args.out).map_err(|e| bad(format!("--out {e}")))?;
+    let folder = crate::outputs::prepare_out_dir(&args.out)?;
     let mut fold = Fold::new(&config, Some(&folder))?;
     let bar = Progress::new(config.encounters, "encounters", "merging")?;
     for (dir, part) in &parts {

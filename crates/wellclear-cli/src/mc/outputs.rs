@@ -2,8 +2,9 @@
 //! outputs and report at the end.
 
 use wellclear_io::OutputError;
+use wellclear_io::OutputFolder;
 use wellclear_io::mc::{
-    OutcomeWriter, OutputFolder, markdown_report, run_labels, write_mc_plots, write_mc_summary,
+    OutcomeWriter, markdown_report, run_labels, write_mc_plots, write_mc_summary,
 };
 use wellclear_mc::runner::Encounters;
 use wellclear_mc::{Accumulator, EncounterOutcome, McConfig, McSummary, Shard};

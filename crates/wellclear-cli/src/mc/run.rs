@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use anyhow::Context;
-use wellclear_io::mc::{EncounterSetWriter, OutputFolder, load_encounters};
+use wellclear_io::mc::{EncounterSetWriter, load_encounters};
 use wellclear_mc::runner::{Encounters, RunError, generate_range, run_range};
 use wellclear_mc::{Encounter, McConfig, SourceName};
 
@@ -91,7 +91,7 @@ pub fn run(args: &McArgs) -> anyhow::Result<()> {
         None => None,
     };
     let folder = match &args.out {
-        Some(dir) => Some(OutputFolder::prepare(dir).map_err(|e| bad(format!("--out {e}")))?),
+        Some(dir) => Some(crate::outputs::prepare_out_dir(dir)?),
         None => None,
     };
     let mut fold = Fold::new(&config, folder.as_ref())?;

@@ -14,9 +14,16 @@ pub fn binary() -> PathBuf {
     )
 }
 
-/// Runs the real `wellclear` binary.
+/// Runs the real `wellclear` binary, with the off-terminal progress lines
+/// (every 10 s by default) held back, so that a slow debug build on a busy
+/// machine does not put lines on stderr a test expects empty. Tests of
+/// progress set `WELLCLEAR_PROGRESS_SECONDS` themselves.
 pub fn wellclear(args: &[&str]) -> Output {
-    Command::new(binary()).args(args).output().unwrap()
+    Command::new(binary())
+        .args(args)
+        .env("WELLCLEAR_PROGRESS_SECONDS", "1000000")
+        .output()
+        .unwrap()
 }
 
 /// A fresh, empty folder under the system temp dir, removed (with all it

@@ -6,7 +6,6 @@
 
 mod config;
 mod encounter_set;
-mod folder;
 mod outcomes;
 mod plots;
 mod report;
@@ -14,7 +13,6 @@ mod summary;
 
 pub use config::{McConfigFile, load_mc_config, load_mc_config_file, parse_mc_config};
 pub use encounter_set::{EncounterSetWriter, load_encounters, read_encounters, write_encounters};
-pub use folder::OutputFolder;
 pub use outcomes::{OutcomeReader, OutcomeWriter, outcome_header, run_labels};
 pub use plots::write_mc_plots;
 pub use report::markdown_report;

@@ -1,4 +1,4 @@
-//! The output folder of a Monte Carlo run (`--out`), checked before the run.
+//! The output folder of a command (`--out`), checked before anything runs.
 
 use std::path::{Path, PathBuf};
 
@@ -26,7 +26,7 @@ impl OutputFolder {
     /// ```
     /// # let base = std::env::temp_dir().join(format!("wellclear-doc-folder-{}", std::process::id()));
     /// # std::fs::create_dir_all(&base).unwrap();
-    /// use wellclear_io::mc::OutputFolder;
+    /// use wellclear_io::OutputFolder;
     /// let folder = OutputFolder::prepare(&base.join("run/out")).unwrap();
     /// assert!(base.join("run/out").is_dir());
     /// drop(folder); // a failed run: the folders made are removed
