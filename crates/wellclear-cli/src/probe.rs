@@ -13,7 +13,7 @@ pub(crate) struct ProbeArgs {
     #[arg(long, value_parser = crate::names::named::<Standard>())]
     standard: Standard,
     /// Lookahead of the conflict interval, s (> 0).
-    #[arg(long, default_value_t = 180.0)]
+    #[arg(long, default_value_t = 180.0, allow_negative_numbers = true)]
     lookahead_s: f64,
     /// Input CSV (`-` for stdin).
     states: PathBuf,

@@ -696,3 +696,164 @@ fn options_are_honoured_or_refused() {
     assert_eq!(out.stdout, direct.stdout);
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// Regression (review of issue 7, finding 5 in the Monte Carlo): the worst
+/// encounter's and `--inspect`'s trajectories had no size limit; a valid
+/// configuration (1000 Hz, a 10⁴ s mission) would write 3.6 GB per run.
+/// They are refused before anything runs, naming the thinning that fits.
+#[test]
+fn monte_carlo_trajectories_above_the_limit_are_refused() {
+    let base = scratch("mc-trajectory");
+    let config = base.join("long.toml");
+    std::fs::write(
+        &config,
+        "rate_hz = 1000.0\n[mission]\nmission_time_s = 10000.0\n",
+    )
+    .unwrap();
+    let out_dir = base.join("out");
+    for extra in [&[][..], &["--inspect", "0"][..]] {
+        let mut args = vec![
+            "mc",
+            "--model",
+            "geometric",
+            "--encounters",
+            "1",
+            "--config",
+            config.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let out = finish(command(&args), Duration::from_secs(60));
+        assert_refused(
+            &out,
+            &[
+                "encounter 0",
+                "trajectory.csv would be about",
+                "--trajectory-every",
+            ],
+            &format!("{extra:?}"),
+        );
+        assert!(!out_dir.exists(), "{extra:?}: wrote {}", out_dir.display());
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+/// Regression (review of issue 7): `mc merge` trusted the shard a
+/// `summary.json` records (shard 1 of 2⁶⁴ − 1 ran out of memory listing the
+/// missing ones, shard 0 underflowed); a folder a killed shard left without
+/// its summary gave "cannot read"; `--replay` was accepted for shards that
+/// generated their encounters, and with another set of the same size.
+#[test]
+fn merge_checks_shard_records_unfinished_shards_and_the_replayed_set() {
+    let base = scratch("merge-records");
+    let dirs = shards(&base, &[1, 2], 2);
+    let merged = base.join("merged");
+    // An edited shard record.
+    let edited = base.join("edited");
+    std::fs::create_dir_all(&edited).unwrap();
+    for file in ["summary.json", "encounters.csv"] {
+        std::fs::copy(dirs[0].join(file), edited.join(file)).unwrap();
+    }
+    let summary = read(&edited.join("summary.json"));
+    for bad in [
+        "\"count\": 18446744073709551615",
+        "\"count\": 0",
+        "\"count\": 9",
+    ] {
+        let record = summary.replacen("\"count\": 2", bad, 1);
+        assert_ne!(record, summary);
+        std::fs::write(edited.join("summary.json"), record).unwrap();
+        let out = merge(&[edited.clone(), dirs[1].clone()], &merged);
+        assert_refused(
+            &out,
+            &["edited", "is not a shard of a run of 8 encounters"],
+            bad,
+        );
+    }
+    // A shard killed before its end: its folder, no summary.
+    let unfinished = base.join("shard-2-killed");
+    std::fs::create_dir_all(&unfinished).unwrap();
+    let out = merge(&[dirs[0].clone(), unfinished.clone()], &merged);
+    assert_refused(
+        &out,
+        &[
+            "shard 2 of 2 is missing",
+            "shard-2-killed holds no summary.json",
+        ],
+        "unfinished",
+    );
+    assert!(!merged.exists());
+    // --replay for shards that generated their encounters.
+    let set = base.join("set.jsonl");
+    assert_ok(&mc(&["--save-encounters", &arg(&set)]), "set");
+    let mut args = vec!["mc", "merge"];
+    let (a, b) = (arg(&dirs[0]), arg(&dirs[1]));
+    args.extend([a.as_str(), b.as_str(), "--out", merged.to_str().unwrap()]);
+    args.extend(["--replay", set.to_str().unwrap()]);
+    let out = wellclear(&args);
+    assert_refused(
+        &out,
+        &["--replay", "the shards generated their encounters"],
+        "replay",
+    );
+    // Shards that replayed one set, merged with another of the same size.
+    let other = base.join("other.jsonl");
+    assert_ok(
+        &mc(&["--seed", "2", "--save-encounters", &arg(&other)]),
+        "other set",
+    );
+    let replayed: Vec<PathBuf> = [1, 2]
+        .iter()
+        .map(|k| {
+            let dir = base.join(format!("replayed-{k}"));
+            let out = wellclear(&[
+                "mc",
+                "--replay",
+                &arg(&set),
+                "--shape",
+                "sphere",
+                "--shard",
+                &format!("{k}/2"),
+                "--out",
+                &arg(&dir),
+            ]);
+            assert_ok(&out, "replayed shard");
+            dir
+        })
+        .collect();
+    let (a, b) = (arg(&replayed[0]), arg(&replayed[1]));
+    let mut args = vec!["mc", "merge", a.as_str(), b.as_str()];
+    args.extend(["--out", merged.to_str().unwrap(), "--replay"]);
+    let out = wellclear(&[args.clone(), vec![other.to_str().unwrap()]].concat());
+    assert_refused(
+        &out,
+        &["encounter 0", "differs from the --replay set's"],
+        "other set",
+    );
+    assert!(!merged.exists());
+    let out = wellclear(&[args, vec![set.to_str().unwrap()]].concat());
+    assert_ok(&out, "the right set");
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+/// Regression (review of issue 7): an unknown key inside a replayed
+/// encounter's intruder was ignored (the encounter itself refused them).
+#[test]
+fn unknown_keys_of_a_replayed_intruder_are_refused() {
+    let base = scratch("replay-intruder-key");
+    let set = base.join("set.jsonl");
+    assert_ok(&mc(&["--save-encounters", &arg(&set)]), "set");
+    let mut line: serde_json::Value =
+        serde_json::from_str(read(&set).lines().next().unwrap()).unwrap();
+    line["intruder"]["typo"] = serde_json::json!(1);
+    let edited = base.join("typo.jsonl");
+    std::fs::write(&edited, format!("{line}\n")).unwrap();
+    let out = wellclear(&["mc", "--replay", &arg(&edited)]);
+    assert_refused(
+        &out,
+        &["typo.jsonl", "line 1", "unknown field `typo`"],
+        "typo",
+    );
+    let _ = std::fs::remove_dir_all(&base);
+}

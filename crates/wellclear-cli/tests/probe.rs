@@ -123,15 +123,25 @@ fn boundaries_follow_daidalus() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// A zero or negative lookahead is refused by the probe's own check; a
+/// negative one may follow the option directly (`--lookahead-s -5`, as the
+/// README says of negative values; clap took it for an option before).
 #[test]
-fn a_zero_lookahead_is_refused() {
-    let out = probe_stdin(
-        &["probe", "--standard", "nmac", "--lookahead-s", "0", "-"],
-        format!("{HEADER}\n").as_bytes(),
-    );
-    assert_eq!(out.status.code(), Some(2));
-    assert!(text(&out.stderr).contains("lookahead 0 s must be finite and > 0"));
-    assert!(out.stdout.is_empty());
+fn a_zero_or_negative_lookahead_is_refused() {
+    for value in ["0", "-5"] {
+        let out = probe_stdin(
+            &["probe", "--standard", "nmac", "--lookahead-s", value, "-"],
+            format!("{HEADER}\n").as_bytes(),
+        );
+        assert_eq!(out.status.code(), Some(2), "{value}");
+        let err = text(&out.stderr);
+        assert!(
+            err.contains(&format!("lookahead {value} s must be finite and > 0")),
+            "{err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(out.stdout.is_empty());
+    }
 }
 
 /// Rows beyond the probe's in-memory result (8 MiB), so the result is staged
@@ -192,4 +202,37 @@ fn a_bad_row_late_in_a_large_input_writes_nothing() {
         }
     }
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Regression (review of issue 7, finding 1.1 for the probe): with stdout
+/// closed, the probe printed "error: writing the result: Broken pipe" and
+/// exited 1 (its write error did not expose the OS error as its cause).
+/// Small inputs (written from memory) and large ones (spilled to a
+/// temporary file) end quietly.
+#[test]
+fn a_closed_stdout_ends_the_probe_quietly() {
+    let dir = scratch("probe-pipe");
+    for rows in [3, 200_000] {
+        let mut body = String::new();
+        for i in 0..rows {
+            writeln!(body, "r{i},0,0,0,32,0,0,{},0,0,-32,0,0", 1000 + i % 5000).unwrap();
+        }
+        let path = dir.join(format!("{rows}.csv"));
+        std::fs::write(&path, format!("{HEADER}\n{body}")).unwrap();
+        let mut child = Command::new(common::binary())
+            .args(["probe", "--standard", "nmac", path.to_str().unwrap()])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{rows} rows: {}",
+            text(&out.stderr)
+        );
+        assert!(out.stderr.is_empty(), "{rows} rows: {}", text(&out.stderr));
+    }
 }

@@ -127,10 +127,10 @@ pub enum ProbeError {
     },
     /// Writing failed.
     #[error("writing the result: {0}")]
-    Write(std::io::Error),
+    Write(#[source] std::io::Error),
     /// The temporary file holding the result failed.
     #[error("staging the result in a temporary file: {0}")]
-    Stage(std::io::Error),
+    Stage(#[source] std::io::Error),
     /// Invalid lookahead.
     #[error("lookahead {0} s must be finite and > 0")]
     Lookahead(f64),

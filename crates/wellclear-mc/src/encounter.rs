@@ -239,7 +239,7 @@ pub struct TrackRejection {
 
 /// The intruder's truth.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Intruder {
     /// Constant velocity.
     ConstantVelocity {

@@ -117,6 +117,19 @@ pub enum CoverError {
         /// The other.
         second: String,
     },
+    /// A part's shard is not one of a run of this size (`1 ≤ K ≤ N ≤`
+    /// encounters): its record was edited or damaged.
+    #[error(
+        "{name}: shard {shard} is not a shard of a run of {encounters} encounters (1 <= K <= N <= encounters)"
+    )]
+    NotAShard {
+        /// The part.
+        name: String,
+        /// Its shard.
+        shard: Shard,
+        /// The run's encounters.
+        encounters: u64,
+    },
     /// Encounters no part holds.
     #[error("{} missing", are(.encounters, &format!(" of {total}")))]
     MissingEncounters {
@@ -145,21 +158,6 @@ fn are(range: &Range<u64>, of: &str) -> String {
     }
 }
 
-/// `1, 3–8`: sorted numbers with runs collapsed.
-fn runs(numbers: &[u64]) -> String {
-    let mut out: Vec<String> = Vec::new();
-    let mut i = 0;
-    while i < numbers.len() {
-        let mut j = i;
-        while j + 1 < numbers.len() && numbers[j + 1] == numbers[j] + 1 {
-            j += 1;
-        }
-        out.push(span(&(numbers[i]..numbers[j] + 1)));
-        i = j + 1;
-    }
-    out.join(", ")
-}
-
 /// Checks that `parts` hold every encounter of a run of `encounters` exactly
 /// once, and returns their positions in `parts` in the order of their
 /// encounters. Shards of one
@@ -178,6 +176,17 @@ pub fn check_cover(parts: &[ShardPart], encounters: u64) -> Result<Vec<usize>, C
     if parts.is_empty() {
         return Err(CoverError::Empty);
     }
+    for part in parts {
+        if let Some(shard) = part.shard
+            && !(1 <= shard.index && shard.index <= shard.count && shard.count <= encounters)
+        {
+            return Err(CoverError::NotAShard {
+                name: part.name.clone(),
+                shard,
+                encounters,
+            });
+        }
+    }
     let mut order: Vec<usize> = (0..parts.len()).collect();
     order.sort_by_key(|&i| {
         let range = parts[i].range(encounters);
@@ -195,18 +204,29 @@ pub fn check_cover(parts: &[ShardPart], encounters: u64) -> Result<Vec<usize>, C
                 });
             }
         }
-        let missing: Vec<u64> = (1..=count)
-            .filter(|&k| !parts.iter().any(|p| p.shard.is_some_and(|s| s.index == k)))
-            .collect();
-        return match missing.len() {
+        // The gaps between the shards present (sorted, distinct), as
+        // ranges: never a list as long as `count`, which a file gives.
+        let mut gaps: Vec<Range<u64>> = Vec::new();
+        let mut next = 1;
+        for part in &sorted {
+            let index = part.shard.map_or(next, |s| s.index);
+            if index > next {
+                gaps.push(next..index);
+            }
+            next = index + 1;
+        }
+        if next <= count {
+            gaps.push(next..count + 1);
+        }
+        let missing: u64 = gaps.iter().map(|g| g.end - g.start).sum();
+        let listed = gaps.iter().map(span).collect::<Vec<_>>().join(", ");
+        return match missing {
             0 => Ok(order),
             1 => Err(CoverError::MissingShards(format!(
-                "shard {} of {count} is missing",
-                missing[0]
+                "shard {listed} of {count} is missing"
             ))),
             _ => Err(CoverError::MissingShards(format!(
-                "shards {} of {count} are missing",
-                runs(&missing)
+                "shards {listed} of {count} are missing"
             ))),
         };
     }
@@ -350,6 +370,31 @@ mod tests {
         assert_eq!(
             message(&[part("a", "1/2"), part("b", "1/3")], 3),
             "encounter 0 is in both a (shard 1 of 2) and b (shard 1 of 3)"
+        );
+    }
+
+    /// Regression (review of issue 7): a `summary.json` edited to shard
+    /// 1 of 2⁶⁴ − 1 made the merge list every missing shard (out of
+    /// memory), and shard 0 underflowed its range. Shards are checked
+    /// against the run, and gaps are counted as ranges.
+    #[test]
+    fn shards_that_do_not_fit_the_run_are_refused() {
+        let raw = |index, count| ShardPart {
+            name: "x".into(),
+            shard: Some(Shard { index, count }),
+        };
+        for (index, count) in [(1, u64::MAX), (0, 8), (9, 8), (1, 1001)] {
+            let error = check_cover(&[raw(index, count)], 1000).unwrap_err();
+            assert!(
+                matches!(error, CoverError::NotAShard { .. }),
+                "{index}/{count}: {error}"
+            );
+        }
+        assert_eq!(
+            check_cover(&[raw(3, 100_000_000)], 100_000_000)
+                .unwrap_err()
+                .to_string(),
+            "shards 1–2, 4–100000000 of 100000000 are missing"
         );
     }
 }

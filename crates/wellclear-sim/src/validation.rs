@@ -26,6 +26,12 @@ pub const MAX_RATE_HZ: f64 = 1e4;
 /// a second of flight and the monitors, which sample each step, step over
 /// encounters.
 pub const MIN_RATE_HZ: f64 = 1.0;
+/// Smallest accepted sensor rate, Hz (one measurement every 100 s, slower
+/// than any surveillance source: ADS-B reports at 1–2 Hz, a long-range
+/// radar sweeps every 5–12 s). Below it the whole encounter is flown on
+/// the first measurement extrapolated, which is no sensor but a typo
+/// (`1e-9`).
+pub const MIN_SENSOR_RATE_HZ: f64 = 0.01;
 /// Largest accepted number of simulation steps (max time × rate).
 pub const MAX_STEPS: f64 = 1e8;
 /// Largest accepted seed, `2⁶³ − 1` (`i64::MAX`): every seed — a scenario's
@@ -357,6 +363,15 @@ impl Scenario {
             check_positive(MaxTime, max)?;
         }
         check_positive(SensorRate, self.sensor.rate_hz)?;
+        if self.sensor.rate_hz < MIN_SENSOR_RATE_HZ {
+            return Err(ScenarioError::new(
+                SensorRate,
+                format!(
+                    "{} Hz is below the limit of {MIN_SENSOR_RATE_HZ} Hz (a measurement every 100 s)",
+                    self.sensor.rate_hz
+                ),
+            ));
+        }
         if self.sensor.rate_hz > self.simulation.rate_hz {
             return Err(ScenarioError::new(
                 SensorRate,
@@ -726,10 +741,22 @@ mod tests {
         s.simulation.rate_hz = MIN_RATE_HZ;
         s.sensor.rate_hz = MIN_RATE_HZ;
         assert_eq!(s.validate(), Ok(vec![]));
+        s.sensor.rate_hz = MIN_SENSOR_RATE_HZ;
+        assert_eq!(s.validate(), Ok(vec![]));
         s.planner.guidance.min_time_to_go_s = 1e-300;
         assert_eq!(
             s.validate().unwrap_err().reason,
             "must be within [0.001, 1000] s, got 1e-300"
+        );
+        // Regression (review of issue 7): a sensor at 10⁻⁹ Hz passed and the
+        // run flew on its first measurement.
+        let mut s = scenario();
+        s.sensor.rate_hz = 1e-9;
+        let error = s.validate().unwrap_err();
+        assert_eq!(error.field, ScenarioField::SensorRate);
+        assert_eq!(
+            error.reason,
+            "0.000000001 Hz is below the limit of 0.01 Hz (a measurement every 100 s)"
         );
     }
 

@@ -6,18 +6,19 @@ use std::path::Path;
 use wellclear_io::mc::run_labels;
 use wellclear_mc::McConfig;
 use wellclear_mc::runner::Encounters;
-use wellclear_sim::TrajectoryRecorder;
 
-use super::{bad, mc_error};
+use super::{bad, fly_recorded, mc_error};
 
 /// Flies each of `indices` once (a repeated index once), unmitigated and
 /// with every shape, and writes each run to `dir/encounter-INDEX/<run>/`.
-/// Every index is checked before anything is written.
+/// Every index, and the size of every trajectory (one row every `every`
+/// steps), is checked before anything is written.
 pub(super) fn inspect(
     config: &McConfig,
     encounters: Encounters<'_>,
     indices: &[u64],
     dir: &Path,
+    every: u64,
 ) -> anyhow::Result<()> {
     let mut unique: Vec<u64> = Vec::with_capacity(indices.len());
     for &index in indices {
@@ -31,6 +32,9 @@ pub(super) fn inspect(
             unique.push(index);
         }
     }
+    for &index in &unique {
+        super::check_trajectories(config, encounters, index..index + 1, every)?;
+    }
     let folder = crate::outputs::prepare_out_dir(dir)?;
     let mut lines = String::new();
     for &index in &unique {
@@ -41,13 +45,13 @@ pub(super) fn inspect(
         let mut runs = Vec::new();
         for (label, shape) in run_labels(config).into_iter().zip(shapes) {
             let scenario = config.scenario(&encounter, shape).map_err(mc_error)?;
-            let mut recorder = TrajectoryRecorder::new();
-            let run = wellclear_sim::run(&scenario, &mut recorder)?;
-            runs.push((label, scenario, recorder, run));
+            let flight = fly_recorded(&scenario, &format!("encounter {index} {label}"), every)?;
+            runs.push((label, scenario, flight));
         }
-        for (label, scenario, recorder, run) in &runs {
+        for (label, scenario, flight) in &runs {
             let out = folder.path().join(format!("encounter-{index}")).join(label);
-            wellclear_io::write_run_outputs(&out, scenario, &recorder.rows, run)?;
+            let run = &flight.summary;
+            wellclear_io::write_run_outputs(&out, scenario, &flight.rows, run)?;
             lines.push_str(&format!(
                 "encounter {index} {label}: cost {:.3}, min normalized separation {:.4}, reached {}, written to {}\n",
                 run.cost,

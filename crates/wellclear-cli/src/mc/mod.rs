@@ -13,6 +13,7 @@ use std::path::PathBuf;
 use wellclear_core::assessment::AvoidanceShape;
 use wellclear_core::guidance::GuidanceLaw;
 use wellclear_io::mc::load_mc_config_file;
+use wellclear_mc::runner::Encounters;
 use wellclear_mc::{McConfig, McError, Shard, SourceName};
 
 use crate::{BadInput, names};
@@ -117,6 +118,10 @@ pub struct McArgs {
         conflicts_with_all = ["shard", "json", "save_encounters"]
     )]
     inspect: Vec<u64>,
+    /// Thinning of the trajectories written (the worst encounter's, and
+    /// those of `--inspect`).
+    #[command(flatten)]
+    trajectory: crate::outputs::TrajectoryArgs,
 }
 
 /// `wellclear mc merge`.
@@ -134,6 +139,53 @@ pub struct MergeArgs {
     /// Print summary.json on stdout instead of the report.
     #[arg(long)]
     json: bool,
+    /// Thinning of the worst encounter's trajectory.
+    #[command(flatten)]
+    trajectory: crate::outputs::TrajectoryArgs,
+}
+
+/// Refuses, before anything runs, trajectories above the size limit among
+/// those a run in `range` may write: every encounter of a generated run
+/// flies the configuration's mission, so one stands for all; of a replayed
+/// set, the longest mission does.
+fn check_trajectories(
+    config: &McConfig,
+    encounters: Encounters<'_>,
+    range: std::ops::Range<u64>,
+    every: u64,
+) -> anyhow::Result<()> {
+    let index = match encounters {
+        Encounters::Generated(_) => range.start,
+        Encounters::Given(set) => set
+            .iter()
+            .filter(|e| range.contains(&e.index))
+            .max_by(|a, b| {
+                a.mission
+                    .mission_time_s
+                    .total_cmp(&b.mission.mission_time_s)
+            })
+            .map_or(range.start, |e| e.index),
+    };
+    if range.is_empty() {
+        return Ok(());
+    }
+    let encounter = encounters.get(config, index).map_err(mc_error)?;
+    let scenario = config
+        .scenario(&encounter, config.shapes.first().copied())
+        .map_err(mc_error)?;
+    crate::outputs::check_trajectory_size(&scenario, &format!("encounter {index}"), every)
+}
+
+/// Flies one run of a Monte Carlo encounter for its written outputs:
+/// recorded every `every` steps, with the plausibility check's warnings in
+/// its summary (as `run` and `demo` do).
+fn fly_recorded(
+    scenario: &wellclear_sim::Scenario,
+    origin: &str,
+    every: u64,
+) -> anyhow::Result<crate::outputs::Flight> {
+    crate::outputs::check_trajectory_size(scenario, origin, every)?;
+    crate::outputs::fly(scenario, origin, Some(every), false)
 }
 
 fn bad(message: impl Into<String>) -> anyhow::Error {

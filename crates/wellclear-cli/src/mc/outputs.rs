@@ -8,7 +8,6 @@ use wellclear_io::mc::{
 };
 use wellclear_mc::runner::Encounters;
 use wellclear_mc::{Accumulator, EncounterOutcome, McConfig, McSummary, Shard};
-use wellclear_sim::TrajectoryRecorder;
 
 use super::mc_error;
 
@@ -62,6 +61,8 @@ pub(super) struct Ending<'a> {
     pub replayed: bool,
     pub shard: Option<Shard>,
     pub json: bool,
+    /// One trajectory row every this many steps.
+    pub trajectory_every: u64,
 }
 
 /// The summary of `fold`; with a folder, writes `encounters.csv`,
@@ -89,9 +90,9 @@ pub(super) fn finish(
                     let scenario = config
                         .scenario(&encounter, config.shapes.first().copied())
                         .map_err(mc_error)?;
-                    let mut recorder = TrajectoryRecorder::new();
-                    let run = wellclear_sim::run(&scenario, &mut recorder)?;
-                    Some((scenario, recorder, run))
+                    let origin = format!("worst encounter {}", worst.index);
+                    let flight = super::fly_recorded(&scenario, &origin, ending.trajectory_every)?;
+                    Some((scenario, flight))
                 }
                 None => None,
             };
@@ -102,12 +103,12 @@ pub(super) fn finish(
             write_mc_summary(&dir.join("summary.json"), &summary)?;
             wellclear_io::atomic::write_atomically(&dir.join("report.md"), report.as_bytes())?;
             write_mc_plots(dir, &summary, &run_labels(config), &fold.separations)?;
-            if let Some((scenario, recorder, run)) = worst {
+            if let Some((scenario, flight)) = worst {
                 wellclear_io::write_run_outputs(
                     &dir.join("worst_encounter"),
                     &scenario,
-                    &recorder.rows,
-                    &run,
+                    &flight.rows,
+                    &flight.summary,
                 )?;
             }
             Some(folder.keep())

@@ -13,7 +13,7 @@ use wellclear_mc::runner::{Encounters, RunError, generate_range, run_range};
 use wellclear_mc::{Encounter, McConfig, SourceName};
 
 use super::outputs::{Ending, Fold, finish};
-use super::{McArgs, bad, configure, inspect, mc_error, parse_shard};
+use super::{McArgs, bad, check_trajectories, configure, inspect, mc_error, parse_shard};
 use crate::progress::Progress;
 
 /// Most worker threads.
@@ -75,7 +75,13 @@ pub fn run(args: &McArgs) -> anyhow::Result<()> {
             .out
             .as_deref()
             .ok_or_else(|| bad("--inspect needs --out"))?;
-        return inspect::inspect(&config, encounters, &args.inspect, dir);
+        return inspect::inspect(
+            &config,
+            encounters,
+            &args.inspect,
+            dir,
+            args.trajectory.trajectory_every,
+        );
     }
     let shard = match &args.shard {
         Some(text) => Some(parse_shard(text, config.encounters)?),
@@ -91,7 +97,16 @@ pub fn run(args: &McArgs) -> anyhow::Result<()> {
         None => None,
     };
     let folder = match &args.out {
-        Some(dir) => Some(crate::outputs::prepare_out_dir(dir)?),
+        Some(dir) => {
+            // The worst encounter's trajectory is written at the end.
+            check_trajectories(
+                &config,
+                encounters,
+                range.clone(),
+                args.trajectory.trajectory_every,
+            )?;
+            Some(crate::outputs::prepare_out_dir(dir)?)
+        }
         None => None,
     };
     let mut fold = Fold::new(&config, folder.as_ref())?;
@@ -135,6 +150,7 @@ pub fn run(args: &McArgs) -> anyhow::Result<()> {
         replayed: replayed.is_some(),
         shard,
         json: args.json,
+        trajectory_every: args.trajectory.trajectory_every,
     };
     finish(fold, folder, &ending)?;
     Ok(())
