@@ -284,7 +284,11 @@ pub struct ConflictInterval {
 /// let r = RelativeState { velocity_ned_mps: Vector3::new(1.0, 0.0, 0.0), ..r };
 /// assert!(!test_violation(&Standard::AstmF3442.volume(), &r));
 /// ```
-#[inline]
+// Always inlined: the monitor calls it once per standard and step with a
+// constant volume, and inlined it compiles to that volume's constants;
+// out of line (as LTO chose with `#[inline]`) the Monte Carlo ran 9 %
+// more instructions.
+#[inline(always)]
 pub fn test_violation(volume: &Volume, state: &RelativeState) -> bool {
     match volume {
         Volume::Cylinder(c) => {
