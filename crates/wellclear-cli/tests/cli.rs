@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{scratch, wellclear};
+use common::{scratch, wellclear, with_closed_stdout};
 
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -397,20 +397,6 @@ fn mc_report_names_the_guidance_law() {
         "{}",
         stdout(&out)
     );
-}
-
-/// Runs the binary with stdout a pipe whose reader is gone before it writes.
-fn with_closed_stdout(args: &[&str]) -> Output {
-    let mut child = std::process::Command::new(common::binary())
-        .args(args)
-        // No progress lines: the test is about stdout.
-        .env("WELLCLEAR_PROGRESS_SECONDS", "1e6")
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    child.wait_with_output().unwrap()
 }
 
 /// Issue 7, finding 1: `wellclear demo | head -1` exited 101 ("failed

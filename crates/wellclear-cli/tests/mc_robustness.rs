@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::scratch;
+use common::{scratch, with_closed_stdout};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -165,11 +165,8 @@ fn a_closed_stdout_ends_quietly() {
         merged.to_str().unwrap(),
     ]);
     for args in all {
-        let mut cmd = command(&args);
-        let mut child = cmd.spawn().unwrap();
         // The reader goes away before the command writes anything.
-        drop(child.stdout.take());
-        let out = child.wait_with_output().unwrap();
+        let out = with_closed_stdout(&args);
         assert_eq!(
             out.status.code(),
             Some(0),
@@ -178,7 +175,6 @@ fn a_closed_stdout_ends_quietly() {
         );
         assert!(out.stderr.is_empty(), "{args:?}: {}", text(&out.stderr));
     }
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Finding 4: the README's shard example runs as written (with a smaller
@@ -220,7 +216,6 @@ fn the_readme_shard_example_runs() {
     let summary: serde_json::Value =
         serde_json::from_str(&read(&dir.join("mc/all/summary.json"))).unwrap();
     assert_eq!(summary["encounters"], 8);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Finding 4: `merge` names the missing, repeated and overlapping shards.
@@ -255,7 +250,6 @@ fn merge_names_missing_repeated_and_overlapping_shards() {
     for m in ["m1", "m2", "m3", "m4"] {
         assert!(!base.join(m).exists(), "{m} was created");
     }
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Finding 6: a bad encounter in the middle of a replayed set is refused
@@ -308,7 +302,6 @@ fn a_bad_replay_line_writes_nothing() {
             "{name}: something was left behind"
         );
     }
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Finding 7: unusable outputs are user errors, checked before anything is
@@ -349,7 +342,6 @@ fn unusable_outputs_are_exit_2() {
     let dirs = shards(&base, &[1], 1);
     let out = merge(&dirs, &file);
     assert_refused(&out, &["afile", "not a folder"], "merge --out a file");
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Finding 7: sensor noise that overflows the guidance ("numeric overflow"
@@ -364,7 +356,6 @@ fn huge_sensor_noise_is_refused_naming_the_mc_key() {
         let out = mc(&["--config", &arg(&config)]);
         assert_refused(&out, &[&format!("sensor.{key}"), "1e300"], key);
     }
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Finding 3, in the Monte Carlo configuration: arrays of the wrong length
@@ -406,7 +397,6 @@ fn configuration_arrays_of_the_wrong_length_are_refused() {
         let out = mc(&["--config", &arg(&config)]);
         assert_refused(&out, &[&arg(&config), key, reason], toml);
     }
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Finding 8: a merge rejects non-finite and out-of-domain numbers, naming
@@ -452,7 +442,6 @@ fn merge_rejects_numbers_outside_their_domain() {
         );
         assert!(!merged.exists());
     }
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Finding 10: limits on the size of a run, and progress off a terminal.
@@ -526,7 +515,6 @@ fn runs_have_upper_bounds_and_show_progress_off_a_terminal() {
             text(&out.stderr)
         );
     }
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Finding 13b: every run of an inspected encounter says which run it is,
@@ -567,7 +555,6 @@ fn inspected_runs_are_labelled() {
         }
         assert!(title.contains(run), "{run}: {title}");
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Finding 14: every seed is at most 2⁶³ − 1, so a Monte Carlo seed can be
@@ -603,7 +590,6 @@ fn seeds_fit_a_toml_integer() {
         let out = mc(&["--seed", seed]);
         assert_refused(&out, &["seed", "9223372036854775807"], seed);
     }
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Finding 15: an out-of-range index gives the valid range; negative values
@@ -617,7 +603,6 @@ fn messages_give_the_valid_range_and_negative_values_parse() {
     assert_refused(&out, &["safe_distance_m"], "negative safe distance");
     let out = mc(&["--seed", "-3"]);
     assert_usage_error(&out, &["invalid value '-3' for '--seed"], "negative seed");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Finding 16: defaults in `--help`, options that would be ignored are
@@ -694,7 +679,6 @@ fn options_are_honoured_or_refused() {
     let out = wellclear(&["mc", "--replay", &arg(&bom), "--json"]);
     assert_ok(&out, "byte-order mark");
     assert_eq!(out.stdout, direct.stdout);
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Regression (review of issue 7, finding 5 in the Monte Carlo): the worst
@@ -736,7 +720,6 @@ fn monte_carlo_trajectories_above_the_limit_are_refused() {
         );
         assert!(!out_dir.exists(), "{extra:?}: wrote {}", out_dir.display());
     }
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Regression (review of issue 7): `mc merge` trusted the shard a
@@ -834,7 +817,6 @@ fn merge_checks_shard_records_unfinished_shards_and_the_replayed_set() {
     assert!(!merged.exists());
     let out = wellclear(&[args, vec![set.to_str().unwrap()]].concat());
     assert_ok(&out, "the right set");
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 /// Regression (review of issue 7): an unknown key inside a replayed
@@ -855,5 +837,4 @@ fn unknown_keys_of_a_replayed_intruder_are_refused() {
         &["typo.jsonl", "line 1", "unknown field `typo`"],
         "typo",
     );
-    let _ = std::fs::remove_dir_all(&base);
 }

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{scratch, wellclear};
+use common::{scratch, wellclear, with_closed_stdout};
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -88,7 +88,6 @@ fn positions_and_speeds_beyond_the_sanity_limits_are_refused() {
     );
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(text(&out.stdout).ends_with("\nedge,nmac,false,false,,\n"));
-    std::fs::remove_dir_all(dir).unwrap();
 }
 
 /// Issue 7 §2: a static intruder exactly 609.6 m away was not in violation
@@ -120,7 +119,6 @@ fn boundaries_follow_daidalus() {
         "{}",
         text(&out.stdout)
     );
-    std::fs::remove_dir_all(dir).unwrap();
 }
 
 /// A zero or negative lookahead is refused by the probe's own check; a
@@ -201,7 +199,6 @@ fn a_bad_row_late_in_a_large_input_writes_nothing() {
             assert!(err.contains(&expected), "{err} lacks {expected}");
         }
     }
-    std::fs::remove_dir_all(dir).unwrap();
 }
 
 /// Regression (review of issue 7, finding 1.1 for the probe): with stdout
@@ -219,14 +216,7 @@ fn a_closed_stdout_ends_the_probe_quietly() {
         }
         let path = dir.join(format!("{rows}.csv"));
         std::fs::write(&path, format!("{HEADER}\n{body}")).unwrap();
-        let mut child = Command::new(common::binary())
-            .args(["probe", "--standard", "nmac", path.to_str().unwrap()])
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        drop(child.stdout.take());
-        let out = child.wait_with_output().unwrap();
+        let out = with_closed_stdout(&["probe", "--standard", "nmac", path.to_str().unwrap()]);
         assert_eq!(
             out.status.code(),
             Some(0),

@@ -99,7 +99,6 @@ fn rejected_tracks_are_counted_and_merge_from_shards() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["rejected_tracks"], 0);
     assert!(v["track_bounds"].is_null());
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 #[test]
@@ -143,7 +142,6 @@ fn replayed_sets_keep_their_count_and_old_sets_still_load() {
     assert_eq!(replayed["rejected_tracks"], 0);
     assert!(generated["by_standard"]["nmac"].is_object(), "{generated}");
     assert_eq!(replayed["by_standard"], generated["by_standard"]);
-    let _ = std::fs::remove_dir_all(&base);
 }
 
 #[test]
@@ -170,5 +168,4 @@ fn unusable_track_bounds_are_exit_2_naming_the_key() {
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(out.stdout.is_empty(), "{table}: partial output");
     }
-    let _ = std::fs::remove_dir_all(&base);
 }

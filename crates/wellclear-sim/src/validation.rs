@@ -211,6 +211,20 @@ fn check_bounded(field: ScenarioField, values: &[f64], limit: f64) -> Result<(),
     }
 }
 
+/// "`rate` Hz is `above|below` the limit of `limit` Hz`why`".
+fn rate_beyond(
+    field: ScenarioField,
+    rate_hz: f64,
+    side: &str,
+    limit_hz: f64,
+    why: &str,
+) -> ScenarioError {
+    ScenarioError::new(
+        field,
+        format!("{rate_hz} Hz is {side} the limit of {limit_hz} Hz{why}"),
+    )
+}
+
 fn check_positive(field: ScenarioField, value: f64) -> Result<(), ScenarioError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
@@ -340,36 +354,39 @@ impl Scenario {
     /// The simulation and sensor rates, the stop time and the noise.
     fn validate_timing(&self) -> Result<(), ScenarioError> {
         use ScenarioField::*;
-        check_positive(SimulationRate, self.simulation.rate_hz)?;
-        if self.simulation.rate_hz > MAX_RATE_HZ {
-            return Err(ScenarioError::new(
+        let simulation_hz = self.simulation.rate_hz;
+        check_positive(SimulationRate, simulation_hz)?;
+        if simulation_hz > MAX_RATE_HZ {
+            return Err(rate_beyond(
                 SimulationRate,
-                format!(
-                    "{} Hz is above the limit of {MAX_RATE_HZ} Hz",
-                    self.simulation.rate_hz
-                ),
+                simulation_hz,
+                "above",
+                MAX_RATE_HZ,
+                "",
             ));
         }
-        if self.simulation.rate_hz < MIN_RATE_HZ {
-            return Err(ScenarioError::new(
+        if simulation_hz < MIN_RATE_HZ {
+            return Err(rate_beyond(
                 SimulationRate,
-                format!(
-                    "{} Hz is below the limit of {MIN_RATE_HZ} Hz",
-                    self.simulation.rate_hz
-                ),
+                simulation_hz,
+                "below",
+                MIN_RATE_HZ,
+                "",
             ));
         }
         if let Some(max) = self.simulation.max_time_s {
             check_positive(MaxTime, max)?;
         }
-        check_positive(SensorRate, self.sensor.rate_hz)?;
-        if self.sensor.rate_hz < MIN_SENSOR_RATE_HZ {
-            return Err(ScenarioError::new(
+        let sensor_hz = self.sensor.rate_hz;
+        check_positive(SensorRate, sensor_hz)?;
+        if sensor_hz < MIN_SENSOR_RATE_HZ {
+            let why = " (a measurement every 100 s)";
+            return Err(rate_beyond(
                 SensorRate,
-                format!(
-                    "{} Hz is below the limit of {MIN_SENSOR_RATE_HZ} Hz (a measurement every 100 s)",
-                    self.sensor.rate_hz
-                ),
+                sensor_hz,
+                "below",
+                MIN_SENSOR_RATE_HZ,
+                why,
             ));
         }
         if self.sensor.rate_hz > self.simulation.rate_hz {

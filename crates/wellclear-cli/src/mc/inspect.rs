@@ -7,7 +7,8 @@ use wellclear_io::mc::run_labels;
 use wellclear_mc::McConfig;
 use wellclear_mc::runner::Encounters;
 
-use super::{bad, fly_recorded, mc_error};
+use super::{bad, mc_error};
+use crate::outputs::{check_trajectory_size, fly};
 
 /// Flies each of `indices` once (a repeated index once), unmitigated and
 /// with every shape, and writes each run to `dir/encounter-INDEX/<run>/`.
@@ -32,23 +33,32 @@ pub(super) fn inspect(
             unique.push(index);
         }
     }
+    // Every encounter's runs are built, and their trajectories sized,
+    // before anything is flown or written.
+    let mut planned = Vec::with_capacity(unique.len());
     for &index in &unique {
-        super::check_trajectories(config, encounters, index..index + 1, every)?;
-    }
-    let folder = crate::outputs::prepare_out_dir(dir)?;
-    let mut lines = String::new();
-    for &index in &unique {
-        // The runs of one encounter are flown, then written: memory holds
-        // one encounter's trajectories.
         let encounter = encounters.get(config, index).map_err(mc_error)?;
         let shapes = std::iter::once(None).chain(config.shapes.iter().copied().map(Some));
         let mut runs = Vec::new();
         for (label, shape) in run_labels(config).into_iter().zip(shapes) {
             let scenario = config.scenario(&encounter, shape).map_err(mc_error)?;
-            let flight = fly_recorded(&scenario, &format!("encounter {index} {label}"), every)?;
-            runs.push((label, scenario, flight));
+            let origin = format!("encounter {index} {label}");
+            check_trajectory_size(&scenario, &origin, every)?;
+            runs.push((label, scenario, origin));
         }
-        for (label, scenario, flight) in &runs {
+        planned.push((index, runs));
+    }
+    let folder = crate::outputs::prepare_out_dir(dir)?;
+    let mut lines = String::new();
+    for (index, runs) in planned {
+        // The runs of one encounter are flown, then written: memory holds
+        // one encounter's trajectories.
+        let mut flights = Vec::with_capacity(runs.len());
+        for (label, scenario, origin) in runs {
+            let flight = fly(&scenario, &origin, Some(every), false)?;
+            flights.push((label, scenario, flight));
+        }
+        for (label, scenario, flight) in &flights {
             let out = folder.path().join(format!("encounter-{index}")).join(label);
             let run = &flight.summary;
             wellclear_io::write_run_outputs(&out, scenario, &flight.rows, run)?;

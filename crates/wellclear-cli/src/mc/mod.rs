@@ -145,15 +145,19 @@ pub struct MergeArgs {
 }
 
 /// Refuses, before anything runs, trajectories above the size limit among
-/// those a run in `range` may write: every encounter of a generated run
-/// flies the configuration's mission, so one stands for all; of a replayed
-/// set, the longest mission does.
+/// those a run in `range` may write (the worst encounter's): every
+/// encounter of a generated run flies the configuration's mission, so one
+/// stands for all; of a replayed set, the longest mission does, as the
+/// size grows with the flight time only.
 fn check_trajectories(
     config: &McConfig,
     encounters: Encounters<'_>,
     range: std::ops::Range<u64>,
     every: u64,
 ) -> anyhow::Result<()> {
+    if range.is_empty() {
+        return Ok(());
+    }
     let index = match encounters {
         Encounters::Generated(_) => range.start,
         Encounters::Given(set) => set
@@ -166,26 +170,11 @@ fn check_trajectories(
             })
             .map_or(range.start, |e| e.index),
     };
-    if range.is_empty() {
-        return Ok(());
-    }
     let encounter = encounters.get(config, index).map_err(mc_error)?;
     let scenario = config
         .scenario(&encounter, config.shapes.first().copied())
         .map_err(mc_error)?;
     crate::outputs::check_trajectory_size(&scenario, &format!("encounter {index}"), every)
-}
-
-/// Flies one run of a Monte Carlo encounter for its written outputs:
-/// recorded every `every` steps, with the plausibility check's warnings in
-/// its summary (as `run` and `demo` do).
-fn fly_recorded(
-    scenario: &wellclear_sim::Scenario,
-    origin: &str,
-    every: u64,
-) -> anyhow::Result<crate::outputs::Flight> {
-    crate::outputs::check_trajectory_size(scenario, origin, every)?;
-    crate::outputs::fly(scenario, origin, Some(every), false)
 }
 
 fn bad(message: impl Into<String>) -> anyhow::Error {

@@ -90,8 +90,11 @@ pub(super) fn finish(
                     let scenario = config
                         .scenario(&encounter, config.shapes.first().copied())
                         .map_err(mc_error)?;
+                    // Its trajectory's size was checked before the run
+                    // (`check_trajectories`).
                     let origin = format!("worst encounter {}", worst.index);
-                    let flight = super::fly_recorded(&scenario, &origin, ending.trajectory_every)?;
+                    let every = Some(ending.trajectory_every);
+                    let flight = crate::outputs::fly(&scenario, &origin, every, false)?;
                     Some((scenario, flight))
                 }
                 None => None,

@@ -26,6 +26,20 @@ pub fn wellclear(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// Runs the binary with stdout a pipe whose reader is gone before it
+/// writes (`wellclear … | head -0`), progress lines held back.
+pub fn with_closed_stdout(args: &[&str]) -> Output {
+    let mut child = Command::new(binary())
+        .args(args)
+        .env("WELLCLEAR_PROGRESS_SECONDS", "1000000")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    child.wait_with_output().unwrap()
+}
+
 /// A fresh, empty folder under the system temp dir, removed (with all it
 /// holds) when dropped, so the tests leave no `wellclear-test-*` behind.
 /// Derefs to its path.
