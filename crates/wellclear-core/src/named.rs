@@ -78,8 +78,10 @@ pub trait Named: Copy + Eq + fmt::Debug + 'static {
 }
 
 /// `Display` (the name), `FromStr` ([`Named::from_name`]) and, with the
-/// `serde` feature, (de)serialization as the name, for a [`Named`] enum of
-/// this crate.
+/// `serde` feature of the crate that invokes it, (de)serialization as the
+/// name, for a [`Named`] enum (of this crate or of a crate above it, which
+/// then needs a `serde` feature and dependency of its own).
+#[macro_export]
 macro_rules! name_traits {
     ($type:ty) => {
         impl ::std::fmt::Display for $type {
@@ -113,7 +115,7 @@ macro_rules! name_traits {
         }
     };
 }
-pub(crate) use name_traits;
+pub use crate::name_traits;
 
 /// Deserializes a value of `T` from a string by `T::from_str`: how the
 /// enums of wellclear are read from files. For `Deserialize` impls of types

@@ -1,0 +1,1 @@
+//! Sensor models: truth in, measurements out.
