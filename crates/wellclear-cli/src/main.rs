@@ -16,6 +16,7 @@ mod progress;
 mod run;
 mod scenarios;
 mod stdout;
+mod track;
 
 use std::process::ExitCode;
 
@@ -47,6 +48,9 @@ enum Command {
     /// Batch conflict probe: a CSV of ownship/intruder states in, the
     /// violation now and the conflict interval out (CSV on stdout).
     Probe(probe::ProbeArgs),
+    /// Track recorded measurements: a CSV of position, ADS-B, camera and
+    /// radar measurements in, track states out (CSV on stdout or --out).
+    Track(track::TrackArgs),
     /// Monte Carlo safety evaluation: NMAC and loss-of-well-clear risk ratios
     /// over many encounters, unmitigated against mitigated.
     #[command(args_conflicts_with_subcommands = true)]
@@ -93,6 +97,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run::run(&args),
         Command::Demo(args) => demo::demo(&args),
         Command::Probe(args) => probe::run(&args),
+        Command::Track(args) => track::run(&args),
         Command::Mc { action: None, args } => mc::run(&args),
         Command::Mc {
             action: Some(McAction::Merge(args)),

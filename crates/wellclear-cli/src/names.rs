@@ -40,6 +40,20 @@ pub fn guidance_law() -> ByName<GuidanceLaw> {
     }
 }
 
+/// The parser of a set of sensors: `paper`, `adsb`, `adsb+camera`, …
+pub fn sensor_set() -> ByName<wellclear_sense::kind::SensorSet> {
+    use wellclear_sense::SensorKind;
+    ByName {
+        shown: SensorKind::ALL
+            .iter()
+            .map(|k| k.name())
+            .chain(["KIND+KIND"])
+            .collect(),
+        explain: true,
+        value: PhantomData,
+    }
+}
+
 impl<T> TypedValueParser for ByName<T>
 where
     T: FromStr<Err: std::fmt::Display> + Clone + Send + Sync + 'static,

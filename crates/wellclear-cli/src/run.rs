@@ -22,9 +22,14 @@ pub struct RunArgs {
     #[arg(long, allow_negative_numbers = true,
           value_parser = clap::value_parser!(u64).range(..=wellclear_sim::scenario::MAX_SEED))]
     seed: Option<u64>,
-    /// Switch sensor noise off.
+    /// Switch the paper sensor's noise off.
     #[arg(long)]
     no_noise: bool,
+    /// Replace the scenario's sensors by these, with their defaults:
+    /// `paper`, `position`, `adsb`, `camera`, `radar`, or several joined by
+    /// `+` (`adsb+camera`).
+    #[arg(long, value_name = "KIND[+KIND]", value_parser = names::sensor_set())]
+    sensor: Option<wellclear_sense::kind::SensorSet>,
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -49,7 +54,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         scenario.planner.law = guidance;
     }
     if let Some(seed) = args.seed {
-        scenario.sensor.seed = seed;
+        scenario.sensing.seed = seed;
+    }
+    if let Some(set) = &args.sensor {
+        scenario.sensing.sensors = set
+            .0
+            .iter()
+            .map(|kind| wellclear_sense::SensorConfig::default_of(*kind))
+            .collect();
+        // The scenario was checked with its own sensors.
+        scenario
+            .validate()
+            .map_err(|e| crate::BadInput(format!("--sensor {set}: {e}")))?;
     }
     if args.no_noise {
         *scenario = scenario.clone().without_noise();

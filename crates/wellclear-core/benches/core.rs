@@ -1,17 +1,18 @@
 //! Criterion benchmarks of the per-step core: one obstacle assessment
 //! (criticality plus aiming point) and one planning step with 1, 10 and 1000
-//! obstacles.
+//! obstacles; the assessment in each uncertainty mode, with a covariance.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![allow(missing_docs)]
 
 use std::hint::black_box;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Matrix6, Point3, Vector3, Vector6};
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::{AssessmentOptions, Obstacle, ObstacleId, assess_obstacle};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::planner::{PlannerOptions, SequentialPlanner};
+use wellclear_core::uncertainty::{UncertaintyMode, UncertaintyOptions};
 
 fn ownship() -> OwnshipState {
     OwnshipState::new(Point3::new(1000.0, 0.0, 0.0), Vector3::new(32.0, 0.5, 0.5))
@@ -19,12 +20,12 @@ fn ownship() -> OwnshipState {
 
 /// Scenario S's first obstacle, critical from the ownship state above.
 fn critical_obstacle() -> Obstacle {
-    Obstacle {
-        id: ObstacleId(0),
-        position_ned_m: Point3::new(2500.0, 100.0, -100.0),
-        velocity_ned_mps: Vector3::zeros(),
-        safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
-    }
+    Obstacle::exact(
+        ObstacleId(0),
+        Point3::new(2500.0, 100.0, -100.0),
+        Vector3::zeros(),
+        SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
+    )
 }
 
 /// Obstacles spread over the route, a few of them critical.
@@ -32,16 +33,16 @@ fn obstacles(count: usize) -> Vec<Obstacle> {
     (0..count)
         .map(|i| {
             let f = i as f64;
-            Obstacle {
-                id: ObstacleId(i as u64),
-                position_ned_m: Point3::new(
+            Obstacle::exact(
+                ObstacleId(i as u64),
+                Point3::new(
                     1500.0 + 6000.0 * ((f * 0.618_034) % 1.0),
                     -2000.0 + 4000.0 * ((f * 0.414_214) % 1.0),
                     -300.0 + 600.0 * ((f * 0.732_051) % 1.0),
                 ),
-                velocity_ned_mps: Vector3::new(-10.0 * ((f * 0.1) % 1.0), 0.0, 0.0),
-                safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 100.0)).unwrap(),
-            }
+                Vector3::new(-10.0 * ((f * 0.1) % 1.0), 0.0, 0.0),
+                SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 100.0)).unwrap(),
+            )
         })
         .collect()
 }
@@ -81,6 +82,56 @@ fn bench_assessment(c: &mut Criterion) {
     });
 }
 
+/// The assessment of a tracked obstacle (20 m, 0.5 m/s std per axis) in
+/// each uncertainty mode, critical and not.
+fn bench_uncertain_assessment(c: &mut Criterion) {
+    let own = ownship();
+    let covariance = Matrix6::from_diagonal(&Vector6::new(400.0, 400.0, 400.0, 0.25, 0.25, 0.25));
+    let critical = Obstacle {
+        covariance,
+        ..critical_obstacle()
+    };
+    let clear = Obstacle {
+        position_ned_m: Point3::new(2500.0, 3000.0, 0.0),
+        ..critical
+    };
+    let mut group = c.benchmark_group("assess_uncertain");
+    for mode in [
+        UncertaintyMode::None,
+        UncertaintyMode::Inflate,
+        UncertaintyMode::Probability,
+    ] {
+        let options = AssessmentOptions {
+            uncertainty: UncertaintyOptions {
+                mode,
+                ..UncertaintyOptions::default()
+            },
+            ..AssessmentOptions::default()
+        };
+        for (name, obstacle) in [("critical", &critical), ("not_critical", &clear)] {
+            let expected = name == "critical";
+            assert_eq!(
+                assess_obstacle(&own, obstacle, 218.75, &options)
+                    .unwrap()
+                    .is_some(),
+                expected,
+                "{mode} {name}"
+            );
+            group.bench_function(BenchmarkId::new(mode.to_string(), name), |b| {
+                b.iter(|| {
+                    assess_obstacle(
+                        black_box(&own),
+                        black_box(obstacle),
+                        black_box(218.75),
+                        &options,
+                    )
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
 fn bench_plan(c: &mut Criterion) {
     let own = ownship();
     let destination = Point3::new(8000.0, 250.0, -10.0);
@@ -109,5 +160,10 @@ fn bench_plan(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_assessment, bench_plan);
+criterion_group!(
+    benches,
+    bench_assessment,
+    bench_uncertain_assessment,
+    bench_plan
+);
 criterion_main!(benches);

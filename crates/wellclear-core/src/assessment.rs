@@ -12,13 +12,14 @@
 //! closing-speed time, not the ownship-speed time of Eq. 23 (see
 //! [`MovingObstacleModel`]).
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Matrix6, Point3, Vector3};
 
 use crate::ellipsoid::{
     AimingPoints, EncounterMatrix, GeometryError, SafetyEllipsoid, aiming_points_from_encounter,
     aiming_points_in_plane, encounter_matrix,
 };
 use crate::named::{Named, name_traits};
+use crate::uncertainty::{UncertaintyMode, UncertaintyOptions};
 use crate::{OwnshipState, Waypoint, all_finite};
 
 /// Shape of the avoidance volume built from an obstacle's safe distances.
@@ -95,6 +96,30 @@ pub enum AssessmentError {
     /// The ownship or obstacle state holds a NaN or an infinity.
     #[error("non-finite ownship or obstacle state")]
     NonFinite,
+    /// [`UncertaintyOptions::confidence_sigmas`] must be finite and in
+    /// [0, 10].
+    #[error("confidence_sigmas must be finite and in [0, 10], got {0}")]
+    InvalidConfidenceSigmas(f64),
+    /// [`UncertaintyOptions::probability_threshold`] must be in (0, 1).
+    #[error("probability_threshold must be in (0, 1), got {0}")]
+    InvalidProbabilityThreshold(f64),
+    /// The obstacle's covariance holds a NaN or an infinity (only checked
+    /// by the modes that read it).
+    #[error("non-finite obstacle covariance")]
+    NonFiniteCovariance,
+    /// The horizon of [`crate::uncertainty::probability_of_entry`] must be
+    /// ≥ 0 (it may be infinite).
+    #[error("horizon must be >= 0, got {0} s")]
+    InvalidHorizon(f64),
+    /// A variance (diagonal entry) of the obstacle's covariance is negative
+    /// (only checked by the modes that read it).
+    #[error("negative variance {value} at index {index} of the obstacle covariance")]
+    NegativeVariance {
+        /// Index on the diagonal, 0–2 position, 3–5 velocity.
+        index: usize,
+        /// The variance, m² or m²/s².
+        value: f64,
+    },
     /// A geometric step could not be answered.
     #[error(transparent)]
     Geometry(#[from] GeometryError),
@@ -116,6 +141,9 @@ pub struct AssessmentOptions {
     /// Lead time of the escape waypoint used when the ownship is already
     /// inside the inflated volume ([`ThreatKind::Escape`]), s. Finite and > 0.
     pub escape_lead_time_s: f64,
+    /// Whether and how the obstacle's covariance enters the test
+    /// ([`crate::uncertainty`]); off by default.
+    pub uncertainty: UncertaintyOptions,
 }
 
 impl AssessmentOptions {
@@ -132,7 +160,7 @@ impl AssessmentOptions {
                 self.escape_lead_time_s,
             ));
         }
-        Ok(())
+        self.uncertainty.validate()
     }
 
     /// The volume actually avoided for `safety`: the ellipsoid or its bounding
@@ -156,7 +184,11 @@ impl AssessmentOptions {
     /// Whether an encounter `time_to_go_s` ahead is close enough to act on:
     /// before `t_safe` and before the destination is reached.
     #[inline]
-    fn is_within_horizon(&self, time_to_go_s: f64, time_to_go_destination_s: f64) -> bool {
+    pub(crate) fn is_within_horizon(
+        &self,
+        time_to_go_s: f64,
+        time_to_go_destination_s: f64,
+    ) -> bool {
         time_to_go_s < self.t_safe_s && time_to_go_s < time_to_go_destination_s
     }
 
@@ -176,7 +208,7 @@ impl AssessmentOptions {
     /// compiler pass the result through the stack, where reloading it
     /// stalled every guidance step. (`min(dᵢ s) = min(dᵢ) s` for `s > 0`.)
     #[inline]
-    fn scaled_metric(&self, safety: &SafetyEllipsoid, scale: f64) -> Vector3<f64> {
+    pub(crate) fn scaled_metric(&self, safety: &SafetyEllipsoid, scale: f64) -> Vector3<f64> {
         let d = safety.metric_diagonal_per_m2() * scale;
         let sphere = self.shape == AvoidanceShape::Sphere;
         let smallest = d.min();
@@ -186,7 +218,8 @@ impl AssessmentOptions {
 
 impl Default for AssessmentOptions {
     /// The paper's settings: `t_safe = 60 s` (§4.1), 1 % inflation (§3.2),
-    /// ellipsoid, relative motion; escape lead 1 s.
+    /// ellipsoid, relative motion; escape lead 1 s; the estimate taken as
+    /// exact ([`UncertaintyMode::None`]).
     fn default() -> Self {
         Self {
             t_safe_s: 60.0,
@@ -194,6 +227,7 @@ impl Default for AssessmentOptions {
             shape: AvoidanceShape::Ellipsoid,
             moving_obstacles: MovingObstacleModel::Relative,
             escape_lead_time_s: 1.0,
+            uncertainty: UncertaintyOptions::default(),
         }
     }
 }
@@ -222,6 +256,30 @@ pub struct Obstacle {
     pub velocity_ned_mps: Vector3<f64>,
     /// Safe distances `d_safe` (uninflated).
     pub safety: SafetyEllipsoid,
+    /// Covariance of the estimate `[position_ned_m; velocity_ned_mps]`
+    /// (blocks in m², m²/s and m²/s²); zeros for an exact estimate (static
+    /// map obstacles, the paper's sensor). The ownship's state is known
+    /// exactly, so this is also the covariance of the relative state. Only
+    /// read by the uncertainty-aware modes of [`crate::uncertainty`].
+    pub covariance: Matrix6<f64>,
+}
+
+impl Obstacle {
+    /// An obstacle whose state is known exactly (zero covariance).
+    pub fn exact(
+        id: ObstacleId,
+        position_ned_m: Point3<f64>,
+        velocity_ned_mps: Vector3<f64>,
+        safety: SafetyEllipsoid,
+    ) -> Self {
+        Self {
+            id,
+            position_ned_m,
+            velocity_ned_mps,
+            safety,
+            covariance: Matrix6::zeros(),
+        }
+    }
 }
 
 /// How the waypoint of a critical obstacle was built.
@@ -268,12 +326,12 @@ pub struct Threat {
 /// use nalgebra::{Point3, Vector3};
 /// use wellclear_core::{OwnshipState, assessment::*, ellipsoid::SafetyEllipsoid};
 /// let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.5, 0.5));
-/// let obstacle = Obstacle {
-///     id: ObstacleId(1),
-///     position_ned_m: Point3::new(2500.0, 100.0, -100.0),
-///     velocity_ned_mps: Vector3::zeros(),
-///     safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
-/// };
+/// let obstacle = Obstacle::exact(
+///     ObstacleId(1),
+///     Point3::new(2500.0, 100.0, -100.0),
+///     Vector3::zeros(),
+///     SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
+/// );
 /// let options = AssessmentOptions::default();
 /// // 78 s away at the start (> t_safe = 60 s): not yet critical.
 /// assert!(assess_obstacle(&own, &obstacle, 250.0, &options).unwrap().is_none());
@@ -299,6 +357,10 @@ pub fn assess_obstacle(
 
 /// [`assess_obstacle`] with the inflation's metric scale precomputed (the
 /// planner computes it once, not at every step).
+///
+/// The uncertainty mode is branched on once, here: the default
+/// [`UncertaintyMode::None`] runs the paper's test inline, unchanged; the
+/// other modes run out of line in [`crate::uncertainty`].
 #[inline]
 pub(crate) fn assess_with_scale(
     ownship: &OwnshipState,
@@ -307,6 +369,56 @@ pub(crate) fn assess_with_scale(
     options: &AssessmentOptions,
     metric_scale: f64,
 ) -> Result<Option<Threat>, AssessmentError> {
+    if options.uncertainty.mode != UncertaintyMode::None {
+        return crate::uncertainty::assess_uncertain(
+            ownship,
+            obstacle,
+            time_to_go_destination_s,
+            options,
+            metric_scale,
+        );
+    }
+    assess_nominal(
+        ownship,
+        obstacle,
+        time_to_go_destination_s,
+        options,
+        metric_scale,
+    )
+}
+
+/// [`assess_with_scale`] in [`UncertaintyMode::None`], whatever the options
+/// say: the paper's test. The planner branches on the mode once per step
+/// and calls this in its loop.
+#[inline(always)]
+pub(crate) fn assess_nominal(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    time_to_go_destination_s: f64,
+    options: &AssessmentOptions,
+    metric_scale: f64,
+) -> Result<Option<Threat>, AssessmentError> {
+    let (relative_position_m, closing_velocity_mps) = relative_state(ownship, obstacle, options);
+    let metric = options.scaled_metric(&obstacle.safety, metric_scale);
+    decide_in_metric(
+        ownship,
+        obstacle,
+        time_to_go_destination_s,
+        options,
+        metric,
+        relative_position_m,
+        closing_velocity_mps,
+    )
+}
+
+/// The obstacle's position relative to the ownship `p_rel` (m) and the
+/// closing velocity `v_rel` as the motion model sees it (m/s).
+#[inline(always)]
+pub(crate) fn relative_state(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    options: &AssessmentOptions,
+) -> (Vector3<f64>, Vector3<f64>) {
     let relative_position_m = obstacle.position_ned_m - ownship.position_ned_m;
     // Selected per component, as in `scaled_metric`.
     let relative = options.moving_obstacles == MovingObstacleModel::Relative;
@@ -316,7 +428,46 @@ pub(crate) fn assess_with_scale(
             .zip_map(&obstacle.velocity_ned_mps, |own, other| {
                 if relative { own - other } else { own }
             });
-    let metric = options.scaled_metric(&obstacle.safety, metric_scale);
+    (relative_position_m, closing_velocity_mps)
+}
+
+/// The criticality test of §3.1 and the aiming point, in the avoided
+/// volume's metric `metric` (the diagonal of `D`, 1/m²): the paper's test
+/// when `metric` is [`AssessmentOptions::scaled_metric`] of the obstacle's
+/// safe distances, the [`UncertaintyMode::Inflate`] test when it is that of
+/// the enlarged ones.
+#[inline(always)]
+pub(crate) fn assess_in_metric(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    time_to_go_destination_s: f64,
+    options: &AssessmentOptions,
+    metric: Vector3<f64>,
+) -> Result<Option<Threat>, AssessmentError> {
+    let (relative_position_m, closing_velocity_mps) = relative_state(ownship, obstacle, options);
+    decide_in_metric(
+        ownship,
+        obstacle,
+        time_to_go_destination_s,
+        options,
+        metric,
+        relative_position_m,
+        closing_velocity_mps,
+    )
+}
+
+/// [`assess_in_metric`] with the relative state already computed (the
+/// paper's path computes it before the metric, as it always did).
+#[inline(always)]
+fn decide_in_metric(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    time_to_go_destination_s: f64,
+    options: &AssessmentOptions,
+    metric: Vector3<f64>,
+    relative_position_m: Vector3<f64>,
+    closing_velocity_mps: Vector3<f64>,
+) -> Result<Option<Threat>, AssessmentError> {
     let c = encounter_matrix(&metric, &relative_position_m, &closing_velocity_mps);
     // A NaN or infinity anywhere in the relative state reaches C (D > 0), so
     // checking C checks the inputs; the finer diagnosis is only made on
@@ -364,23 +515,23 @@ pub(crate) fn assess_with_scale(
 
 /// One obstacle relative to the ownship, in the avoided volume's metric: what
 /// the critical cases below are built from.
-struct RelativeGeometry {
+pub(crate) struct RelativeGeometry {
     /// Diagonal of the avoided volume's metric `D`, 1/m².
-    metric: Vector3<f64>,
+    pub(crate) metric: Vector3<f64>,
     /// The obstacle's position relative to the ownship, `p_rel`, m.
-    relative_position_m: Vector3<f64>,
+    pub(crate) relative_position_m: Vector3<f64>,
     /// The closing velocity `v_rel = v_own − v_obs` (as the motion model
     /// sees the obstacle), m/s.
-    closing_velocity_mps: Vector3<f64>,
+    pub(crate) closing_velocity_mps: Vector3<f64>,
     /// `C` of Eq. 26 from the three above.
-    c: EncounterMatrix,
+    pub(crate) c: EncounterMatrix,
 }
 
 /// The critical case of [`assess_with_scale`] outside the volume: the aiming
 /// point of Eq. 28 (or the head-on fallback). Kept out of line so the common,
 /// non-critical path of every guidance step stays small.
 #[inline(never)]
-fn aiming_threat(
+pub(crate) fn aiming_threat(
     ownship: &OwnshipState,
     obstacle: &Obstacle,
     g: &RelativeGeometry,
@@ -427,16 +578,28 @@ fn escape_threat(
     if !options.is_within_horizon(time_to_go_s, time_to_go_destination_s) {
         return None;
     }
+    Some(escape_at(ownship, obstacle, g, time_to_go_s, options))
+}
+
+/// The [`ThreatKind::Escape`] threat of an ownship inside the volume of `g`,
+/// reported `time_to_go_s` ahead.
+pub(crate) fn escape_at(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    g: &RelativeGeometry,
+    time_to_go_s: f64,
+    options: &AssessmentOptions,
+) -> Threat {
     let p = &g.relative_position_m;
     let ahead_x = g.closing_velocity_mps.x * options.escape_lead_time_s - p.x;
-    Some(Threat {
+    Threat {
         time_to_go_s,
         waypoint: Waypoint {
             position_ned_m: ownship.position_ned_m + (p + escape_offset(&g.metric, &(-p), ahead_x)),
             velocity_ned_mps: options.waypoint_velocity(obstacle),
         },
         kind: ThreatKind::Escape,
-    })
+    }
 }
 
 /// Candidate tangent planes for an exactly head-on geometry, in order of
@@ -509,12 +672,12 @@ mod tests {
     use proptest::prelude::*;
 
     fn obstacle(position: [f64; 3], velocity: [f64; 3], safe: [f64; 3]) -> Obstacle {
-        Obstacle {
-            id: ObstacleId(0),
-            position_ned_m: Point3::from(position),
-            velocity_ned_mps: Vector3::from(velocity),
-            safety: SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),
-        }
+        Obstacle::exact(
+            ObstacleId(0),
+            Point3::from(position),
+            Vector3::from(velocity),
+            SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),
+        )
     }
 
     fn own(position: [f64; 3], velocity: [f64; 3]) -> OwnshipState {

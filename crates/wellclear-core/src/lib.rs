@@ -29,6 +29,7 @@ pub mod exact_array;
 pub mod guidance;
 pub mod named;
 pub mod planner;
+pub mod uncertainty;
 pub mod volume;
 
 pub use named::{Named, ParseNameError};

@@ -13,13 +13,14 @@
 use nalgebra::{Point3, Vector3};
 
 use crate::assessment::{
-    AssessmentError, AssessmentOptions, Obstacle, ObstacleId, Threat, ThreatKind, assess_with_scale,
+    AssessmentError, AssessmentOptions, Obstacle, ObstacleId, Threat, ThreatKind, assess_nominal,
 };
 use crate::guidance::{
     GuidanceError, GuidanceLaw, GuidanceOptions, command_with_time_to_go, compute_command,
     time_to_go_s,
 };
 use crate::named::{Named, name_traits};
+use crate::uncertainty::{UncertaintyMode, assess_uncertain};
 use crate::{OwnshipState, Waypoint};
 
 /// When the planner goes back from an aiming point to the destination.
@@ -204,12 +205,12 @@ impl SequentialPlanner {
     ///     ellipsoid::SafetyEllipsoid, planner::{PlannerOptions, SequentialPlanner, Target}};
     /// let mut planner = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
     /// let own = OwnshipState::new(Point3::new(1000.0, 0.0, 0.0), Vector3::new(32.0, 0.5, 0.5));
-    /// let obstacle = Obstacle {
-    ///     id: ObstacleId(7),
-    ///     position_ned_m: Point3::new(2500.0, 100.0, -100.0),
-    ///     velocity_ned_mps: Vector3::zeros(),
-    ///     safety: SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
-    /// };
+    /// let obstacle = Obstacle::exact(
+    ///     ObstacleId(7),
+    ///     Point3::new(2500.0, 100.0, -100.0),
+    ///     Vector3::zeros(),
+    ///     SafetyEllipsoid::try_new(Vector3::new(300.0, 250.0, 250.0)).unwrap(),
+    /// );
     /// let plan = planner.plan(&own, &Point3::new(8000.0, 250.0, -10.0), &[obstacle]).unwrap();
     /// assert!(matches!(plan.target, Target::Obstacle { id: ObstacleId(7), .. }));
     /// // The aiming point is 1472.0 m ahead: Eq. 23 gives 1472.0 / 32 = 46.0 s.
@@ -244,25 +245,13 @@ impl SequentialPlanner {
             });
         }
 
-        let mut best: Option<(&Obstacle, Threat)> = None;
-        for obstacle in obstacles {
-            let threat = assess_with_scale(
-                ownship,
-                obstacle,
-                to_destination_s,
-                &self.options.assessment,
-                self.metric_scale,
-            )
-            .map_err(|source| PlanError::Assessment {
-                id: obstacle.id,
-                source,
-            })?;
-            if let Some(threat) = threat
-                && best.is_none_or(|(_, b)| threat.time_to_go_s < b.time_to_go_s)
-            {
-                best = Some((obstacle, threat));
-            }
-        }
+        // The uncertainty mode is branched on once per step, not per obstacle:
+        // the `none` loop is the paper's, unchanged.
+        let best = if self.options.assessment.uncertainty.mode == UncertaintyMode::None {
+            self.most_urgent(ownship, obstacles, to_destination_s, assess_nominal)?
+        } else {
+            self.most_urgent(ownship, obstacles, to_destination_s, assess_uncertain)?
+        };
 
         let mut chosen = best.map(|(obstacle, threat)| (obstacle.id, threat.kind, threat.waypoint));
         if self.options.switching == Switching::Latched {
@@ -301,6 +290,44 @@ impl SequentialPlanner {
             waypoint: destination,
             time_to_go_s: command.time_to_go_s,
         })
+    }
+
+    /// The critical obstacle of least time to go (ties: the first), each
+    /// obstacle assessed by `assess` (a function item, so it is inlined).
+    #[inline(always)]
+    fn most_urgent<'a>(
+        &self,
+        ownship: &OwnshipState,
+        obstacles: &'a [Obstacle],
+        to_destination_s: f64,
+        assess: impl Fn(
+            &OwnshipState,
+            &Obstacle,
+            f64,
+            &AssessmentOptions,
+            f64,
+        ) -> Result<Option<Threat>, AssessmentError>,
+    ) -> Result<Option<(&'a Obstacle, Threat)>, PlanError> {
+        let mut best: Option<(&Obstacle, Threat)> = None;
+        for obstacle in obstacles {
+            let threat = assess(
+                ownship,
+                obstacle,
+                to_destination_s,
+                &self.options.assessment,
+                self.metric_scale,
+            )
+            .map_err(|source| PlanError::Assessment {
+                id: obstacle.id,
+                source,
+            })?;
+            if let Some(threat) = threat
+                && best.is_none_or(|(_, b)| threat.time_to_go_s < b.time_to_go_s)
+            {
+                best = Some((obstacle, threat));
+            }
+        }
+        Ok(best)
     }
 
     /// [`Switching::Latched`]: keep, release or replace the latched point.
@@ -367,12 +394,12 @@ mod tests {
     }
 
     fn with_id(id: u64, position: [f64; 3], safe: [f64; 3]) -> Obstacle {
-        Obstacle {
-            id: ObstacleId(id),
-            position_ned_m: Point3::from(position),
-            velocity_ned_mps: Vector3::zeros(),
-            safety: SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),
-        }
+        Obstacle::exact(
+            ObstacleId(id),
+            Point3::from(position),
+            Vector3::zeros(),
+            SafetyEllipsoid::try_new(Vector3::from(safe)).unwrap(),
+        )
     }
 
     #[test]
@@ -545,5 +572,56 @@ mod tests {
         // Its own obstacle gone, the latch is released.
         let released = planner.plan(&later, &destination, &[b]).unwrap();
         assert_eq!(released.target, Target::Destination);
+    }
+
+    #[test]
+    fn uncertainty_options_pass_through_with_the_latch() {
+        use crate::uncertainty::{UncertaintyMode, UncertaintyOptions};
+        let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0));
+        let destination = Point3::new(8000.0, 0.0, 0.0);
+        // Mean miss 290 m, just clear of the 252.5 m inflated semi-axis.
+        let exact = with_id(5, [1500.0, 290.0, 0.0], [300.0, 250.0, 250.0]);
+        let tracked = Obstacle {
+            covariance: nalgebra::Matrix6::from_diagonal(&nalgebra::Vector6::new(
+                900.0, 900.0, 900.0, 0.25, 0.25, 0.25,
+            )),
+            ..exact
+        };
+        for switching in [Switching::EveryStep, Switching::Latched] {
+            let plan = |mode, obstacle: &Obstacle| {
+                let mut options = PlannerOptions {
+                    switching,
+                    ..PlannerOptions::default()
+                };
+                options.assessment.uncertainty = UncertaintyOptions {
+                    mode,
+                    ..UncertaintyOptions::default()
+                };
+                let mut planner = SequentialPlanner::try_new(options).unwrap();
+                let first = planner.plan(&own, &destination, &[*obstacle]).unwrap();
+                let later = OwnshipState::new(Point3::new(32.0, 0.0, 0.0), own.velocity_ned_mps);
+                (
+                    first,
+                    planner.plan(&later, &destination, &[*obstacle]).unwrap(),
+                )
+            };
+            let none = plan(UncertaintyMode::None, &exact);
+            assert_eq!(none.0.target, Target::Destination);
+            for mode in [UncertaintyMode::Inflate, UncertaintyMode::Probability] {
+                assert_eq!(plan(mode, &exact), none, "{mode}");
+                let (first, second) = plan(mode, &tracked);
+                assert!(
+                    matches!(
+                        first.target,
+                        Target::Obstacle {
+                            id: ObstacleId(5),
+                            ..
+                        }
+                    ),
+                    "{mode}"
+                );
+                assert!(matches!(second.target, Target::Obstacle { .. }), "{mode}");
+            }
+        }
     }
 }

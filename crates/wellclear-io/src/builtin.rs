@@ -53,10 +53,49 @@ mod tests {
     fn paper_values_are_kept() {
         let (s, _) = builtin("s").unwrap().unwrap();
         assert_eq!(s.simulation.rate_hz, 75.0);
-        assert_eq!(s.sensor.rate_hz, 15.0);
-        assert_eq!(s.sensor.position_sigma_m, 5.0);
+        // The paper's sensor, from the [sensor] table, as before issue 8.
+        let paper = wellclear_sense::config::PaperSensor {
+            rate_hz: 15.0,
+            position_sigma_m: 5.0,
+            velocity_sigma_mps: 0.0,
+            extrapolate: true,
+        };
+        assert_eq!(
+            s.sensing,
+            wellclear_sim::scenario::SensingConfig::paper(paper, 1)
+        );
         assert_eq!(s.planner.assessment.t_safe_s, 60.0);
         let (d, _) = builtin("D").unwrap().unwrap();
         assert_eq!(d.obstacles[0].state_at(0.0).1.x, -41.0);
+    }
+
+    /// Every built-in flies the paper's sensor at the paper's settings,
+    /// with the paper's criticality test (no uncertainty) and sensed,
+    /// ADS-B-equipped obstacles of the default wingspan: the keys of issue
+    /// 8 at their defaults, so the reproduction is unchanged.
+    #[test]
+    fn builtins_keep_the_paper_sensing() {
+        for (name, _) in BUILTINS {
+            let (s, _) = builtin(name).unwrap().unwrap();
+            let paper = s.sensing.as_paper().copied();
+            assert_eq!(
+                paper,
+                Some(wellclear_sense::config::PaperSensor::default()),
+                "{name}"
+            );
+            assert_eq!(s.sensing.seed, 1, "{name}");
+            assert_eq!(
+                s.planner.assessment.uncertainty,
+                wellclear_core::uncertainty::UncertaintyOptions::default(),
+                "{name}"
+            );
+            for o in &s.obstacles {
+                assert_eq!(
+                    o.wingspan_m,
+                    wellclear_sim::scenario::ObstacleConfig::DEFAULT_WINGSPAN_M
+                );
+                assert!(o.adsb_equipped && !o.known, "{name}");
+            }
+        }
     }
 }

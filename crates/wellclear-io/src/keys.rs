@@ -22,6 +22,7 @@ use serde::de::{self, DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visit
 /// assert_eq!(keys[0], "name");
 /// assert!(keys.contains(&"sensor.seed".to_owned()));
 /// assert!(keys.contains(&"obstacle.safe_distance_m".to_owned()));
+/// assert!(keys.contains(&"sensors.nacp".to_owned()), "arrays of tables by the array");
 /// assert!(!keys.contains(&"sensor".to_owned()), "sections are not leaves");
 /// ```
 pub fn keys_of<T: for<'de> Deserialize<'de>>() -> Vec<String> {
@@ -204,11 +205,25 @@ mod tests {
             keys.join(" "),
             "name description guidance.law guidance.m guidance.n guidance.min_time_to_go_s \
              avoidance.t_safe_s avoidance.inflation avoidance.shape avoidance.moving_obstacles \
-             avoidance.switching avoidance.escape_lead_time_s simulation.rate_hz \
+             avoidance.switching avoidance.escape_lead_time_s avoidance.uncertainty \
+             avoidance.confidence_sigmas avoidance.probability_threshold simulation.rate_hz \
              simulation.max_time_s simulation.avoidance sensor.rate_hz sensor.position_sigma_m \
-             sensor.velocity_sigma_mps sensor.seed sensor.extrapolate ownship.position_m \
-             ownship.velocity_mps destination.position_m destination.tolerance_m obstacle.id \
-             obstacle.position_m obstacle.velocity_mps obstacle.safe_distance_m"
+             sensor.velocity_sigma_mps sensor.seed sensor.extrapolate sensors.kind \
+             sensors.rate_hz sensors.position_sigma_m sensors.velocity_sigma_mps \
+             sensors.extrapolate sensors.sigma_m sensors.nacp sensors.nacv sensors.latency_s \
+             sensors.reception_range_m sensors.max_range_m sensors.dropout_probability \
+             sensors.sigma_rad sensors.azimuth_field_deg sensors.elevation_field_deg \
+             sensors.half_detection_range_m sensors.max_detection_probability \
+             sensors.range_from_size sensors.size_prior_sigma sensors.size_sigma_rad \
+             sensors.images sensors.range_sigma_m sensors.azimuth_sigma_deg \
+             sensors.elevation_sigma_deg sensors.detection_probability \
+             tracker.acceleration_psd_m2ps3 tracker.gate_probability tracker.confirm_hits \
+             tracker.confirm_window tracker.delete_after_s tracker.max_position_sigma_m \
+             tracker.initial_velocity_sigma_mps tracker.bearing_range_prior_m \
+             tracker.bearing_range_prior_sigma_m ownship.position_m ownship.velocity_mps \
+             destination.position_m destination.tolerance_m obstacle.id obstacle.position_m \
+             obstacle.velocity_mps obstacle.safe_distance_m obstacle.wingspan_m \
+             obstacle.adsb_equipped obstacle.known"
         );
     }
 }

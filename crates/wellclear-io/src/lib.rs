@@ -14,6 +14,7 @@ pub mod plot;
 pub mod probe;
 pub mod report;
 pub mod scenario_file;
+pub mod track_csv;
 
 pub use builtin::{BUILTINS, builtin, builtin_text};
 pub use folder::OutputFolder;

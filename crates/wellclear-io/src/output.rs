@@ -169,20 +169,41 @@ pub fn trajectory_header(scenario: &Scenario) -> Vec<String> {
     .map(|s| (*s).to_owned())
     .collect();
     for o in &scenario.obstacles {
-        for suffix in ["n_m", "e_m", "d_m", "normalized_separation"] {
+        for suffix in ["n_m", "e_m", "d_m", "normalized_separation"]
+            .iter()
+            .chain(&ESTIMATE_COLUMNS)
+        {
             header.push(format!("{}_{suffix}", o.id));
         }
     }
     header
 }
 
-/// The `target` column: `destination` or the obstacle's id.
-pub fn target_label(scenario: &Scenario, target: &Target) -> String {
+/// The columns of what the ownship believes of each obstacle, after its
+/// truth: the track following it (empty for the paper sensor and known
+/// obstacles), the estimate and its σ (`√(trace/3)` of the position and
+/// velocity covariances). All empty while it is not tracked.
+pub const ESTIMATE_COLUMNS: [&str; 9] = [
+    "track_id",
+    "est_n_m",
+    "est_e_m",
+    "est_d_m",
+    "est_vn_mps",
+    "est_ve_mps",
+    "est_vd_mps",
+    "position_sigma_m",
+    "velocity_sigma_mps",
+];
+
+/// The `target` column: `destination`, the id of the obstacle steered
+/// around (`target_obstacle`, its index), or `track N` for a track of no
+/// obstacle (a false alarm).
+pub fn target_label(scenario: &Scenario, target: &Target, target_obstacle: Option<usize>) -> String {
     match target {
         Target::Destination => "destination".to_owned(),
-        Target::Obstacle { id, .. } => wellclear_sim::run::obstacle_index(*id)
+        Target::Obstacle { id, .. } => target_obstacle
             .and_then(|index| scenario.obstacles.get(index))
-            .map_or_else(|| format!("obstacle {id}"), |o| o.id.clone()),
+            .map_or_else(|| format!("track {id}"), |o| o.id.clone()),
     }
 }
 
@@ -213,20 +234,42 @@ pub fn write_trajectory_csv<W: Write>(
         {
             field(&mut csv, *v)?;
         }
-        csv.write_field(target_label(scenario, &row.target))?;
+        csv.write_field(target_label(scenario, &row.target, row.target_obstacle))?;
         for v in row.waypoint_ned_m.iter() {
             field(&mut csv, *v)?;
         }
         field(&mut csv, row.time_to_go_s)?;
-        for (position, separation) in row
+        for ((position, separation), view) in row
             .obstacle_positions_ned_m
             .iter()
             .zip(&row.normalized_separation)
+            .zip(&row.views)
         {
             for v in position.iter() {
                 field(&mut csv, *v)?;
             }
             field(&mut csv, *separation)?;
+            match view {
+                Some(view) => {
+                    match view.track_id {
+                        Some(id) => csv.write_field(id.to_string())?,
+                        None => csv.write_field("")?,
+                    }
+                    for v in view
+                        .position_ned_m
+                        .iter()
+                        .chain(view.velocity_ned_mps.iter())
+                        .chain([view.position_sigma_m, view.velocity_sigma_mps].iter())
+                    {
+                        field(&mut csv, *v)?;
+                    }
+                }
+                None => {
+                    for _ in ESTIMATE_COLUMNS {
+                        csv.write_field("")?;
+                    }
+                }
+            }
         }
         csv.write_record(None::<&[u8]>)?;
     }

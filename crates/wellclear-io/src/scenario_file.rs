@@ -4,19 +4,73 @@
 //! Unknown keys are errors. Units are SI, the frame NED (x forward/north,
 //! y right/east, z down), vectors are 3-element arrays. See the README's
 //! "Scenario format" for the full reference.
+//!
+//! # Sensing
+//!
+//! - `[sensor]` (`rate_hz`, `position_sigma_m`, `velocity_sigma_mps`,
+//!   `extrapolate`, `seed`) is the paper's sensor with those settings,
+//!   [`SensingConfig::paper`], as it always was; a file without sensing
+//!   keys flies the paper's sensor at its defaults. `sensor.seed` is the
+//!   seed of every sensor.
+//! - `[[sensors]]` tables replace it: each has a `kind` (`"position"`,
+//!   `"adsb"`, `"camera"`, `"radar"`, or `"paper"` alone) and that kind's
+//!   settings, named as the fields of [`wellclear_sense::config`]
+//!   ([`PositionSensor`], [`AdsbSensor`], [`CameraSensor`],
+//!   [`RadarSensor`], [`PaperSensor`]), each optional with the struct's
+//!   default. A key that is not a setting of the table's kind is refused
+//!   with the line and column of the key (or of its table, for a key of
+//!   another kind that sorts before `kind`). With `[[sensors]]`, `[sensor]`
+//!   may hold only `seed`.
+//! - `[tracker]`: the [`TrackerConfig`] fields, each optional with its
+//!   default (unused by the paper's sensor, which warns).
+//! - `[avoidance] uncertainty` (`"none"`, `"inflate"`, `"probability"`),
+//!   `confidence_sigmas` and `probability_threshold`: the core's
+//!   [`UncertaintyOptions`].
+//! - `[[obstacle]] wingspan_m` (default
+//!   [`ObstacleConfig::DEFAULT_WINGSPAN_M`]), `adsb_equipped` (default
+//!   true) and `known` (default false: a map obstacle the planner sees
+//!   exactly instead of sensing it).
+//!
+//! ```
+//! let text = r#"
+//! name = "two sensors"
+//! [ownship]
+//! position_m = [0.0, 0.0, 0.0]
+//! velocity_mps = [30.0, 0.0, 0.0]
+//! [destination]
+//! position_m = [3000.0, 0.0, 0.0]
+//! [[sensors]]
+//! kind = "adsb"
+//! nacp = 10
+//! [[sensors]]
+//! kind = "camera"
+//! [tracker]
+//! confirm_hits = 2
+//! "#;
+//! let (s, _) = wellclear_io::parse_scenario(text, "two.toml").unwrap();
+//! assert_eq!(s.sensing.label(), "adsb+camera");
+//! assert_eq!(s.sensing.tracker.confirm_hits, 2);
+//! ```
 
 use std::path::Path;
 
 use nalgebra::{Point3, Vector3};
 use serde::Deserialize;
 use wellclear_core::OwnshipState;
-use wellclear_core::assessment::{AssessmentOptions, AvoidanceShape, MovingObstacleModel};
+use wellclear_core::assessment::{
+    AssessmentError, AssessmentOptions, AvoidanceShape, MovingObstacleModel,
+};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions, TerminalWeights};
 use wellclear_core::planner::{PlannerOptions, Switching};
+use wellclear_core::uncertainty::{UncertaintyMode, UncertaintyOptions};
+use wellclear_sense::SensorKind;
+use wellclear_sense::config::{
+    AdsbSensor, CameraSensor, PaperSensor, PositionSensor, RadarSensor, SensorConfig, TrackerConfig,
+};
 use wellclear_sim::Scenario;
 use wellclear_sim::scenario::{
-    DestinationConfig, ObstacleConfig, ScenarioField, ScenarioWarning, SensorConfig,
+    DestinationConfig, ObstacleConfig, ScenarioField, ScenarioWarning, SensingConfig,
     SimulationConfig,
 };
 use wellclear_sim::validation::safe_distance_problem;
@@ -125,6 +179,13 @@ pub struct AvoidanceSection {
     pub switching: Option<Switching>,
     /// Lead time of escape waypoints, s (default 1).
     pub escape_lead_time_s: Option<f64>,
+    /// How the estimate's uncertainty enters the criticality test: `none`
+    /// (default, the paper's), `inflate` or `probability`.
+    pub uncertainty: Option<UncertaintyMode>,
+    /// Confidence of `inflate`, in σ of the relative position.
+    pub confidence_sigmas: Option<f64>,
+    /// Probability of a violation above which `probability` acts.
+    pub probability_threshold: Option<f64>,
 }
 
 /// `[simulation]`.
@@ -139,7 +200,8 @@ pub struct SimulationSection {
     pub avoidance: Option<bool>,
 }
 
-/// `[sensor]`.
+/// `[sensor]`: the paper's sensor, and the seed of every sensor. With
+/// `[[sensors]]` tables, only `seed`.
 #[derive(Clone, Debug, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SensorSection {
@@ -154,6 +216,139 @@ pub struct SensorSection {
     pub seed: Option<u64>,
     /// Predict the last measurement forward between measurements (default true).
     pub extrapolate: Option<bool>,
+}
+
+impl SensorSection {
+    /// The paper sensor's settings it holds, by key, when set.
+    fn paper_keys_set(&self) -> Vec<&'static str> {
+        [
+            ("rate_hz", self.rate_hz.is_some()),
+            ("position_sigma_m", self.position_sigma_m.is_some()),
+            ("velocity_sigma_mps", self.velocity_sigma_mps.is_some()),
+            ("extrapolate", self.extrapolate.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(key, set)| set.then_some(key))
+        .collect()
+    }
+
+    /// The paper's sensor with these settings (defaults for the others).
+    fn paper(&self) -> PaperSensor {
+        let defaults = PaperSensor::default();
+        PaperSensor {
+            rate_hz: self.rate_hz.unwrap_or(defaults.rate_hz),
+            position_sigma_m: self.position_sigma_m.unwrap_or(defaults.position_sigma_m),
+            velocity_sigma_mps: self
+                .velocity_sigma_mps
+                .unwrap_or(defaults.velocity_sigma_mps),
+            extrapolate: self.extrapolate.unwrap_or(defaults.extrapolate),
+        }
+    }
+}
+
+/// The keys of a `[[sensors]]` table of each kind (`kind` first), as the
+/// fields of [`wellclear_sense::config`] name them.
+const PAPER_KEYS: &[&str] = &[
+    "kind",
+    "rate_hz",
+    "position_sigma_m",
+    "velocity_sigma_mps",
+    "extrapolate",
+];
+const POSITION_KEYS: &[&str] = &["kind", "rate_hz", "sigma_m"];
+const ADSB_KEYS: &[&str] = &[
+    "kind",
+    "rate_hz",
+    "nacp",
+    "nacv",
+    "latency_s",
+    "reception_range_m",
+    "max_range_m",
+    "dropout_probability",
+];
+const CAMERA_KEYS: &[&str] = &[
+    "kind",
+    "rate_hz",
+    "sigma_rad",
+    "azimuth_field_deg",
+    "elevation_field_deg",
+    "half_detection_range_m",
+    "max_detection_probability",
+    "range_from_size",
+    "size_prior_sigma",
+    "size_sigma_rad",
+    "images",
+];
+const RADAR_KEYS: &[&str] = &[
+    "kind",
+    "rate_hz",
+    "range_sigma_m",
+    "azimuth_sigma_deg",
+    "elevation_sigma_deg",
+    "azimuth_field_deg",
+    "elevation_field_deg",
+    "max_range_m",
+    "detection_probability",
+];
+/// Every key of any kind, in the order of the kinds.
+const SENSOR_KEYS: &[&str] = &[
+    "kind",
+    "rate_hz",
+    "position_sigma_m",
+    "velocity_sigma_mps",
+    "extrapolate",
+    "sigma_m",
+    "nacp",
+    "nacv",
+    "latency_s",
+    "reception_range_m",
+    "max_range_m",
+    "dropout_probability",
+    "sigma_rad",
+    "azimuth_field_deg",
+    "elevation_field_deg",
+    "half_detection_range_m",
+    "max_detection_probability",
+    "range_from_size",
+    "size_prior_sigma",
+    "size_sigma_rad",
+    "images",
+    "range_sigma_m",
+    "azimuth_sigma_deg",
+    "elevation_sigma_deg",
+    "detection_probability",
+];
+
+/// The keys of a `[[sensors]]` table of `kind`.
+fn sensor_keys(kind: SensorKind) -> &'static [&'static str] {
+    match kind {
+        SensorKind::Paper => PAPER_KEYS,
+        SensorKind::Position => POSITION_KEYS,
+        SensorKind::Adsb => ADSB_KEYS,
+        SensorKind::Camera => CAMERA_KEYS,
+        SensorKind::Radar => RADAR_KEYS,
+    }
+}
+
+/// A setting's value as a `[[sensors]]` table writes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SensorSetting {
+    /// A float (rates, σ, ranges, fields, probabilities).
+    Number(f64),
+    /// A small integer (`nacp`, `nacv`).
+    Category(u8),
+    /// A switch (`extrapolate`, `range_from_size`, `images`).
+    Switch(bool),
+}
+
+/// One `[[sensors]]` table: its kind and the settings it sets (the others
+/// take the defaults of the kind's struct).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorTable {
+    /// `kind`.
+    pub kind: SensorKind,
+    /// The settings the table sets, by key, in the file's order.
+    pub settings: Vec<(&'static str, SensorSetting)>,
 }
 
 /// `[ownship]`.
@@ -179,6 +374,368 @@ pub struct DestinationSection {
     pub tolerance_m: Option<f64>,
 }
 
+impl SensorTable {
+    fn number(&self, key: &str) -> Option<f64> {
+        self.settings.iter().find_map(|(k, value)| match value {
+            SensorSetting::Number(v) if *k == key => Some(*v),
+            _ => None,
+        })
+    }
+
+    fn category(&self, key: &str) -> Option<u8> {
+        self.settings.iter().find_map(|(k, value)| match value {
+            SensorSetting::Category(v) if *k == key => Some(*v),
+            _ => None,
+        })
+    }
+
+    fn switch(&self, key: &str) -> Option<bool> {
+        self.settings.iter().find_map(|(k, value)| match value {
+            SensorSetting::Switch(v) if *k == key => Some(*v),
+            _ => None,
+        })
+    }
+
+    /// The sensor it configures: its settings, the kind's defaults for the
+    /// others.
+    pub fn config(&self) -> SensorConfig {
+        let number = |key: &str, default: f64| self.number(key).unwrap_or(default);
+        let category = |key: &str, default: u8| self.category(key).unwrap_or(default);
+        let switch = |key: &str, default: bool| self.switch(key).unwrap_or(default);
+        match self.kind {
+            SensorKind::Paper => {
+                let d = PaperSensor::default();
+                SensorConfig::Paper(PaperSensor {
+                    rate_hz: number("rate_hz", d.rate_hz),
+                    position_sigma_m: number("position_sigma_m", d.position_sigma_m),
+                    velocity_sigma_mps: number("velocity_sigma_mps", d.velocity_sigma_mps),
+                    extrapolate: switch("extrapolate", d.extrapolate),
+                })
+            }
+            SensorKind::Position => {
+                let d = PositionSensor::default();
+                SensorConfig::Position(PositionSensor {
+                    rate_hz: number("rate_hz", d.rate_hz),
+                    sigma_m: number("sigma_m", d.sigma_m),
+                })
+            }
+            SensorKind::Adsb => {
+                let d = AdsbSensor::default();
+                SensorConfig::Adsb(AdsbSensor {
+                    rate_hz: number("rate_hz", d.rate_hz),
+                    nacp: category("nacp", d.nacp),
+                    nacv: category("nacv", d.nacv),
+                    latency_s: number("latency_s", d.latency_s),
+                    reception_range_m: number("reception_range_m", d.reception_range_m),
+                    max_range_m: number("max_range_m", d.max_range_m),
+                    dropout_probability: number("dropout_probability", d.dropout_probability),
+                })
+            }
+            SensorKind::Camera => {
+                let d = CameraSensor::default();
+                SensorConfig::Camera(CameraSensor {
+                    rate_hz: number("rate_hz", d.rate_hz),
+                    sigma_rad: number("sigma_rad", d.sigma_rad),
+                    azimuth_field_deg: number("azimuth_field_deg", d.azimuth_field_deg),
+                    elevation_field_deg: number("elevation_field_deg", d.elevation_field_deg),
+                    half_detection_range_m: number(
+                        "half_detection_range_m",
+                        d.half_detection_range_m,
+                    ),
+                    max_detection_probability: number(
+                        "max_detection_probability",
+                        d.max_detection_probability,
+                    ),
+                    range_from_size: switch("range_from_size", d.range_from_size),
+                    size_prior_sigma: number("size_prior_sigma", d.size_prior_sigma),
+                    size_sigma_rad: number("size_sigma_rad", d.size_sigma_rad),
+                    images: switch("images", d.images),
+                })
+            }
+            SensorKind::Radar => {
+                let d = RadarSensor::default();
+                SensorConfig::Radar(RadarSensor {
+                    rate_hz: number("rate_hz", d.rate_hz),
+                    range_sigma_m: number("range_sigma_m", d.range_sigma_m),
+                    azimuth_sigma_deg: number("azimuth_sigma_deg", d.azimuth_sigma_deg),
+                    elevation_sigma_deg: number("elevation_sigma_deg", d.elevation_sigma_deg),
+                    azimuth_field_deg: number("azimuth_field_deg", d.azimuth_field_deg),
+                    elevation_field_deg: number("elevation_field_deg", d.elevation_field_deg),
+                    max_range_m: number("max_range_m", d.max_range_m),
+                    detection_probability: number("detection_probability", d.detection_probability),
+                })
+            }
+        }
+    }
+}
+
+/// The settings of `sensor` by key, in the order of its kind's keys (after
+/// `kind`): what a `[[sensors]]` table of it would write.
+pub fn sensor_settings(sensor: &SensorConfig) -> Vec<(&'static str, SensorSetting)> {
+    use SensorSetting::{Category, Number, Switch};
+    match sensor {
+        SensorConfig::Paper(s) => vec![
+            ("rate_hz", Number(s.rate_hz)),
+            ("position_sigma_m", Number(s.position_sigma_m)),
+            ("velocity_sigma_mps", Number(s.velocity_sigma_mps)),
+            ("extrapolate", Switch(s.extrapolate)),
+        ],
+        SensorConfig::Position(s) => vec![
+            ("rate_hz", Number(s.rate_hz)),
+            ("sigma_m", Number(s.sigma_m)),
+        ],
+        SensorConfig::Adsb(s) => vec![
+            ("rate_hz", Number(s.rate_hz)),
+            ("nacp", Category(s.nacp)),
+            ("nacv", Category(s.nacv)),
+            ("latency_s", Number(s.latency_s)),
+            ("reception_range_m", Number(s.reception_range_m)),
+            ("max_range_m", Number(s.max_range_m)),
+            ("dropout_probability", Number(s.dropout_probability)),
+        ],
+        SensorConfig::Camera(s) => vec![
+            ("rate_hz", Number(s.rate_hz)),
+            ("sigma_rad", Number(s.sigma_rad)),
+            ("azimuth_field_deg", Number(s.azimuth_field_deg)),
+            ("elevation_field_deg", Number(s.elevation_field_deg)),
+            ("half_detection_range_m", Number(s.half_detection_range_m)),
+            (
+                "max_detection_probability",
+                Number(s.max_detection_probability),
+            ),
+            ("range_from_size", Switch(s.range_from_size)),
+            ("size_prior_sigma", Number(s.size_prior_sigma)),
+            ("size_sigma_rad", Number(s.size_sigma_rad)),
+            ("images", Switch(s.images)),
+        ],
+        SensorConfig::Radar(s) => vec![
+            ("rate_hz", Number(s.rate_hz)),
+            ("range_sigma_m", Number(s.range_sigma_m)),
+            ("azimuth_sigma_deg", Number(s.azimuth_sigma_deg)),
+            ("elevation_sigma_deg", Number(s.elevation_sigma_deg)),
+            ("azimuth_field_deg", Number(s.azimuth_field_deg)),
+            ("elevation_field_deg", Number(s.elevation_field_deg)),
+            ("max_range_m", Number(s.max_range_m)),
+            ("detection_probability", Number(s.detection_probability)),
+        ],
+    }
+}
+
+impl std::fmt::Display for SensorSetting {
+    /// As TOML writes it (`15.0`, `9`, `true`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Number(v) => write!(f, "{}", toml_number(*v)),
+            Self::Category(v) => write!(f, "{v}"),
+            Self::Switch(v) => write!(f, "{v}"),
+        }
+    }
+}
+
+/// A float as TOML writes it: `15.0`, `0.0005`, `1e-7`, `inf`, `nan`.
+fn toml_number(value: f64) -> String {
+    if value.is_nan() {
+        "nan".to_owned()
+    } else if value.is_infinite() {
+        if value > 0.0 { "inf" } else { "-inf" }.to_owned()
+    } else {
+        format!("{value:?}")
+    }
+}
+
+/// The serde side of `[[sensors]]`: the keys are checked against the
+/// table's kind as they come, so an unknown key is refused at its line and
+/// column. TOML hands a table's keys over sorted: a key that sorts before
+/// `kind` is checked against every kind's settings at once, then against
+/// its own kind when `kind` has been read, at the table's position.
+mod sensor_table {
+    use serde::de::{self, DeserializeSeed, Deserializer, MapAccess, Visitor};
+    use wellclear_sense::SensorKind;
+
+    use super::{SENSOR_KEYS, SensorSetting, SensorTable, sensor_keys};
+
+    /// A key of the table: `kind`, or a setting.
+    enum TableKey {
+        Kind,
+        Setting(&'static str),
+    }
+
+    /// "`key` is not a setting": of the kind if it is known.
+    fn unknown(key: &str, kind: Option<SensorKind>) -> String {
+        match kind {
+            Some(kind) => {
+                let expected = sensor_keys(kind)
+                    .iter()
+                    .map(|k| format!("`{k}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                format!("unknown field `{key}` for kind \"{kind}\", expected one of {expected}")
+            }
+            None => format!(
+                "unknown field `{key}`, expected `kind` or a setting of a sensor kind (see the README's [[sensors]] keys)"
+            ),
+        }
+    }
+
+    /// The next key, checked against the kind read so far.
+    struct KeySeed(Option<SensorKind>);
+
+    impl<'de> DeserializeSeed<'de> for KeySeed {
+        type Value = TableKey;
+
+        fn deserialize<D: Deserializer<'de>>(self, deserializer: D) -> Result<TableKey, D::Error> {
+            deserializer.deserialize_identifier(self)
+        }
+    }
+
+    impl Visitor<'_> for KeySeed {
+        type Value = TableKey;
+
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a key of a [[sensors]] table")
+        }
+
+        fn visit_str<E: de::Error>(self, key: &str) -> Result<TableKey, E> {
+            if key == "kind" {
+                return Ok(TableKey::Kind);
+            }
+            let allowed = self.0.map_or(SENSOR_KEYS, sensor_keys);
+            allowed
+                .iter()
+                .find(|k| **k == key)
+                .map(|k| TableKey::Setting(k))
+                .ok_or_else(|| E::custom(unknown(key, self.0)))
+        }
+    }
+
+    /// `kind`, by the kind's name.
+    struct Kind(SensorKind);
+
+    impl<'de> de::Deserialize<'de> for Kind {
+        fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+            wellclear_core::named::deserialize_from_str(deserializer).map(Self)
+        }
+    }
+
+    struct Table;
+
+    impl<'de> Visitor<'de> for Table {
+        type Value = SensorTable;
+
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a [[sensors]] table")
+        }
+
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<SensorTable, A::Error> {
+            let mut kind = None;
+            let mut settings = Vec::new();
+            while let Some(key) = map.next_key_seed(KeySeed(kind))? {
+                match key {
+                    TableKey::Kind => kind = Some(map.next_value::<Kind>()?.0),
+                    TableKey::Setting(key) => {
+                        let value = match key {
+                            "nacp" | "nacv" => SensorSetting::Category(map.next_value()?),
+                            "extrapolate" | "range_from_size" | "images" => {
+                                SensorSetting::Switch(map.next_value()?)
+                            }
+                            _ => SensorSetting::Number(map.next_value()?),
+                        };
+                        settings.push((key, value));
+                    }
+                }
+            }
+            let kind = kind.ok_or_else(|| de::Error::missing_field("kind"))?;
+            // Keys written before `kind`.
+            if let Some((key, _)) = settings
+                .iter()
+                .find(|(key, _)| !sensor_keys(kind).contains(key))
+            {
+                return Err(de::Error::custom(unknown(key, Some(kind))));
+            }
+            Ok(SensorTable { kind, settings })
+        }
+    }
+
+    impl<'de> de::Deserialize<'de> for SensorTable {
+        fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+            deserializer.deserialize_struct("SensorTable", SENSOR_KEYS, Table)
+        }
+    }
+}
+
+/// `[tracker]`: the tracker of the sensors but `paper`
+/// ([`TrackerConfig`]; each key defaults to its field's default).
+#[derive(Clone, Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TrackerSection {
+    /// White-acceleration spectral density per axis, m²/s³ (default 4).
+    pub acceleration_psd_m2ps3: Option<f64>,
+    /// Probability inside the association gate (default 0.999).
+    pub gate_probability: Option<f64>,
+    /// Hits that confirm a track, M of M-of-N (default 3).
+    pub confirm_hits: Option<u32>,
+    /// Scans of the confirmation window, N of M-of-N (default 5).
+    pub confirm_window: Option<u32>,
+    /// Delete a track after this long without an update, s (default 4).
+    pub delete_after_s: Option<f64>,
+    /// Delete a track whose position σ exceeds this, m (default 1000).
+    pub max_position_sigma_m: Option<f64>,
+    /// Velocity σ per axis of a new track, m/s (default 60).
+    pub initial_velocity_sigma_mps: Option<f64>,
+    /// Range prior of a track started from a bearing, m (default 3000).
+    pub bearing_range_prior_m: Option<f64>,
+    /// Its σ, m (default 2000).
+    pub bearing_range_prior_sigma_m: Option<f64>,
+}
+
+impl TrackerSection {
+    /// The tracker's settings (defaults for the keys not set).
+    pub fn config(&self) -> TrackerConfig {
+        let d = TrackerConfig::default();
+        TrackerConfig {
+            acceleration_psd_m2ps3: self
+                .acceleration_psd_m2ps3
+                .unwrap_or(d.acceleration_psd_m2ps3),
+            gate_probability: self.gate_probability.unwrap_or(d.gate_probability),
+            confirm_hits: self.confirm_hits.unwrap_or(d.confirm_hits),
+            confirm_window: self.confirm_window.unwrap_or(d.confirm_window),
+            delete_after_s: self.delete_after_s.unwrap_or(d.delete_after_s),
+            max_position_sigma_m: self.max_position_sigma_m.unwrap_or(d.max_position_sigma_m),
+            initial_velocity_sigma_mps: self
+                .initial_velocity_sigma_mps
+                .unwrap_or(d.initial_velocity_sigma_mps),
+            bearing_range_prior_m: self
+                .bearing_range_prior_m
+                .unwrap_or(d.bearing_range_prior_m),
+            bearing_range_prior_sigma_m: self
+                .bearing_range_prior_sigma_m
+                .unwrap_or(d.bearing_range_prior_sigma_m),
+        }
+    }
+}
+
+/// The settings of `tracker` by key, as `[tracker]` writes them.
+pub fn tracker_settings(tracker: &TrackerConfig) -> Vec<(&'static str, String)> {
+    let n = toml_number;
+    vec![
+        ("acceleration_psd_m2ps3", n(tracker.acceleration_psd_m2ps3)),
+        ("gate_probability", n(tracker.gate_probability)),
+        ("confirm_hits", tracker.confirm_hits.to_string()),
+        ("confirm_window", tracker.confirm_window.to_string()),
+        ("delete_after_s", n(tracker.delete_after_s)),
+        ("max_position_sigma_m", n(tracker.max_position_sigma_m)),
+        (
+            "initial_velocity_sigma_mps",
+            n(tracker.initial_velocity_sigma_mps),
+        ),
+        ("bearing_range_prior_m", n(tracker.bearing_range_prior_m)),
+        (
+            "bearing_range_prior_sigma_m",
+            n(tracker.bearing_range_prior_sigma_m),
+        ),
+    ]
+}
+
 /// One `[[obstacle]]`.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -199,6 +756,14 @@ pub struct ObstacleSection {
     /// [`MAX_SAFE_DISTANCE_M`](wellclear_sim::validation::MAX_SAFE_DISTANCE_M)].
     #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub safe_distance_m: [f64; 3],
+    /// Wingspan (largest dimension), m: how far a camera sees it (default
+    /// [`ObstacleConfig::DEFAULT_WINGSPAN_M`]).
+    pub wingspan_m: Option<f64>,
+    /// Whether it carries ADS-B Out (default true).
+    pub adsb_equipped: Option<bool>,
+    /// A map obstacle the planner sees exactly instead of sensing it
+    /// (default false).
+    pub known: Option<bool>,
 }
 
 /// Seeds: integers in `[0, MAX_SEED]` (`2⁶³ − 1`), one representation that
@@ -273,9 +838,15 @@ pub struct ScenarioFile {
     /// `[simulation]`.
     #[serde(default)]
     pub simulation: SimulationSection,
-    /// `[sensor]`.
+    /// `[sensor]`: the paper's sensor and the seed.
     #[serde(default)]
     pub sensor: SensorSection,
+    /// `[[sensors]]` tables, replacing the paper's sensor.
+    #[serde(default)]
+    pub sensors: Option<Vec<SensorTable>>,
+    /// `[tracker]`.
+    #[serde(default)]
+    pub tracker: Option<TrackerSection>,
     /// `[ownship]`.
     pub ownship: OwnshipSection,
     /// `[destination]`.
@@ -398,7 +969,27 @@ impl ScenarioFile {
             escape_lead_time_s: avoidance
                 .escape_lead_time_s
                 .unwrap_or(defaults.escape_lead_time_s),
+            uncertainty: UncertaintyOptions {
+                mode: avoidance.uncertainty.unwrap_or(defaults.uncertainty.mode),
+                confidence_sigmas: avoidance
+                    .confidence_sigmas
+                    .unwrap_or(defaults.uncertainty.confidence_sigmas),
+                probability_threshold: avoidance
+                    .probability_threshold
+                    .unwrap_or(defaults.uncertainty.probability_threshold),
+            },
         };
+        // Checked here, where the file's keys are known: the simulator's
+        // fields do not name the uncertainty's.
+        assessment.uncertainty.validate().map_err(|e| {
+            let key = match e {
+                AssessmentError::InvalidProbabilityThreshold(_) => {
+                    "avoidance.probability_threshold"
+                }
+                _ => "avoidance.confidence_sigmas",
+            };
+            field_error(origin, key, e.to_string())
+        })?;
         let planner = PlannerOptions {
             law,
             guidance: GuidanceOptions {
@@ -411,10 +1002,10 @@ impl ScenarioFile {
             switching: avoidance.switching.unwrap_or_default(),
         };
         let sim_defaults = SimulationConfig::default();
-        let sensor_defaults = SensorConfig::default();
+        let (tables, sensing) = self.sensing(origin)?;
         let mut obstacles = Vec::with_capacity(self.obstacles.len());
         for (i, o) in self.obstacles.into_iter().enumerate() {
-            let key = || toml_key(ScenarioField::ObstacleSafeDistance(i));
+            let key = || toml_key(ScenarioField::ObstacleSafeDistance(i), SensorTables::Paper);
             // The simulator's rule first: it says why a value is out of
             // range, where the ellipsoid would only fail to build.
             if let Some(problem) = safe_distance_problem(o.safe_distance_m) {
@@ -422,12 +1013,16 @@ impl ScenarioFile {
             }
             let safety = SafetyEllipsoid::try_new(Vector3::from(o.safe_distance_m))
                 .map_err(|e| field_error(origin, key(), e.to_string()))?;
-            obstacles.push(ObstacleConfig::constant_velocity(
+            let mut obstacle = ObstacleConfig::constant_velocity(
                 o.id.unwrap_or_else(|| format!("obstacle-{}", i + 1)),
                 Point3::from(o.position_m),
                 Vector3::from(o.velocity_mps.unwrap_or([0.0; 3])),
                 safety,
-            ));
+            );
+            obstacle.wingspan_m = o.wingspan_m.unwrap_or(obstacle.wingspan_m);
+            obstacle.adsb_equipped = o.adsb_equipped.unwrap_or(obstacle.adsb_equipped);
+            obstacle.known = o.known.unwrap_or(obstacle.known);
+            obstacles.push(obstacle);
         }
         let scenario = Scenario {
             name: self.name,
@@ -438,22 +1033,7 @@ impl ScenarioFile {
                 max_time_s: self.simulation.max_time_s,
                 avoidance: self.simulation.avoidance.unwrap_or(sim_defaults.avoidance),
             },
-            sensor: SensorConfig {
-                rate_hz: self.sensor.rate_hz.unwrap_or(sensor_defaults.rate_hz),
-                position_sigma_m: self
-                    .sensor
-                    .position_sigma_m
-                    .unwrap_or(sensor_defaults.position_sigma_m),
-                velocity_sigma_mps: self
-                    .sensor
-                    .velocity_sigma_mps
-                    .unwrap_or(sensor_defaults.velocity_sigma_mps),
-                seed: self.sensor.seed.unwrap_or(sensor_defaults.seed),
-                extrapolate: self
-                    .sensor
-                    .extrapolate
-                    .unwrap_or(sensor_defaults.extrapolate),
-            },
+            sensing,
             ownship: OwnshipState::new(
                 Point3::from(self.ownship.position_m),
                 Vector3::from(self.ownship.velocity_mps),
@@ -472,21 +1052,71 @@ impl ScenarioFile {
         }
         let warnings = scenario
             .validate()
-            .map_err(|e| field_error(origin, toml_key(e.field), e.reason))?;
+            .map_err(|e| field_error(origin, toml_key(e.field, tables), e.reason))?;
         Ok((scenario, warnings))
+    }
+
+    /// The sensing: `[sensor]` (the paper's sensor) or `[[sensors]]` (then
+    /// `[sensor]` holds only the seed), the tracker and the seed.
+    fn sensing(&self, origin: &str) -> Result<(SensorTables, SensingConfig), InputError> {
+        let seed = self.sensor.seed.unwrap_or(SensingConfig::default().seed);
+        let Some(tables) = &self.sensors else {
+            let mut sensing = SensingConfig::paper(self.sensor.paper(), seed);
+            if let Some(tracker) = &self.tracker {
+                sensing.tracker = tracker.config();
+            }
+            return Ok((SensorTables::Paper, sensing));
+        };
+        if let Some(key) = self.sensor.paper_keys_set().first() {
+            return Err(field_error(
+                origin,
+                format!("sensor.{key}"),
+                "configures the paper sensor, which the [[sensors]] tables replace: with [[sensors]], [sensor] holds only seed (the paper sensor is a [[sensors]] table with kind = \"paper\")",
+            ));
+        }
+        Ok((
+            SensorTables::Array,
+            SensingConfig {
+                seed,
+                sensors: tables.iter().map(SensorTable::config).collect(),
+                tracker: self
+                    .tracker
+                    .as_ref()
+                    .map_or_else(TrackerConfig::default, TrackerSection::config),
+            },
+        ))
     }
 }
 
+/// Where a scenario file configures its sensors, which names a sensor's
+/// settings in errors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SensorTables {
+    /// The `[sensor]` table: the paper's sensor (`sensor.rate_hz`).
+    Paper,
+    /// `[[sensors]]` tables (`sensors[1].nacp`).
+    Array,
+}
+
 /// The key of the scenario file that sets `field`: the one mapping from the
-/// simulator's fields to this format's keys.
+/// simulator's fields to this format's keys. A sensor's setting is
+/// `sensor.<field>` in a file with the `[sensor]` table (its one, paper,
+/// sensor) and `sensors[<index>].<field>` in a file with `[[sensors]]`
+/// tables; the seed is `sensor.seed` in both.
 ///
 /// ```
-/// use wellclear_io::scenario_file::toml_key;
+/// use wellclear_io::scenario_file::{SensorTables, toml_key};
 /// use wellclear_sim::scenario::ScenarioField;
-/// assert_eq!(toml_key(ScenarioField::SafeTime), "avoidance.t_safe_s");
-/// assert_eq!(toml_key(ScenarioField::ObstacleVelocity(2)), "obstacle[2].velocity_mps");
+/// assert_eq!(toml_key(ScenarioField::SafeTime, SensorTables::Paper), "avoidance.t_safe_s");
+/// assert_eq!(
+///     toml_key(ScenarioField::ObstacleVelocity(2), SensorTables::Paper),
+///     "obstacle[2].velocity_mps"
+/// );
+/// let rate = ScenarioField::Sensor { index: 0, field: "rate_hz" };
+/// assert_eq!(toml_key(rate, SensorTables::Paper), "sensor.rate_hz");
+/// assert_eq!(toml_key(rate, SensorTables::Array), "sensors[0].rate_hz");
 /// ```
-pub fn toml_key(field: ScenarioField) -> String {
+pub fn toml_key(field: ScenarioField, sensors: SensorTables) -> String {
     use ScenarioField::*;
     let obstacle = |i: usize, key: &str| format!("obstacle[{i}]{key}");
     match field {
@@ -497,9 +1127,12 @@ pub fn toml_key(field: ScenarioField) -> String {
         EscapeLeadTime => "avoidance.escape_lead_time_s".to_owned(),
         SimulationRate => "simulation.rate_hz".to_owned(),
         MaxTime => "simulation.max_time_s".to_owned(),
-        SensorRate => "sensor.rate_hz".to_owned(),
-        PositionSigma => "sensor.position_sigma_m".to_owned(),
-        VelocitySigma => "sensor.velocity_sigma_mps".to_owned(),
+        Sensors => "sensors".to_owned(),
+        Sensor { index, field } => match sensors {
+            SensorTables::Paper => format!("sensor.{field}"),
+            SensorTables::Array => format!("sensors[{index}].{field}"),
+        },
+        Tracker(field) => format!("tracker.{field}"),
         SensorSeed => "sensor.seed".to_owned(),
         OwnshipPosition => "ownship.position_m".to_owned(),
         OwnshipVelocity => "ownship.velocity_mps".to_owned(),
@@ -512,7 +1145,115 @@ pub fn toml_key(field: ScenarioField) -> String {
         ObstaclePosition(i) => obstacle(i, ".position_m"),
         ObstacleVelocity(i) => obstacle(i, ".velocity_mps"),
         ObstacleSafeDistance(i) => obstacle(i, ".safe_distance_m"),
+        ObstacleWingspan(i) => obstacle(i, ".wingspan_m"),
     }
+}
+
+/// `key = value` as a TOML comment, with `note` aligned as the built-ins
+/// align theirs.
+fn comment_line(out: &mut String, key: &str, value: &str, note: &str) {
+    let line = format!("# {key} = {value}");
+    if note.is_empty() {
+        out.push_str(&line);
+    } else {
+        out.push_str(&format!("{line:<31} # {note}"));
+    }
+    out.push('\n');
+}
+
+/// How `scenario` senses and weighs uncertainty, as TOML comments to append
+/// to its file: its sensors (kind and every setting), the tracker when a
+/// sensor other than the paper's feeds it, the uncertainty mode with its
+/// parameters and each obstacle's wingspan, ADS-B and map flags: every key
+/// of the sensing format at the value the simulator uses. What `wellclear
+/// scenarios show` prints after a built-in, whose files predate these keys.
+///
+/// ```
+/// let (s, _) = wellclear_io::builtin("S").unwrap().unwrap();
+/// let text = wellclear_io::scenario_file::sensing_comment(&s);
+/// assert!(text.contains("# kind = \"paper\""));
+/// assert!(text.contains("# uncertainty = \"none\""));
+/// assert!(text.lines().all(|l| l.is_empty() || l.starts_with('#')));
+/// ```
+pub fn sensing_comment(scenario: &Scenario) -> String {
+    let sensing = &scenario.sensing;
+    let paper = sensing.as_paper().is_some();
+    let mut out = String::from(
+        "\n# Sensing and uncertainty as the simulator reads this file, defaults\n# included (the README's \"Scenario format\" lists every key).\n",
+    );
+    if paper {
+        out.push_str(
+            "# The [sensor] table above is the paper's sensor; [[sensors]] tables\n# (kind \"position\", \"adsb\", \"camera\" or \"radar\") and a [tracker]\n# replace it:\n",
+        );
+    } else {
+        out.push_str("# [sensor]\n");
+        comment_line(
+            &mut out,
+            "seed",
+            &sensing.seed.to_string(),
+            "the seed of every sensor",
+        );
+    }
+    for sensor in &sensing.sensors {
+        out.push_str("# [[sensors]]\n");
+        let note = if paper {
+            "the [sensor] table as a [[sensors]] table"
+        } else {
+            ""
+        };
+        comment_line(&mut out, "kind", &format!("\"{}\"", sensor.kind()), note);
+        for (key, value) in sensor_settings(sensor) {
+            comment_line(&mut out, key, &value.to_string(), "");
+        }
+    }
+    if !paper {
+        out.push_str("# [tracker]\n");
+        for (key, value) in tracker_settings(&sensing.tracker) {
+            comment_line(&mut out, key, &value, "");
+        }
+    }
+    let uncertainty = &scenario.planner.assessment.uncertainty;
+    out.push_str("# [avoidance]\n");
+    comment_line(
+        &mut out,
+        "uncertainty",
+        &format!("\"{}\"", uncertainty.mode),
+        "\"none\", \"inflate\" or \"probability\"",
+    );
+    comment_line(
+        &mut out,
+        "confidence_sigmas",
+        &toml_number(uncertainty.confidence_sigmas),
+        "enlarge by this many sigmas",
+    );
+    comment_line(
+        &mut out,
+        "probability_threshold",
+        &toml_number(uncertainty.probability_threshold),
+        "act above this entry probability",
+    );
+    for obstacle in &scenario.obstacles {
+        out.push_str(&format!("{:<31} # {}\n", "# [[obstacle]]", obstacle.id));
+        comment_line(
+            &mut out,
+            "wingspan_m",
+            &toml_number(obstacle.wingspan_m),
+            "",
+        );
+        comment_line(
+            &mut out,
+            "adsb_equipped",
+            &obstacle.adsb_equipped.to_string(),
+            "",
+        );
+        comment_line(
+            &mut out,
+            "known",
+            &obstacle.known.to_string(),
+            "true: a map obstacle, seen exactly",
+        );
+    }
+    out
 }
 
 /// Parses and validates scenario text after applying `--set`-style
@@ -525,7 +1266,7 @@ pub fn toml_key(field: ScenarioField) -> String {
 /// let text = wellclear_io::builtin_text("S").unwrap();
 /// let (s, _) = wellclear_io::scenario_file::parse_scenario_with_overrides(
 ///     text, "S", &["sensor.seed=7".into(), "avoidance.shape=sphere".into()]).unwrap();
-/// assert_eq!(s.sensor.seed, 7);
+/// assert_eq!(s.sensing.seed, 7);
 /// ```
 pub fn parse_scenario_with_overrides(
     text: &str,
@@ -623,7 +1364,9 @@ fn apply_override(table: &mut toml::Table, entry: &str) -> Result<(), String> {
 /// rate_hz = 0.0
 /// "#;
 /// let err = wellclear_io::parse_scenario(text, "one.toml").unwrap_err();
-/// assert_eq!(err.to_string(), "one.toml: sensor.rate_hz: must be finite and > 0, got 0");
+/// let message = err.to_string();
+/// assert!(message.starts_with("one.toml: sensor.rate_hz: 0"), "{message}");
+/// assert!(message.contains("0.01 Hz"), "{message}");
 /// ```
 pub fn parse_scenario(
     text: &str,
@@ -651,6 +1394,7 @@ pub fn load_scenario(path: &Path) -> Result<(Scenario, Vec<ScenarioWarning>), In
 #[cfg(test)]
 mod tests {
     use super::*;
+    use wellclear_core::Named;
 
     const VALID: &str = r#"
 name = "S"
@@ -728,12 +1472,12 @@ safe_distance_m = [300.0, 250.0, 250.0]
             (
                 "rate_hz = 15.0",
                 "rate_hz = 150.0",
-                "f.toml: sensor.rate_hz: 150 Hz is above the simulation rate 75 Hz",
+                "f.toml: sensor.rate_hz: 150 Hz: must be at most the simulation rate (75 Hz)",
             ),
             (
                 "position_sigma_m = 5.0",
                 "position_sigma_m = -5.0",
-                "f.toml: sensor.position_sigma_m: must be finite and >= 0, got -5",
+                "f.toml: sensor.position_sigma_m: -5: must be in [0, 10000]",
             ),
             (
                 "inflation = 0.01",
@@ -884,7 +1628,7 @@ safe_distance_m = [300.0, 250.0, 250.0]
         assert!(message.contains("expected KEY=VALUE"), "{message}");
         let message = set(&["sensor.rate_hz=0"]).unwrap_err().to_string();
         assert!(
-            message.contains("sensor.rate_hz: must be finite and > 0"),
+            message.contains("sensor.rate_hz: 0") && message.contains("0.01 Hz"),
             "{message}"
         );
     }
@@ -970,7 +1714,7 @@ safe_distance_m = [300.0, 250.0, 250.0]
             "f.toml",
         )
         .unwrap();
-        assert_eq!(s.sensor.seed, limit);
+        assert_eq!(s.sensing.seed, limit);
         let expected = format!(
             "sensor.seed: seed 15090661603340918188 is above the limit of {limit} (2^63 - 1): seeds are integers in [0, {limit}]"
         );
@@ -1005,13 +1749,429 @@ safe_distance_m = [300.0, 250.0, 250.0]
         );
     }
 
+    /// A file without sensing keys: `[sensor]` tables are appended.
+    const BASE: &str = r#"
+name = "T"
+[ownship]
+position_m = [0.0, 0.0, 0.0]
+velocity_mps = [32.0, 0.5, 0.5]
+[destination]
+position_m = [8000.0, 250.0, -10.0]
+[[obstacle]]
+position_m = [2500.0, 100.0, -100.0]
+safe_distance_m = [300.0, 250.0, 250.0]
+"#;
+
+    /// `[sensor]` is the paper's sensor with its settings, as before issue 8.
+    #[test]
+    fn a_sensor_table_is_the_paper_sensor() {
+        let (s, _) = parse_scenario(VALID, "f.toml").unwrap();
+        let paper = PaperSensor {
+            rate_hz: 15.0,
+            position_sigma_m: 5.0,
+            velocity_sigma_mps: 0.0,
+            extrapolate: true,
+        };
+        assert_eq!(s.sensing, SensingConfig::paper(paper, 1));
+        let text = VALID.replacen("seed = 1", "seed = 4\nextrapolate = false\n", 1);
+        let text = text.replacen("velocity_sigma_mps = 0.0", "velocity_sigma_mps = 0.5", 1);
+        let (s, _) = parse_scenario(&text, "f.toml").unwrap();
+        let paper = PaperSensor {
+            velocity_sigma_mps: 0.5,
+            extrapolate: false,
+            ..paper
+        };
+        assert_eq!(s.sensing, SensingConfig::paper(paper, 4));
+        // No sensing keys at all: the paper's sensor at its defaults.
+        let (s, _) = parse_scenario(BASE, "f.toml").unwrap();
+        assert_eq!(s.sensing, SensingConfig::default());
+        assert_eq!(
+            s.planner.assessment.uncertainty,
+            UncertaintyOptions::default()
+        );
+        assert_eq!(
+            s.obstacles[0].wingspan_m,
+            ObstacleConfig::DEFAULT_WINGSPAN_M
+        );
+        assert!(s.obstacles[0].adsb_equipped && !s.obstacles[0].known);
+        // A [tracker] with the paper's sensor is kept, for `--sensor`.
+        let (s, _) =
+            parse_scenario(&format!("{VALID}[tracker]\nconfirm_hits = 2\n"), "f.toml").unwrap();
+        assert_eq!(s.sensing.tracker.confirm_hits, 2);
+        assert!(s.sensing.as_paper().is_some());
+    }
+
+    /// `[[sensors]]`, `[tracker]`, the uncertainty and the obstacle keys
+    /// parse to what they say.
+    #[test]
+    fn sensors_tables_parse_to_what_they_say() {
+        let text = format!(
+            r#"{BASE}wingspan_m = 30.0
+adsb_equipped = false
+known = true
+[[obstacle]]
+id = "map"
+position_m = [5500.0, -200.0, 200.0]
+safe_distance_m = [250.0, 370.0, 200.0]
+[avoidance]
+uncertainty = "probability"
+probability_threshold = 0.05
+[sensor]
+seed = 9
+[[sensors]]
+kind = "adsb"
+nacp = 10
+latency_s = 0.25
+[[sensors]]
+kind = "camera"
+range_from_size = false
+azimuth_field_deg = 90.0
+[tracker]
+confirm_hits = 2
+confirm_window = 4
+gate_probability = 0.99
+"#
+        );
+        let (s, warnings) = parse_scenario(&text, "f.toml").unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
+        let expected = SensingConfig {
+            seed: 9,
+            sensors: vec![
+                SensorConfig::Adsb(AdsbSensor {
+                    nacp: 10,
+                    latency_s: 0.25,
+                    ..AdsbSensor::default()
+                }),
+                SensorConfig::Camera(CameraSensor {
+                    range_from_size: false,
+                    azimuth_field_deg: 90.0,
+                    ..CameraSensor::default()
+                }),
+            ],
+            tracker: TrackerConfig {
+                confirm_hits: 2,
+                confirm_window: 4,
+                gate_probability: 0.99,
+                ..TrackerConfig::default()
+            },
+        };
+        assert_eq!(s.sensing, expected);
+        let uncertainty = s.planner.assessment.uncertainty;
+        assert_eq!(
+            uncertainty.mode,
+            "probability".parse::<UncertaintyMode>().unwrap()
+        );
+        assert_eq!(uncertainty.probability_threshold, 0.05);
+        assert_eq!(
+            uncertainty.confidence_sigmas,
+            UncertaintyOptions::default().confidence_sigmas
+        );
+        let (o, map) = (&s.obstacles[0], &s.obstacles[1]);
+        assert_eq!(
+            (o.wingspan_m, o.adsb_equipped, o.known),
+            (30.0, false, true)
+        );
+        assert_eq!(map.wingspan_m, ObstacleConfig::DEFAULT_WINGSPAN_M);
+        assert!(map.adsb_equipped && !map.known);
+        // The paper's sensor as a [[sensors]] table.
+        let text = format!("{BASE}[[sensors]]\nkind = \"paper\"\nposition_sigma_m = 2.0\n");
+        let (s, _) = parse_scenario(&text, "f.toml").unwrap();
+        let paper = PaperSensor {
+            position_sigma_m: 2.0,
+            ..PaperSensor::default()
+        };
+        assert_eq!(s.sensing, SensingConfig::paper(paper, 1));
+    }
+
+    /// Each key of each kind sets its own field: the key lists, the
+    /// reading ([`SensorTable::config`]) and the writing
+    /// ([`sensor_settings`]) agree.
+    #[test]
+    fn every_sensor_key_sets_its_field() {
+        let mut all = vec!["kind"];
+        for kind in SensorKind::ALL {
+            let defaults = sensor_settings(&SensorConfig::default_of(*kind));
+            let keys: Vec<&str> = defaults.iter().map(|(k, _)| *k).collect();
+            assert_eq!(sensor_keys(*kind)[1..], keys, "{kind}");
+            for key in &keys {
+                if !all.contains(key) {
+                    all.push(key);
+                }
+            }
+            for (key, default) in &defaults {
+                let value = match default {
+                    SensorSetting::Number(_) => SensorSetting::Number(0.375),
+                    SensorSetting::Category(_) => SensorSetting::Category(3),
+                    SensorSetting::Switch(v) => SensorSetting::Switch(!v),
+                };
+                let text = format!("{BASE}[[sensors]]\nkind = \"{kind}\"\n{key} = {value}\n");
+                let file = ScenarioFile::parse(&text, "f.toml").unwrap();
+                let sensors = file.sensors.unwrap();
+                let read = sensor_settings(&sensors[0].config());
+                let expected: Vec<_> = defaults
+                    .iter()
+                    .map(|(k, d)| (*k, if k == key { value } else { *d }))
+                    .collect();
+                assert_eq!(read, expected, "{kind} {key}");
+            }
+        }
+        assert_eq!(SENSOR_KEYS, all);
+    }
+
+    /// Unknown, misplaced and mistyped `[[sensors]]` keys: one line with
+    /// the file, the line and column, the key and the reason.
+    #[test]
+    fn bad_sensors_keys_are_refused_at_their_line() {
+        let at = |table: &str, expected_start: &str, expected_end: &str| {
+            let text = format!("{BASE}{table}");
+            let message = error(&text);
+            assert!(
+                message.starts_with(expected_start) && message.ends_with(expected_end),
+                "{message:?} is not {expected_start:?} … {expected_end:?}"
+            );
+            assert!(!message.contains('\n'), "{message:?}");
+        };
+        // A table appended to BASE starts at line 11 (BASE opens with a
+        // newline).
+        at(
+            "[[sensors]]\nkind = \"camera\"\nnacp = 9\n",
+            "f.toml:13:1: sensors[0].nacp: unknown field `nacp` for kind \"camera\", expected one of `kind`, `rate_hz`, `sigma_rad`,",
+            "`images`",
+        );
+        at(
+            "[[sensors]]\nkind = \"adsb\"\n[[sensors]]\nkind = \"radar\"\nsigma_m = 1.0\n",
+            "f.toml:15:1: sensors[1].sigma_m: unknown field `sigma_m` for kind \"radar\"",
+            "`detection_probability`",
+        );
+        at(
+            "[[sensors]]\nbogus = 1\nkind = \"adsb\"\n",
+            "f.toml:12:1: sensors[0].bogus: unknown field `bogus`, expected `kind` or a setting",
+            "",
+        );
+        // A key of another kind that the table hands over before `kind`
+        // (TOML tables arrive sorted): refused at the table once the kind
+        // is read.
+        at(
+            "[[sensors]]\nkind = \"position\"\nazimuth_field_deg = 9.0\n",
+            "f.toml:11:1: sensors[0]: unknown field `azimuth_field_deg` for kind \"position\"",
+            "`sigma_m`",
+        );
+        // Whatever the order of the file.
+        at(
+            "[[sensors]]\nnacp = 9\nkind = \"camera\"\n",
+            "f.toml:12:1: sensors[0].nacp: unknown field `nacp` for kind \"camera\"",
+            "`images`",
+        );
+        at(
+            "[[sensors]]\nkind = \"lidar\"\n",
+            "f.toml:12:8: sensors[0].kind: ",
+            "invalid sensor kind \"lidar\": expected paper, position, adsb, camera or radar",
+        );
+        at(
+            "[[sensors]]\nrate_hz = 1.0\n",
+            "f.toml:",
+            "sensors[0]: missing field `kind`",
+        );
+        at(
+            "[[sensors]]\nkind = \"adsb\"\nnacp = 9.5\n",
+            "f.toml:13:8: sensors[0].nacp: invalid type: floating point `9.5`, expected u8",
+            "",
+        );
+        at(
+            "[[sensors]]\nkind = \"camera\"\nimages = 1\n",
+            "f.toml:13:10: sensors[0].images: invalid type: integer `1`, expected a boolean",
+            "",
+        );
+        at(
+            "[tracker]\nconfirm_after = 3\n",
+            "f.toml:12:1: tracker.confirm_after: unknown field `confirm_after`",
+            "",
+        );
+        at(
+            "[avoidance]\nuncertainty = \"maybe\"\n",
+            "f.toml:12:15: avoidance.uncertainty: invalid",
+            "",
+        );
+        at(
+            "[[sensors]]\nkind = \"adsb\"\n[sensor]\nrate_hz = 15.0\nseed = 2\n",
+            "f.toml: sensor.rate_hz: configures the paper sensor, which the [[sensors]] tables replace",
+            "",
+        );
+        // The seed alone is the seed of the [[sensors]].
+        let text = format!("{BASE}[[sensors]]\nkind = \"adsb\"\n[sensor]\nseed = 2\n");
+        assert_eq!(parse_scenario(&text, "f.toml").unwrap().0.sensing.seed, 2);
+    }
+
+    /// Values out of their domain, through `Scenario::validate`: one line
+    /// naming `sensors[i].<field>` (or the key of the paper's table, the
+    /// tracker or the obstacle) and the reason.
+    #[test]
+    fn bad_sensing_values_name_their_key() {
+        let cases = [
+            (
+                "[[sensors]]\nkind = \"position\"\nsigma_m = nan\n",
+                "sensors[0].sigma_m: ",
+            ),
+            (
+                "[[sensors]]\nkind = \"radar\"\nrange_sigma_m = -1.0\n",
+                "sensors[0].range_sigma_m: -1: ",
+            ),
+            (
+                "[[sensors]]\nkind = \"camera\"\n[[sensors]]\nkind = \"adsb\"\nnacp = 7\n",
+                "sensors[1].nacp: 7: must be 8, 9, 10 or 11",
+            ),
+            (
+                "[[sensors]]\nkind = \"radar\"\nrate_hz = 100.0\n",
+                "sensors[0].rate_hz: 100 Hz: must be at most the simulation rate (75 Hz)",
+            ),
+            (
+                "[[sensors]]\nkind = \"camera\"\nazimuth_field_deg = 0.0\n",
+                "sensors[0].azimuth_field_deg: 0°: ",
+            ),
+            (
+                "[[sensors]]\nkind = \"radar\"\nelevation_field_deg = 400.0\n",
+                "sensors[0].elevation_field_deg: 400°: ",
+            ),
+            (
+                "[[sensors]]\nkind = \"camera\"\nazimuth_field_deg = 400.0\n",
+                "sensors[0].azimuth_field_deg: 400°: ",
+            ),
+            ("sensors = []\n", "sensors: needs at least one sensor"),
+            (
+                "[[sensors]]\nkind = \"paper\"\n[[sensors]]\nkind = \"adsb\"\n",
+                "sensors: the paper sensor",
+            ),
+            (
+                "[[sensors]]\nkind = \"adsb\"\n[tracker]\nconfirm_hits = 9\n",
+                "tracker.confirm_hits: 9 of 5: ",
+            ),
+            (
+                "[sensor]\nposition_sigma_m = -1.0\n",
+                "sensor.position_sigma_m: -1: ",
+            ),
+            ("[sensor]\nrate_hz = 100.0\n", "sensor.rate_hz: 100 Hz: "),
+            (
+                "[avoidance]\nconfidence_sigmas = -1.0\n",
+                "avoidance.confidence_sigmas: confidence_sigmas must be finite and in [0, 10], got -1",
+            ),
+            (
+                "[avoidance]\nprobability_threshold = 1.0\n",
+                "avoidance.probability_threshold: probability_threshold must be in (0, 1), got 1",
+            ),
+        ];
+        for (table, expected) in cases {
+            // `sensors = []` must precede the tables.
+            let text = if table.starts_with("sensors") {
+                format!("{table}{BASE}")
+            } else {
+                format!("{BASE}{table}")
+            };
+            let message = error(&text);
+            assert!(
+                message.starts_with(&format!("f.toml: {expected}")),
+                "{message:?} does not start with f.toml: {expected:?}"
+            );
+            assert!(!message.contains('\n'), "{message:?}");
+        }
+    }
+
+    /// `--set` reaches the keys of the sensing, and its errors name them.
+    #[test]
+    fn overrides_reach_the_sensing_keys() {
+        let text = format!("{BASE}[[sensors]]\nkind = \"adsb\"\n[[sensors]]\nkind = \"camera\"\n");
+        let set = |entries: &[&str]| {
+            let entries: Vec<String> = entries.iter().map(|e| (*e).to_owned()).collect();
+            parse_scenario_with_overrides(&text, "f.toml", &entries)
+        };
+        let (s, _) = set(&[
+            "sensors[0].nacp=10",
+            "sensors[1].images=true",
+            "tracker.confirm_hits=2",
+            "avoidance.uncertainty=inflate",
+            "avoidance.confidence_sigmas=3",
+            "obstacle[0].wingspan_m=30",
+            "obstacle[0].known=true",
+            "sensor.seed=5",
+        ])
+        .unwrap();
+        assert!(matches!(s.sensing.sensors[0], SensorConfig::Adsb(a) if a.nacp == 10));
+        assert!(matches!(s.sensing.sensors[1], SensorConfig::Camera(c) if c.images));
+        assert_eq!(s.sensing.tracker.confirm_hits, 2);
+        assert_eq!(s.sensing.seed, 5);
+        let uncertainty = s.planner.assessment.uncertainty;
+        assert_eq!(
+            uncertainty.mode,
+            "inflate".parse::<UncertaintyMode>().unwrap()
+        );
+        assert_eq!(uncertainty.confidence_sigmas, 3.0);
+        assert_eq!(s.obstacles[0].wingspan_m, 30.0);
+        assert!(s.obstacles[0].known);
+        let cases = [
+            (
+                "sensors[0].nacp=7",
+                "f.toml: sensors[0].nacp: 7: must be 8, 9, 10 or 11",
+            ),
+            (
+                "sensors[1].nacp=9",
+                "f.toml: sensors[1].nacp: unknown field `nacp` for kind \"camera\"",
+            ),
+            (
+                "sensors[0].kind=lidar",
+                "f.toml: sensors[0].kind: invalid sensor kind \"lidar\"",
+            ),
+            (
+                "sensors[2].nacp=9",
+                "f.toml: --set sensors[2].nacp=9: sensors[2] does not exist (2 present)",
+            ),
+            (
+                "tracker.confirm_hits=0",
+                "f.toml: tracker.confirm_hits: 0 of 5: ",
+            ),
+            (
+                "tracker.confirm_hits=-1",
+                "f.toml: tracker.confirm_hits: invalid value: integer `-1`, expected u32",
+            ),
+            (
+                "avoidance.uncertainty=maybe",
+                "f.toml: avoidance.uncertainty: invalid",
+            ),
+            (
+                "sensor.rate_hz=15",
+                "f.toml: sensor.rate_hz: configures the paper sensor",
+            ),
+        ];
+        for (entry, expected) in cases {
+            let message = set(&[entry]).unwrap_err().to_string();
+            assert!(message.starts_with(expected), "--set {entry}: {message:?}");
+        }
+        // A [sensor] file has no [[sensors]] to index.
+        let message =
+            parse_scenario_with_overrides(VALID, "f.toml", &["sensors[0].nacp=10".into()])
+                .unwrap_err()
+                .to_string();
+        assert_eq!(
+            message,
+            "f.toml: --set sensors[0].nacp=10: sensors is not an array of tables"
+        );
+        // The paper sensor's keys through --set on a [sensor] file.
+        let (s, _) =
+            parse_scenario_with_overrides(VALID, "f.toml", &["sensor.rate_hz=5".into()]).unwrap();
+        assert_eq!(s.sensing.as_paper().unwrap().rate_hz, 5.0);
+    }
+
     /// The keys of the format, section by section, that a scenario text
     /// sets or shows in a comment (`# key = value`).
     fn shown_keys(text: &str) -> Vec<String> {
         let mut section = String::new();
         let mut shown = Vec::new();
         for line in text.lines() {
+            // A commented table header (`# [tracker]`) opens its section too.
             let line = line.trim();
+            let line = if line.starts_with("# [") {
+                &line[2..]
+            } else {
+                line
+            };
             if let Some(name) = line.strip_prefix("[[").and_then(|l| l.split_once("]]")) {
                 section = format!("{}.", name.0);
             } else if let Some(name) = line.strip_prefix('[').and_then(|l| l.split_once(']')) {
@@ -1026,15 +2186,70 @@ safe_distance_m = [300.0, 250.0, 250.0]
     /// Issue 7, finding 16: `scenarios show S`, "a complete example",
     /// omitted six keys. Every key of the format (read from the format's
     /// deserializers, so a new key fails this test until it is shown) is in
-    /// every built-in, set or as a comment giving its default.
+    /// what `scenarios show` prints of every built-in (its file, then
+    /// [`sensing_comment`]), set or as a comment giving its value. The
+    /// built-ins fly the paper's sensor, so the settings of the other kinds
+    /// and the tracker's are shown by
+    /// `every_sensing_key_is_shown_when_used`.
     #[test]
     fn every_builtin_shows_every_key() {
         let keys = crate::keys::keys_of::<ScenarioFile>();
+        let shown_elsewhere = |key: &str| {
+            key.starts_with("tracker.")
+                || key
+                    .strip_prefix("sensors.")
+                    .is_some_and(|k| !PAPER_KEYS.contains(&k))
+        };
         for (name, text) in crate::BUILTINS {
-            let shown = shown_keys(text);
-            for key in &keys {
+            let (scenario, _) = parse_scenario(text, name).unwrap();
+            let shown = shown_keys(&format!("{text}{}", sensing_comment(&scenario)));
+            for key in keys.iter().filter(|k| !shown_elsewhere(k)) {
                 assert!(shown.contains(key), "built-in {name} does not show {key}");
             }
+        }
+    }
+
+    /// The sensing part of a [`sensing_comment`] uncommented: the
+    /// `[sensor]`, `[[sensors]]` and `[tracker]` tables it shows.
+    fn uncommented_sensing(comment: &str) -> String {
+        let sensing = comment.split("# [avoidance]").next().unwrap_or("");
+        sensing
+            .lines()
+            .filter_map(|l| l.strip_prefix("# "))
+            .filter(|l| l.starts_with('[') || l.contains(" = "))
+            .map(|l| format!("{}\n", l.split(" # ").next().unwrap_or(l).trim_end()))
+            .collect()
+    }
+
+    /// With every kind of sensor, [`sensing_comment`] shows every key of
+    /// `[[sensors]]` and `[tracker]`, and uncommented it is the sensing of
+    /// the same scenario.
+    #[test]
+    fn every_sensing_key_is_shown_when_used() {
+        let mut shown = Vec::new();
+        for kind in ["position", "adsb", "camera", "radar"] {
+            let text = format!("{BASE}[[sensors]]\nkind = \"{kind}\"\n");
+            let (scenario, _) = parse_scenario(&text, "f.toml").unwrap();
+            let comment = sensing_comment(&scenario);
+            shown.extend(shown_keys(&comment));
+            let again = format!("{BASE}{}", uncommented_sensing(&comment));
+            let (again, _) =
+                parse_scenario(&again, "f.toml").unwrap_or_else(|e| panic!("{kind}: {e}\n{again}"));
+            assert_eq!(again.sensing, scenario.sensing, "{kind}");
+        }
+        // The paper's sensor: its [sensor] table as a [[sensors]] table.
+        let (scenario, _) = parse_scenario(VALID, "f.toml").unwrap();
+        let comment = sensing_comment(&scenario);
+        shown.extend(shown_keys(&comment));
+        let again = format!("{BASE}{}", uncommented_sensing(&comment));
+        let (again, _) = parse_scenario(&again, "f.toml").unwrap();
+        assert_eq!(again.sensing, scenario.sensing);
+        let keys = crate::keys::keys_of::<ScenarioFile>();
+        let sensing_keys = keys
+            .iter()
+            .filter(|k| k.starts_with("sensors.") || k.starts_with("tracker."));
+        for key in sensing_keys {
+            assert!(shown.contains(key), "no sensor shows {key}");
         }
     }
 
@@ -1047,8 +2262,8 @@ safe_distance_m = [300.0, 250.0, 250.0]
             let listed = match key.split_once('.') {
                 None => rows.iter().any(|r| r.starts_with(&format!("| `{key}` |"))),
                 Some((section, leaf)) => {
-                    let table = if section == "obstacle" {
-                        "[[obstacle]]".to_owned()
+                    let table = if section == "obstacle" || section == "sensors" {
+                        format!("[[{section}]]")
                     } else {
                         format!("[{section}]")
                     };

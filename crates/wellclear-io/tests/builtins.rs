@@ -21,7 +21,7 @@ fn every_builtin_reaches_its_destination_well_clear() {
             let mut cases = vec![(scenario.clone().without_noise(), 0.99)];
             for seed in 1..=3 {
                 let mut noisy = scenario.clone();
-                noisy.sensor.seed = seed;
+                noisy.sensing.seed = seed;
                 cases.push((noisy, 0.95));
             }
             for (case, threshold) in cases {

@@ -109,7 +109,12 @@ proptest! {
             // Bound the run time of the test, not the behaviour.
             scenario.simulation.max_time_s = Some(scenario.max_time_s().min(30.0));
             scenario.simulation.rate_hz = scenario.simulation.rate_hz.min(200.0);
-            scenario.sensor.rate_hz = scenario.sensor.rate_hz.min(scenario.simulation.rate_hz);
+            let rate_hz = scenario.simulation.rate_hz;
+            for sensor in &mut scenario.sensing.sensors {
+                if let wellclear_sense::SensorConfig::Paper(paper) = sensor {
+                    paper.rate_hz = paper.rate_hz.min(rate_hz);
+                }
+            }
             let summary = wellclear_sim::run(&scenario, &mut wellclear_sim::NullObserver);
             prop_assert!(summary.is_ok(), "{summary:?}");
             if let Ok(summary) = summary {

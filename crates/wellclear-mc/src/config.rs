@@ -6,8 +6,10 @@ use serde::{Deserialize, Serialize};
 use wellclear_core::assessment::AvoidanceShape;
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
+use wellclear_core::uncertainty::UncertaintyOptions;
+use wellclear_sense::config::{SensorConfig, TrackerConfig};
 use wellclear_sim::SimError;
-use wellclear_sim::scenario::{MAX_SEED, PathError, ScenarioField};
+use wellclear_sim::scenario::{MAX_SEED, ObstacleConfig, PathError, ScenarioField};
 
 use crate::encounter::{
     Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission, TrackBoundsConfig,
@@ -57,17 +59,25 @@ pub(crate) fn config_error(key: &str, reason: impl Into<String>) -> McError {
 /// The configuration key that sets a field of the encounter scenarios
 /// ([`McConfig::scenario`]): the one mapping from the simulator's fields to
 /// this file's keys. The intruder's own values come from the encounter.
-pub fn config_key(field: ScenarioField) -> &'static str {
+pub fn config_key(field: ScenarioField) -> String {
     use ScenarioField::*;
-    match field {
+    let key = match field {
         GuidanceLaw => "guidance",
         MinTimeToGo => "min_time_to_go_s",
         SafeTime => "t_safe_s",
         Inflation => "inflation",
         SimulationRate => "rate_hz",
-        SensorRate => "sensor.rate_hz",
-        PositionSigma => "sensor.position_sigma_m",
-        VelocitySigma => "sensor.velocity_sigma_mps",
+        Sensors => "sensors",
+        // The paper sensor comes from `[sensor]`, the others from `sensors`.
+        Sensor { index, field } => {
+            return if config_sensor_is_paper(index) {
+                format!("sensor.{field}")
+            } else {
+                format!("sensors[{index}].{field}")
+            };
+        }
+        Tracker(field) => return format!("tracker.{field}"),
+        ObstacleWingspan(_) => "intruder_wingspan_m",
         // The sensor seed of an encounter is derived (63 bits), never set.
         SensorSeed => "seed",
         OwnshipPosition | OwnshipVelocity => "mission.speed_mps",
@@ -75,7 +85,17 @@ pub fn config_key(field: ScenarioField) -> &'static str {
         ObstacleSafeDistance(_) => "safe_distance_m",
         EscapeLeadTime | ArrivalTolerance | Obstacle(_) | ObstacleId(_) | ObstaclePosition(_)
         | ObstacleVelocity(_) | ObstaclePath(_) => "encounter",
-    }
+    };
+    key.to_owned()
+}
+
+/// Whether sensor `index` of an encounter's scenario is the paper sensor of
+/// the `[sensor]` table: the only sensor when `sensors` is empty. (A
+/// `paper` entry of `sensors` is also index 0 and alone; its keys are the
+/// same fields under `sensors[0]`, which this cannot tell apart, so both
+/// say `sensor.`: the paper sensor's table.)
+fn config_sensor_is_paper(index: usize) -> bool {
+    index == 0
 }
 
 /// The sensor of the mitigated runs.
@@ -129,8 +149,19 @@ pub struct McConfig {
     pub min_time_to_go_s: f64,
     /// Guidance rate, Hz.
     pub rate_hz: f64,
-    /// Sensor.
+    /// The paper sensor's settings (used when `sensors` is empty).
     pub sensor: McSensor,
+    /// The sensors of the mitigated runs, each with its settings; empty:
+    /// the paper sensor of `sensor`.
+    pub sensors: Vec<SensorConfig>,
+    /// Fraction of intruders carrying ADS-B Out, in [0, 1].
+    pub equipage: f64,
+    /// Wingspan of the intruders, m (what a camera sees).
+    pub intruder_wingspan_m: f64,
+    /// The tracker (with sensors other than the paper's).
+    pub tracker: TrackerConfig,
+    /// How the estimates' uncertainty enters the criticality test.
+    pub uncertainty: UncertaintyOptions,
     /// The ownship's mission.
     pub mission: Mission,
     /// Encounter geometry ranges.
@@ -159,6 +190,11 @@ impl Default for McConfig {
             min_time_to_go_s: GuidanceOptions::DEFAULT_MIN_TIME_TO_GO_S,
             rate_hz: 75.0,
             sensor: McSensor::default(),
+            sensors: Vec::new(),
+            equipage: 1.0,
+            intruder_wingspan_m: ObstacleConfig::DEFAULT_WINGSPAN_M,
+            tracker: TrackerConfig::default(),
+            uncertainty: UncertaintyOptions::default(),
             mission: Mission::default(),
             geometry: GeometryRanges::default(),
             geometric: GeometricIntruder::default(),
@@ -310,6 +346,19 @@ impl McConfig {
         }
         SafetyEllipsoid::try_new(Vector3::from(self.safe_distance_m))
             .map_err(|e| config_error("safe_distance_m", e.to_string()))?;
+        if !(0.0..=1.0).contains(&self.equipage) {
+            return Err(config_error(
+                "equipage",
+                format!("{}: must be a fraction in [0, 1]", self.equipage),
+            ));
+        }
+        check_value(
+            "intruder_wingspan_m",
+            self.intruder_wingspan_m,
+            Some(0.1),
+            1000.0,
+            " m",
+        )?;
         check_value(
             "rate_hz",
             self.rate_hz,
@@ -341,7 +390,7 @@ impl McConfig {
         let scenario = self.scenario(&probe, Some(self.shapes[0]))?;
         scenario
             .validate()
-            .map_err(|e| config_error(config_key(e.field), e.reason))?;
+            .map_err(|e| config_error(&config_key(e.field), e.reason))?;
         Ok(())
     }
 

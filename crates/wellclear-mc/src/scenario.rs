@@ -8,7 +8,10 @@ use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::GuidanceOptions;
 use wellclear_core::planner::PlannerOptions;
 use wellclear_sim::Scenario;
-use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensorConfig, SimulationConfig};
+use wellclear_sense::config::{PaperSensor, SensorConfig};
+use wellclear_sim::scenario::{
+    DestinationConfig, ObstacleConfig, SensingConfig, SimulationConfig,
+};
 
 use wellclear_sim::scenario::{MAX_SEED, ScenarioField};
 
@@ -36,16 +39,17 @@ fn invalid(key: &str, reason: impl Into<String>) -> InvalidEncounter {
 
 /// The field of an encounter set that sets a field of the encounter's
 /// scenario; fields the configuration sets keep its keys ([`config_key`]).
-pub fn encounter_key(field: ScenarioField) -> &'static str {
+pub fn encounter_key(field: ScenarioField) -> String {
     use ScenarioField::*;
-    match field {
+    let key = match field {
         OwnshipPosition | OwnshipVelocity => "mission.speed_mps",
         MaxTime | DestinationPosition => "mission.mission_time_s",
         ObstaclePosition(_) => "intruder.position_ned_m",
         ObstacleVelocity(_) => "intruder.velocity_ned_mps",
         Obstacle(_) | ObstacleId(_) | ObstaclePath(_) => "intruder",
-        other => config_key(other),
-    }
+        other => return config_key(other),
+    };
+    key.to_owned()
 }
 
 impl McConfig {
@@ -99,7 +103,7 @@ impl McConfig {
                 })?;
         scenario
             .validate()
-            .map_err(|error| invalid(encounter_key(error.field), error.reason))?;
+            .map_err(|error| invalid(&encounter_key(error.field), error.reason))?;
         Ok(())
     }
 
@@ -133,6 +137,7 @@ impl McConfig {
                     inflation: self.inflation,
                     // The unmitigated run avoids nothing; its shape is unused.
                     shape: shape.unwrap_or_default(),
+                    uncertainty: self.uncertainty,
                     ..AssessmentOptions::default()
                 },
                 ..PlannerOptions::default()
@@ -142,22 +147,53 @@ impl McConfig {
                 max_time_s: Some(mission.mission_time_s * 2.0 + 10.0),
                 avoidance: shape.is_some(),
             },
-            sensor: SensorConfig {
-                rate_hz: self.sensor.rate_hz,
-                position_sigma_m: self.sensor.position_sigma_m,
-                velocity_sigma_mps: self.sensor.velocity_sigma_mps,
-                seed: encounter.sensor_seed,
-                extrapolate: true,
-            },
+            sensing: self.sensing(encounter.sensor_seed),
             ownship: OwnshipState::new(Point3::origin(), Vector3::new(mission.speed_mps, 0.0, 0.0)),
             destination: DestinationConfig::at(mission.destination()),
             obstacles: vec![ObstacleConfig {
-                id: "intruder".into(),
-                motion,
-                safety,
+                wingspan_m: self.intruder_wingspan_m,
+                adsb_equipped: is_equipped(encounter.sensor_seed, self.equipage),
+                ..ObstacleConfig::new("intruder", motion, safety)
             }],
         })
     }
+
+    /// The sensors of the mitigated runs with `seed`: the paper sensor of
+    /// `sensor` when `sensors` is empty.
+    pub fn sensing(&self, seed: u64) -> SensingConfig {
+        let sensors = if self.sensors.is_empty() {
+            vec![SensorConfig::Paper(PaperSensor {
+                rate_hz: self.sensor.rate_hz,
+                position_sigma_m: self.sensor.position_sigma_m,
+                velocity_sigma_mps: self.sensor.velocity_sigma_mps,
+                extrapolate: true,
+            })]
+        } else {
+            self.sensors.clone()
+        };
+        SensingConfig {
+            seed,
+            sensors,
+            tracker: self.tracker,
+        }
+    }
+}
+
+/// Whether the intruder of the encounter with `sensor_seed` carries ADS-B:
+/// a uniform draw in [0, 1) from the seed, below `equipage`. A function of
+/// the encounter's own seed, so a replayed set equips the same intruders.
+///
+/// ```
+/// use wellclear_mc::scenario::is_equipped;
+/// assert!(is_equipped(7, 1.0) && !is_equipped(7, 0.0));
+/// let share = (0..10_000u64).filter(|s| is_equipped(*s, 0.3)).count();
+/// assert!((2_800..3_200).contains(&share));
+/// ```
+pub fn is_equipped(sensor_seed: u64, equipage: f64) -> bool {
+    // Top 53 bits of a split-mix hash of the seed, as a uniform in [0, 1).
+    let hash = crate::derive_seed(sensor_seed, u64::MAX - 1, 0);
+    let uniform = (hash >> 10) as f64 / (1u64 << 53) as f64;
+    uniform < equipage
 }
 
 #[cfg(test)]

@@ -86,7 +86,7 @@ mod tests {
             .scenario(&e, Some(AvoidanceShape::Ellipsoid))
             .unwrap();
         assert_eq!(unmitigated.obstacles, mitigated.obstacles);
-        assert_eq!(unmitigated.sensor, mitigated.sensor);
+        assert_eq!(unmitigated.sensing, mitigated.sensing);
         assert_eq!(unmitigated.ownship, mitigated.ownship);
         assert!(!unmitigated.simulation.avoidance && mitigated.simulation.avoidance);
         let outcome = run_encounter(&config, &e).unwrap();

@@ -29,10 +29,15 @@ fn error(field: &'static str, reason: impl Into<String>) -> SensorError {
 pub const MIN_RATE_HZ: f64 = 0.01;
 
 fn check_rate(rate_hz: f64, simulation_rate_hz: f64) -> Result<(), SensorError> {
-    if !(rate_hz.is_finite() && rate_hz >= MIN_RATE_HZ) {
+    if !rate_hz.is_finite() {
+        return Err(error("rate_hz", format!("{rate_hz}: must be finite")));
+    }
+    if !(rate_hz >= MIN_RATE_HZ) {
         return Err(error(
             "rate_hz",
-            format!("{rate_hz}: must be finite and at least {MIN_RATE_HZ} Hz"),
+            format!(
+                "{rate_hz} Hz is below the limit of {MIN_RATE_HZ} Hz (a measurement every 100 s)"
+            ),
         ));
     }
     if rate_hz > simulation_rate_hz {
@@ -87,6 +92,11 @@ pub const MAX_RANGE_M: f64 = 1e6;
 /// The paper's sensor (§4.1): noisy positions at a fixed rate and velocities
 /// with their own noise (σ = 0: exact), handed to the planner directly.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct PaperSensor {
     /// Measurement rate, Hz (the paper: 15 Hz).
     pub rate_hz: f64,
@@ -113,6 +123,11 @@ impl Default for PaperSensor {
 /// Noisy positions only (the paper's rate and noise); the tracker estimates
 /// velocities.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct PositionSensor {
     /// Measurement rate, Hz (the paper: 15 Hz).
     pub rate_hz: f64,
@@ -138,6 +153,11 @@ impl Default for PositionSensor {
 /// measurement to transmission); 50 % reception at 20 km and none beyond
 /// 40 km (a low-power UAS receiver); 2 % independent dropouts.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct AdsbSensor {
     /// Report rate, Hz.
     pub rate_hz: f64,
@@ -204,6 +224,11 @@ pub fn nacv_bounds_mps(nacv: u8) -> Option<(f64, f64)> {
 /// error of a wingspan guessed within 20 % and a size measured to 0.5 mrad:
 /// `σ_r = r √(0.2² + (0.5 mrad · r / wingspan)²)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct CameraSensor {
     /// Frame rate, Hz.
     pub rate_hz: f64,
@@ -258,6 +283,11 @@ pub const REFERENCE_WINGSPAN_M: f64 = 10.0;
 /// electronically scanned panel); 5 km maximum range; 90 % detection per
 /// scan within it.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct RadarSensor {
     /// Scan rate, Hz.
     pub rate_hz: f64,
@@ -292,8 +322,15 @@ impl Default for RadarSensor {
     }
 }
 
-/// One sensor of the ownship, with its settings.
+/// One sensor of the ownship, with its settings. With the `serde` feature
+/// it is a table with `kind = "adsb"` (the [`SensorKind`] name) beside the
+/// kind's fields, each optional.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "kind", rename_all = "lowercase")
+)]
 pub enum SensorConfig {
     /// [`PaperSensor`].
     Paper(PaperSensor),
@@ -396,11 +433,17 @@ impl SensorConfig {
 /// Defaults: white-acceleration spectral density 4 m²/s³ (a ~2 m/s² random
 /// acceleration over a second: general-aviation turns and climbs);
 /// a 99.9 % χ² gate; confirmation on 3 hits in 5 scans; deletion after 4 s
-/// without an update or when the position σ exceeds 1 km; a new track's
+/// without an update or when the position σ exceeds 2 km (above the
+/// √(2000²/3) = 1155 m of a new bearing-only track); a new track's
 /// velocity σ of 60 m/s per axis (faster than most intruders of the MIT LL
 /// models); a bearing-only track starts at 3 km with σ = 2 km along the
 /// line of sight.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields, default)
+)]
 pub struct TrackerConfig {
     /// Power spectral density of the white acceleration per axis, m²/s³.
     pub acceleration_psd_m2ps3: f64,
@@ -431,7 +474,7 @@ impl Default for TrackerConfig {
             confirm_hits: 3,
             confirm_window: 5,
             delete_after_s: 4.0,
-            max_position_sigma_m: 1000.0,
+            max_position_sigma_m: 2000.0,
             initial_velocity_sigma_mps: 60.0,
             bearing_range_prior_m: 3000.0,
             bearing_range_prior_sigma_m: 2000.0,

@@ -59,6 +59,57 @@ impl SensorKind {
     }
 }
 
+/// Several sensor kinds, written joined by `+` (`adsb+camera`), each at
+/// most once: what `--sensor` takes.
+///
+/// ```
+/// use wellclear_sense::kind::{SensorKind, SensorSet};
+/// let set: SensorSet = "adsb+camera".parse().unwrap();
+/// assert_eq!(set.0, [SensorKind::Adsb, SensorKind::Camera]);
+/// assert_eq!(set.to_string(), "adsb+camera");
+/// assert!("adsb+adsb".parse::<SensorSet>().is_err());
+/// assert!("paper+camera".parse::<SensorSet>().is_err());
+/// ```
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SensorSet(pub Vec<SensorKind>);
+
+impl std::str::FromStr for SensorSet {
+    type Err = wellclear_core::ParseNameError;
+
+    fn from_str(text: &str) -> Result<Self, Self::Err> {
+        let kinds = text
+            .split('+')
+            .map(|name| name.trim().parse::<SensorKind>())
+            .collect::<Result<Vec<_>, _>>()?;
+        let refuse = |reason: &str| wellclear_core::ParseNameError {
+            kind: "sensor set",
+            value: text.to_owned(),
+            reason: reason.to_owned(),
+        };
+        if kinds.iter().enumerate().any(|(i, k)| kinds[..i].contains(k)) {
+            return Err(refuse("each sensor kind at most once"));
+        }
+        if kinds.len() > 1 && kinds.contains(&SensorKind::Paper) {
+            return Err(refuse(
+                "the paper sensor hands its measurements to the planner directly and cannot be combined",
+            ));
+        }
+        Ok(Self(kinds))
+    }
+}
+
+impl std::fmt::Display for SensorSet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, kind) in self.0.iter().enumerate() {
+            if i > 0 {
+                f.write_str("+")?;
+            }
+            write!(f, "{kind}")?;
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

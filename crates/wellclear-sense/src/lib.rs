@@ -16,11 +16,14 @@
 //! smaller), in the local NED frame with the ownship's attitude removed.
 
 pub mod config;
+pub mod frame_sensor;
 pub mod kind;
 pub mod measurement;
 pub mod sensors;
 pub mod tracker;
 
-pub use config::{SensorConfig, SensorError};
+pub use config::{SensorConfig, SensorError, TrackerConfig};
+pub use frame_sensor::FrameSensor;
 pub use kind::SensorKind;
 pub use measurement::{Angles, Measurement, MeasurementValue, Range, TargetTruth};
+pub use tracker::{Track, TrackId, TrackStatus, Tracker};

@@ -2,19 +2,25 @@
 //!
 //! The paper's simulation (§4.1) around the pure core: a double-integrator
 //! ownship integrated exactly at the guidance rate, obstacles in
-//! constant-velocity motion measured by a noisy periodic sensor with seeded
+//! constant-velocity or sampled motion, sensed by the sensors and tracker of
+//! `wellclear-sense` (or the paper's noisy periodic sensor) with seeded
 //! streams, and the metrics of a run (cost, arrival error, normalized
-//! separation). The same seed gives bit-identical results.
+//! separation, detection and track quality). The same seed gives
+//! bit-identical results.
 
+mod metrics;
 pub mod monitor;
+pub mod perception;
 pub mod plausibility;
 pub mod reproduction;
 pub mod run;
 pub mod scenario;
-pub mod sensor;
+pub mod schedule;
+pub mod simulation;
 pub mod trajectory;
 pub mod validation;
 
 pub use run::{NullObserver, RunSummary, SimError, StepObserver, StepRecord, run};
+pub use simulation::{Simulation, StepOutcome};
 pub use scenario::Scenario;
 pub use trajectory::TrajectoryRecorder;

@@ -52,7 +52,7 @@ impl Peak {
 /// # use wellclear_sim::scenario::*;
 /// # let scenario = wellclear_sim::Scenario {
 /// #     name: "x".into(), description: String::new(), planner: Default::default(),
-/// #     simulation: SimulationConfig::default(), sensor: SensorConfig::default(),
+/// #     simulation: SimulationConfig::default(), sensing: SensingConfig::default(),
 /// #     ownship: wellclear_core::OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0)),
 /// #     destination: DestinationConfig::at(Point3::new(3200.0, 0.0, 0.0)), obstacles: vec![],
 /// # };

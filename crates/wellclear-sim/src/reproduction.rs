@@ -86,7 +86,7 @@ pub fn reproduce(
         .into_par_iter()
         .map(|seed| {
             let mut s = scenario.clone();
-            s.sensor.seed = seed;
+            s.sensing.seed = seed;
             let result = run(&s, &mut NullObserver);
             progress();
             result

@@ -1,29 +1,20 @@
-//! One simulated flight (paper §4.1).
+//! One simulated flight (paper §4.1): the records an observer sees, the
+//! summary of a run, and [`run`], which flies a [`Simulation`] to its end.
 //!
-//! Each step of `dt = 1/rate`:
-//! 1. obstacles move to their true positions at `t`;
-//! 2. when due, the sensor measures them (noisy);
-//! 3. the planner turns the estimates into a command (Eq. 24);
-//! 4. separation metrics are taken on the true positions;
-//! 5. the ownship is integrated exactly over the step with the command held
-//!    (zero-order hold on the double integrator of Eq. 22):
-//!    `p ← p + v dt + ½ u dt²`, `v ← v + u dt`.
-//!
-//! The planner sees obstacle `i` of the scenario as [`ObstacleId`]`(i)`
-//! ([`obstacle_id`]).
-//!
-//! The run ends when the ownship passes the destination in x (the crossing is
-//! solved inside the step) or at the maximum time.
+//! With the paper's sensor the planner sees obstacle `i` of the scenario as
+//! [`ObstacleId`]`(i)` ([`obstacle_id`]); with other sensors it sees
+//! tracks, by track number.
 
 use nalgebra::{Point3, Vector3};
 use serde::Serialize;
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::{AvoidanceShape, Obstacle, ObstacleId};
 use wellclear_core::guidance::GuidanceLaw;
-use wellclear_core::planner::{Plan, PlanError, SequentialPlanner, Target};
+use wellclear_core::planner::{Plan, PlanError};
 
-use crate::scenario::{Scenario, ScenarioError, ScenarioWarning};
-use crate::sensor::{MeasurementSchedule, ObstacleTrack};
+use crate::perception::{ObstacleView, PerceptionError};
+use crate::scenario::{Scenario, ScenarioError};
+use crate::simulation::{Simulation, StepOutcome};
 
 /// Errors of a run.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -31,6 +22,9 @@ pub enum SimError {
     /// The scenario is invalid.
     #[error("invalid scenario: {0}")]
     Scenario(#[from] ScenarioError),
+    /// Sensing could not start (a bug for a validated scenario).
+    #[error(transparent)]
+    Perception(PerceptionError),
     /// The planner failed at a step (a bug for a validated scenario).
     #[error("guidance failed at t = {time_s} s: {source}")]
     Plan {
@@ -52,8 +46,15 @@ pub struct StepRecord<'a> {
     pub ownship: &'a OwnshipState,
     /// The planner's output.
     pub plan: &'a Plan,
-    /// What the planner saw of each obstacle.
+    /// What the planner saw: the paper sensor's estimate of each obstacle
+    /// (by index), or the confirmed tracks and known obstacles.
     pub estimates: &'a [Obstacle],
+    /// The scenario's index of the obstacle the planner steered around, if
+    /// it steered around one that exists (not a false track).
+    pub target_obstacle: Option<usize>,
+    /// Per obstacle (by index), what the ownship believes of it (`None`:
+    /// not tracked).
+    pub views: &'a [Option<ObstacleView>],
     /// True obstacle positions, NED, m.
     pub obstacle_positions_ned_m: &'a [Point3<f64>],
     /// True obstacle velocities, NED, m/s.
@@ -107,6 +108,16 @@ pub struct ObstacleSummary {
     pub time_of_min_s: f64,
     /// Whether the ellipsoid was entered (`min_normalized_separation < 1`).
     pub violated: bool,
+    /// First time a sensor measured it, s (null: never).
+    pub first_detection_time_s: Option<f64>,
+    /// First time the planner saw it: a confirmed track, or the paper
+    /// sensor's first measurement, s (null: never).
+    pub first_track_time_s: Option<f64>,
+    /// RMS error of the estimate's position against the truth over the steps
+    /// it was seen, m (null: never seen).
+    pub track_rms_position_error_m: Option<f64>,
+    /// RMS error of the estimate's velocity, m/s (null: never seen).
+    pub track_rms_velocity_error_mps: Option<f64>,
 }
 
 /// The results of one run.
@@ -123,6 +134,8 @@ pub struct RunSummary {
     /// Avoidance shape (written `ellipsoid` or `sphere`); `None` (null) for
     /// an unmitigated run.
     pub shape: Option<AvoidanceShape>,
+    /// The sensors, joined by `+` (`paper`, `adsb+camera`).
+    pub sensors: String,
     /// Sensor seed.
     pub seed: u64,
     /// Whether sensor noise was applied (never in an unmitigated run, which
@@ -176,12 +189,6 @@ impl RunSummary {
     }
 }
 
-struct ObstacleStats {
-    min_normalized_squared: f64,
-    min_distance_squared_m2: f64,
-    time_of_min_s: f64,
-}
-
 /// Runs `scenario`, reporting each step to `observer`.
 ///
 /// ```
@@ -193,7 +200,7 @@ struct ObstacleStats {
 ///     description: String::new(),
 ///     planner: Default::default(),
 ///     simulation: SimulationConfig::default(),
-///     sensor: SensorConfig::default(),
+///     sensing: SensingConfig::default(),
 ///     ownship: OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0)),
 ///     destination: DestinationConfig::at(Point3::new(3200.0, 0.0, 0.0)),
 ///     obstacles: vec![],
@@ -207,183 +214,9 @@ pub fn run<O: StepObserver + ?Sized>(
     scenario: &Scenario,
     observer: &mut O,
 ) -> Result<RunSummary, SimError> {
-    let warnings: Vec<ScenarioWarning> = scenario.validate()?;
-    let dt = 1.0 / scenario.simulation.rate_hz;
-    let max_time_s = scenario.max_time_s();
-    let destination = scenario.destination.position_ned_m;
-    let mut planner =
-        SequentialPlanner::try_new(scenario.planner).map_err(|source| SimError::Plan {
-            time_s: 0.0,
-            source,
-        })?;
-    let mut schedule =
-        MeasurementSchedule::new(scenario.simulation.rate_hz, scenario.sensor.rate_hz);
-    let mut tracks: Vec<ObstacleTrack> = (0..scenario.obstacles.len())
-        .map(|i| ObstacleTrack::new(&scenario.sensor, i))
-        .collect();
-    let mut estimates: Vec<Obstacle> = scenario
-        .obstacles
-        .iter()
-        .enumerate()
-        .map(|(i, o)| {
-            let (position_ned_m, velocity_ned_mps) = o.state_at(0.0);
-            Obstacle {
-                id: obstacle_id(i),
-                position_ned_m,
-                velocity_ned_mps,
-                safety: o.safety,
-            }
-        })
-        .collect();
-    let mut truth: Vec<Point3<f64>> = scenario
-        .obstacles
-        .iter()
-        .map(|o| o.position_at(0.0))
-        .collect();
-    let mut truth_velocity: Vec<Vector3<f64>> = vec![Vector3::zeros(); scenario.obstacles.len()];
-    let avoidance = scenario.simulation.avoidance;
-    let avoided: &[Obstacle] = &[];
-    let mut separation = vec![f64::INFINITY; scenario.obstacles.len()];
-    let mut stats: Vec<ObstacleStats> = scenario
-        .obstacles
-        .iter()
-        .map(|_| ObstacleStats {
-            min_normalized_squared: f64::INFINITY,
-            min_distance_squared_m2: f64::INFINITY,
-            time_of_min_s: 0.0,
-        })
-        .collect();
-
-    let mut own = scenario.ownship;
-    let mut cost = 0.0;
-    let mut previous_u2: Option<f64> = None;
-    let mut maneuver_steps: u64 = 0;
-    let mut target_switches: u64 = 0;
-    let mut previous_target = None;
-    let mut first_maneuver_time_s = None;
-    let mut max_acceleration_squared: f64 = 0.0;
-    let mut arrival: Option<(f64, f64)> = None;
-    let mut step: u64 = 0;
-    let mut time_s = 0.0;
-
-    while time_s <= max_time_s {
-        let measure = avoidance && schedule.is_due(step);
-        for (i, obstacle) in scenario.obstacles.iter().enumerate() {
-            (truth[i], truth_velocity[i]) = obstacle.state_at(time_s);
-            if !avoidance {
-                continue;
-            }
-            if measure {
-                tracks[i].measure(time_s, truth[i], truth_velocity[i]);
-            }
-            if let Some((position, velocity)) = tracks[i].estimate(time_s) {
-                estimates[i].position_ned_m = position;
-                estimates[i].velocity_ned_mps = velocity;
-            }
-        }
-        let seen = if avoidance { &estimates[..] } else { avoided };
-        let plan = planner
-            .plan(&own, &destination, seen)
-            .map_err(|source| SimError::Plan { time_s, source })?;
-        for (i, obstacle) in scenario.obstacles.iter().enumerate() {
-            let relative_position_m = truth[i] - own.position_ned_m;
-            // Squares here; roots once, at the end.
-            let normalized_squared = obstacle
-                .safety
-                .normalized_distance_squared(&relative_position_m);
-            separation[i] = normalized_squared;
-            let s = &mut stats[i];
-            s.min_distance_squared_m2 = s
-                .min_distance_squared_m2
-                .min(relative_position_m.norm_squared());
-            if normalized_squared < s.min_normalized_squared {
-                s.min_normalized_squared = normalized_squared;
-                s.time_of_min_s = time_s;
-            }
-        }
-        observer.on_step(&StepRecord {
-            step,
-            time_s,
-            ownship: &own,
-            plan: &plan,
-            estimates: &estimates,
-            obstacle_positions_ned_m: &truth,
-            obstacle_velocities_ned_mps: &truth_velocity,
-            normalized_separation_squared: &separation,
-        });
-
-        let u = plan.acceleration_ned_mps2;
-        let u2 = u.norm_squared();
-        if let Some(previous) = previous_u2 {
-            cost += 0.5 * (previous + u2) * dt;
-        }
-        previous_u2 = Some(u2);
-        max_acceleration_squared = max_acceleration_squared.max(u2);
-        let target_index = match plan.target {
-            Target::Destination => None,
-            Target::Obstacle { id, .. } => Some(id),
-        };
-        if previous_target.is_some_and(|previous| previous != target_index) {
-            target_switches += 1;
-        }
-        previous_target = Some(target_index);
-        if target_index.is_some() {
-            maneuver_steps += 1;
-            first_maneuver_time_s.get_or_insert(time_s);
-        }
-
-        let next = propagate(&own, &u, dt);
-        step += 1;
-        if next.position_ned_m.x >= destination.x {
-            // Constant forward speed: the crossing time inside the step is exact.
-            let tau = (destination.x - own.position_ned_m.x) / own.velocity_ned_mps.x;
-            let crossing = propagate(&own, &u, tau);
-            arrival = Some((time_s + tau, (crossing.position_ned_m - destination).norm()));
-            break;
-        }
-        own = next;
-        time_s = step as f64 * dt;
-    }
-
-    let obstacles: Vec<ObstacleSummary> = scenario
-        .obstacles
-        .iter()
-        .zip(&stats)
-        .map(|(o, s)| ObstacleSummary {
-            id: o.id.clone(),
-            min_normalized_separation: s.min_normalized_squared.sqrt(),
-            min_distance_m: s.min_distance_squared_m2.sqrt(),
-            time_of_min_s: s.time_of_min_s,
-            violated: s.min_normalized_squared < 1.0,
-        })
-        .collect();
-    let min_normalized_separation = obstacles
-        .iter()
-        .map(|o| o.min_normalized_separation)
-        .reduce(f64::min);
-    let arrival_error_m = arrival.map(|(_, e)| e);
-    Ok(RunSummary {
-        scenario: scenario.name.clone(),
-        avoidance,
-        guidance: avoidance.then_some(scenario.planner.law),
-        shape: avoidance.then_some(scenario.planner.assessment.shape),
-        seed: scenario.sensor.seed,
-        noise: avoidance && scenario.sensor.is_noisy(),
-        steps: step,
-        flight_time_s: arrival.map_or(time_s, |(t, _)| t),
-        cost,
-        arrival_error_m,
-        reached_destination: arrival_error_m
-            .is_some_and(|e| e <= scenario.destination.arrival_tolerance_m),
-        min_normalized_separation,
-        obstacles,
-        maneuvered: maneuver_steps > 0,
-        first_maneuver_time_s,
-        maneuver_time_s: maneuver_steps as f64 * dt,
-        target_switches,
-        max_acceleration_mps2: max_acceleration_squared.sqrt(),
-        warnings: warnings.iter().map(ToString::to_string).collect(),
-    })
+    let mut simulation = Simulation::try_new(scenario)?;
+    while simulation.step(observer)? == StepOutcome::Continue {}
+    Ok(simulation.summary())
 }
 
 /// The planner's identifier of the scenario's obstacle `index`: its index

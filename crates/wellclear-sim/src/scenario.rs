@@ -5,6 +5,8 @@ use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::planner::PlannerOptions;
+use wellclear_sense::SensorKind;
+use wellclear_sense::config::{PaperSensor, SensorConfig, TrackerConfig};
 
 /// Simulation timing.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,40 +31,71 @@ impl Default for SimulationConfig {
     }
 }
 
-/// The obstacle sensor (paper §4.1): periodic position measurements with
-/// zero-mean Gaussian noise, and velocity measurements.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SensorConfig {
-    /// Measurement rate, Hz (the paper: 15 Hz). At most the simulation rate.
-    pub rate_hz: f64,
-    /// Position noise standard deviation per axis, m (the paper: 5 m).
-    pub position_sigma_m: f64,
-    /// Velocity noise standard deviation per axis, m/s (the paper: 0).
-    pub velocity_sigma_mps: f64,
-    /// Seed of the noise streams; obstacle `i` uses stream `i` of
-    /// `ChaCha8Rng::seed_from_u64(seed)`.
+/// How the ownship senses the obstacles: its sensors, the seed of their
+/// noise and the tracker that fuses them.
+///
+/// With the `paper` sensor alone (the default, and what a `[sensor]` table
+/// of a scenario file means), each obstacle's measurement goes to the
+/// planner directly, matched to the truth by index, as in the paper. With
+/// any other sensors, measurements go through the tracker and the planner
+/// sees confirmed tracks, latched by track identifier.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensingConfig {
+    /// Seed of the noise streams: sensor `s` measures obstacle `i` with
+    /// stream `(s << 32) | i` of `ChaCha8Rng::seed_from_u64(seed)`, so the
+    /// paper's sensor (index 0) draws what it always drew.
     pub seed: u64,
-    /// Between measurements, predict the last measurement forward with its
-    /// measured velocity (`true`), or hold it as measured (`false`).
-    pub extrapolate: bool,
+    /// The sensors, at least one; `paper` only alone.
+    pub sensors: Vec<SensorConfig>,
+    /// The tracker (unused by the `paper` sensor).
+    pub tracker: TrackerConfig,
 }
 
-impl Default for SensorConfig {
+impl Default for SensingConfig {
+    /// The paper's sensor (15 Hz, σ = 5 m, exact velocities), seed 1.
     fn default() -> Self {
-        Self {
-            rate_hz: 15.0,
-            position_sigma_m: 5.0,
-            velocity_sigma_mps: 0.0,
-            seed: 1,
-            extrapolate: true,
-        }
+        Self::paper(PaperSensor::default(), 1)
     }
 }
 
-impl SensorConfig {
-    /// Whether any noise is applied.
+impl SensingConfig {
+    /// The paper's sensor with `settings` and `seed`.
+    pub fn paper(settings: PaperSensor, seed: u64) -> Self {
+        Self {
+            seed,
+            sensors: vec![SensorConfig::Paper(settings)],
+            tracker: TrackerConfig::default(),
+        }
+    }
+
+    /// The paper sensor's settings when it is the only sensor.
+    pub fn as_paper(&self) -> Option<&PaperSensor> {
+        match self.sensors.as_slice() {
+            [SensorConfig::Paper(paper)] => Some(paper),
+            _ => None,
+        }
+    }
+
+    /// The kinds of the sensors, in order.
+    pub fn kinds(&self) -> Vec<SensorKind> {
+        self.sensors.iter().map(SensorConfig::kind).collect()
+    }
+
+    /// The sensors' kinds joined by `+` (`paper`, `adsb+camera`), as
+    /// `--sensor` writes them.
+    pub fn label(&self) -> String {
+        self.kinds()
+            .iter()
+            .map(ToString::to_string)
+            .collect::<Vec<_>>()
+            .join("+")
+    }
+
+    /// Whether any noise is applied (every sensor but an exact `paper` one
+    /// is noisy).
     pub fn is_noisy(&self) -> bool {
-        self.position_sigma_m > 0.0 || self.velocity_sigma_mps > 0.0
+        self.as_paper()
+            .is_none_or(|p| p.position_sigma_m > 0.0 || p.velocity_sigma_mps > 0.0)
     }
 }
 
@@ -264,9 +297,33 @@ pub struct ObstacleConfig {
     pub motion: ObstacleMotion,
     /// Safe distances `d_safe` (uninflated).
     pub safety: SafetyEllipsoid,
+    /// Wingspan (largest dimension), m: how far a camera sees it.
+    pub wingspan_m: f64,
+    /// Whether it carries ADS-B Out.
+    pub adsb_equipped: bool,
+    /// Known (a map) instead of sensed: the planner sees its true state
+    /// whatever the sensors.
+    pub known: bool,
 }
 
 impl ObstacleConfig {
+    /// Default wingspan of an obstacle, m (a light aircraft: a Cessna 172
+    /// spans 11 m; the camera's reference target spans 10 m).
+    pub const DEFAULT_WINGSPAN_M: f64 = 10.0;
+
+    /// An obstacle of `motion` with the default wingspan, ADS-B equipped,
+    /// sensed (not known).
+    pub fn new(id: impl Into<String>, motion: ObstacleMotion, safety: SafetyEllipsoid) -> Self {
+        Self {
+            id: id.into(),
+            motion,
+            safety,
+            wingspan_m: Self::DEFAULT_WINGSPAN_M,
+            adsb_equipped: true,
+            known: false,
+        }
+    }
+
     /// A constant-velocity obstacle.
     pub fn constant_velocity(
         id: impl Into<String>,
@@ -274,14 +331,14 @@ impl ObstacleConfig {
         velocity_ned_mps: Vector3<f64>,
         safety: SafetyEllipsoid,
     ) -> Self {
-        Self {
-            id: id.into(),
-            motion: ObstacleMotion::ConstantVelocity {
+        Self::new(
+            id,
+            ObstacleMotion::ConstantVelocity {
                 position_ned_m,
                 velocity_ned_mps,
             },
             safety,
-        }
+        )
     }
 
     /// True position (m) and velocity (m/s) at `time_s`.
@@ -326,8 +383,8 @@ pub struct Scenario {
     pub planner: PlannerOptions,
     /// Timing.
     pub simulation: SimulationConfig,
-    /// Obstacle sensor.
-    pub sensor: SensorConfig,
+    /// Sensors and tracker.
+    pub sensing: SensingConfig,
     /// Initial ownship state.
     pub ownship: OwnshipState,
     /// Destination.
@@ -355,10 +412,15 @@ impl Scenario {
             .unwrap_or(2.0 * self.nominal_flight_time_s() + 10.0)
     }
 
-    /// The same scenario with sensor noise switched off.
+    /// The same scenario with the paper sensor's noise switched off (other
+    /// sensors are left as they are: their noise is part of what they are).
     pub fn without_noise(mut self) -> Self {
-        self.sensor.position_sigma_m = 0.0;
-        self.sensor.velocity_sigma_mps = 0.0;
+        for sensor in &mut self.sensing.sensors {
+            if let SensorConfig::Paper(paper) = sensor {
+                paper.position_sigma_m = 0.0;
+                paper.velocity_sigma_mps = 0.0;
+            }
+        }
         self
     }
 }
@@ -374,7 +436,7 @@ pub(crate) mod tests {
             description: String::new(),
             planner: PlannerOptions::default(),
             simulation: SimulationConfig::default(),
-            sensor: SensorConfig::default(),
+            sensing: SensingConfig::default(),
             ownship: OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.5, 0.5)),
             destination: DestinationConfig::at(Point3::new(8000.0, 250.0, -10.0)),
             obstacles: vec![ObstacleConfig::constant_velocity(

@@ -3,6 +3,7 @@
 use nalgebra::{Point3, Vector3};
 use wellclear_core::planner::Target;
 
+use crate::perception::ObstacleView;
 use crate::run::{StepObserver, StepRecord};
 
 /// One recorded step.
@@ -18,6 +19,8 @@ pub struct TrajectoryRow {
     pub command_ned_mps2: Vector3<f64>,
     /// What the guidance steered to.
     pub target: Target,
+    /// The scenario's index of the obstacle steered around, if any.
+    pub target_obstacle: Option<usize>,
     /// The current waypoint, NED, m.
     pub waypoint_ned_m: Point3<f64>,
     /// Time to go to the waypoint, s.
@@ -26,6 +29,8 @@ pub struct TrajectoryRow {
     pub obstacle_positions_ned_m: Vec<Point3<f64>>,
     /// Normalized separation to each obstacle.
     pub normalized_separation: Vec<f64>,
+    /// What the ownship believed of each obstacle (`None`: not tracked).
+    pub views: Vec<Option<ObstacleView>>,
 }
 
 /// A [`StepObserver`] that keeps every step, or every `stride`-th.
@@ -62,6 +67,7 @@ impl StepObserver for TrajectoryRecorder {
             velocity_ned_mps: record.ownship.velocity_ned_mps,
             command_ned_mps2: record.plan.acceleration_ned_mps2,
             target: record.plan.target,
+            target_obstacle: record.target_obstacle,
             waypoint_ned_m: record.plan.waypoint.position_ned_m,
             time_to_go_s: record.plan.time_to_go_s,
             obstacle_positions_ned_m: record.obstacle_positions_ned_m.to_vec(),
@@ -70,6 +76,7 @@ impl StepObserver for TrajectoryRecorder {
                 .iter()
                 .map(|q| q.sqrt())
                 .collect(),
+            views: record.views.to_vec(),
         });
     }
 }

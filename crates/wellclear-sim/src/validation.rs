@@ -8,6 +8,8 @@ use wellclear_core::assessment::AssessmentError;
 use wellclear_core::guidance::GuidanceError;
 use wellclear_core::planner::PlanError;
 
+use wellclear_sense::SensorKind;
+
 use crate::scenario::{ObstacleConfig, ObstacleMotion, Scenario};
 
 /// Largest accepted position component, m (10 000 km): beyond it the
@@ -26,12 +28,6 @@ pub const MAX_RATE_HZ: f64 = 1e4;
 /// a second of flight and the monitors, which sample each step, step over
 /// encounters.
 pub const MIN_RATE_HZ: f64 = 1.0;
-/// Smallest accepted sensor rate, Hz (one measurement every 100 s, slower
-/// than any surveillance source: ADS-B reports at 1–2 Hz, a long-range
-/// radar sweeps every 5–12 s). Below it the whole encounter is flown on
-/// the first measurement extrapolated, which is no sensor but a typo
-/// (`1e-9`).
-pub const MIN_SENSOR_RATE_HZ: f64 = 0.01;
 /// Largest accepted number of simulation steps (max time × rate).
 pub const MAX_STEPS: f64 = 1e8;
 /// Largest accepted seed, `2⁶³ − 1` (`i64::MAX`): every seed — a scenario's
@@ -53,11 +49,6 @@ pub const TIME_TO_GO_FLOOR_RANGE_S: (f64, f64) = (1e-3, 1e3);
 /// (10⁴ s, 2.8 h): longer than any encounter the simulator is meant for;
 /// larger values change nothing but the range of the arithmetic.
 pub const MAX_HORIZON_S: f64 = 1e4;
-/// Largest accepted position noise σ, m: 10 km, beyond it the measurements
-/// carry no information about the encounter.
-pub const MAX_POSITION_SIGMA_M: f64 = 1e4;
-/// Largest accepted velocity noise σ, m/s (a tenth of [`MAX_SPEED_MPS`]).
-pub const MAX_VELOCITY_SIGMA_MPS: f64 = 1e3;
 
 /// A value of a [`Scenario`]. `Display` gives its path in the `Scenario`
 /// struct; files name it by their own keys.
@@ -77,13 +68,19 @@ pub enum ScenarioField {
     SimulationRate,
     /// `simulation.max_time_s`.
     MaxTime,
-    /// `sensor.rate_hz`.
-    SensorRate,
-    /// `sensor.position_sigma_m`.
-    PositionSigma,
-    /// `sensor.velocity_sigma_mps`.
-    VelocitySigma,
-    /// `sensor.seed`.
+    /// The list of sensors as a whole (empty, or `paper` combined).
+    Sensors,
+    /// Field `field` (as files name it: `rate_hz`, `nacp`, …) of sensor
+    /// `index`.
+    Sensor {
+        /// The sensor's position in the list.
+        index: usize,
+        /// The field.
+        field: &'static str,
+    },
+    /// `sensing.tracker.<field>`.
+    Tracker(&'static str),
+    /// `sensing.seed`.
     SensorSeed,
     /// `ownship.position_ned_m`.
     OwnshipPosition,
@@ -105,6 +102,8 @@ pub enum ScenarioField {
     ObstaclePath(usize),
     /// `obstacles[i].safety`.
     ObstacleSafeDistance(usize),
+    /// `obstacles[i].wingspan_m`.
+    ObstacleWingspan(usize),
 }
 
 impl std::fmt::Display for ScenarioField {
@@ -117,10 +116,10 @@ impl std::fmt::Display for ScenarioField {
             Self::EscapeLeadTime => f.write_str("planner.assessment.escape_lead_time_s"),
             Self::SimulationRate => f.write_str("simulation.rate_hz"),
             Self::MaxTime => f.write_str("simulation.max_time_s"),
-            Self::SensorRate => f.write_str("sensor.rate_hz"),
-            Self::PositionSigma => f.write_str("sensor.position_sigma_m"),
-            Self::VelocitySigma => f.write_str("sensor.velocity_sigma_mps"),
-            Self::SensorSeed => f.write_str("sensor.seed"),
+            Self::Sensors => f.write_str("sensing.sensors"),
+            Self::Sensor { index, field } => write!(f, "sensing.sensors[{index}].{field}"),
+            Self::Tracker(field) => write!(f, "sensing.tracker.{field}"),
+            Self::SensorSeed => f.write_str("sensing.seed"),
             Self::OwnshipPosition => f.write_str("ownship.position_ned_m"),
             Self::OwnshipVelocity => f.write_str("ownship.velocity_ned_mps"),
             Self::DestinationPosition => f.write_str("destination.position_ned_m"),
@@ -131,6 +130,7 @@ impl std::fmt::Display for ScenarioField {
             Self::ObstacleVelocity(i) => write!(f, "obstacles[{i}].motion.velocity_ned_mps"),
             Self::ObstaclePath(i) => write!(f, "obstacles[{i}].motion.path"),
             Self::ObstacleSafeDistance(i) => write!(f, "obstacles[{i}].safety"),
+            Self::ObstacleWingspan(i) => write!(f, "obstacles[{i}].wingspan_m"),
         }
     }
 }
@@ -232,17 +232,6 @@ fn check_positive(field: ScenarioField, value: f64) -> Result<(), ScenarioError>
         Err(ScenarioError::new(
             field,
             format!("must be finite and > 0, got {value}"),
-        ))
-    }
-}
-
-fn check_non_negative(field: ScenarioField, value: f64) -> Result<(), ScenarioError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(ScenarioError::new(
-            field,
-            format!("must be finite and >= 0, got {value}"),
         ))
     }
 }
@@ -377,47 +366,40 @@ impl Scenario {
         if let Some(max) = self.simulation.max_time_s {
             check_positive(MaxTime, max)?;
         }
-        let sensor_hz = self.sensor.rate_hz;
-        check_positive(SensorRate, sensor_hz)?;
-        if sensor_hz < MIN_SENSOR_RATE_HZ {
-            let why = " (a measurement every 100 s)";
-            return Err(rate_beyond(
-                SensorRate,
-                sensor_hz,
-                "below",
-                MIN_SENSOR_RATE_HZ,
-                why,
-            ));
+        self.validate_sensing()
+    }
+
+    /// The sensors (each within its domain, rates at most the simulation
+    /// rate, `paper` only alone), the tracker and the seed.
+    fn validate_sensing(&self) -> Result<(), ScenarioError> {
+        use ScenarioField::*;
+        let sensing = &self.sensing;
+        if sensing.sensors.is_empty() {
+            return Err(ScenarioError::new(Sensors, "needs at least one sensor"));
         }
-        if self.sensor.rate_hz > self.simulation.rate_hz {
+        if sensing.sensors.len() > 1 && sensing.as_paper().is_none()
+            && sensing.sensors.iter().any(|s| s.kind() == SensorKind::Paper)
+        {
             return Err(ScenarioError::new(
-                SensorRate,
-                format!(
-                    "{} Hz is above the simulation rate {} Hz",
-                    self.sensor.rate_hz, self.simulation.rate_hz
-                ),
+                Sensors,
+                "the paper sensor hands the planner its measurements directly and cannot be combined with other sensors",
             ));
         }
-        check_non_negative(PositionSigma, self.sensor.position_sigma_m)?;
-        check_within(
-            PositionSigma,
-            self.sensor.position_sigma_m,
-            (0.0, MAX_POSITION_SIGMA_M),
-            "m",
-        )?;
-        check_non_negative(VelocitySigma, self.sensor.velocity_sigma_mps)?;
-        check_within(
-            VelocitySigma,
-            self.sensor.velocity_sigma_mps,
-            (0.0, MAX_VELOCITY_SIGMA_MPS),
-            "m/s",
-        )?;
-        if self.sensor.seed > MAX_SEED {
+        for (index, sensor) in sensing.sensors.iter().enumerate() {
+            sensor
+                .validate(self.simulation.rate_hz)
+                .map_err(|e| ScenarioError::new(Sensor { index, field: e.field }, e.reason))?;
+        }
+        sensing
+            .tracker
+            .validate()
+            .map_err(|e| ScenarioError::new(Tracker(e.field), e.reason))?;
+        if sensing.seed > MAX_SEED {
             return Err(ScenarioError::new(
                 SensorSeed,
                 format!(
                     "{} is above the limit of {MAX_SEED} (2^63 - 1)",
-                    self.sensor.seed
+                    sensing.seed
                 ),
             ));
         }
@@ -585,6 +567,48 @@ mod tests {
     use crate::scenario::tests::{scenario, set_obstacle};
     use nalgebra::{Point3, Vector3};
     use wellclear_core::ellipsoid::SafetyEllipsoid;
+    use wellclear_sense::config::{PaperSensor, SensorConfig};
+
+    /// The settings of the scenario's paper sensor.
+    fn paper(s: &mut Scenario) -> &mut PaperSensor {
+        match &mut s.sensing.sensors[0] {
+            SensorConfig::Paper(paper) => paper,
+            other => panic!("not the paper sensor: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_sensor_list_is_checked_as_a_whole_and_each_sensor_by_field() {
+        use wellclear_sense::SensorKind;
+        let mut s = scenario();
+        s.sensing.sensors.clear();
+        assert_eq!(s.validate().unwrap_err().field, ScenarioField::Sensors);
+        let mut s = scenario();
+        s.sensing.sensors.push(SensorConfig::default_of(SensorKind::Camera));
+        assert_eq!(s.validate().unwrap_err().field, ScenarioField::Sensors);
+        let mut s = scenario();
+        let mut camera = wellclear_sense::config::CameraSensor::default();
+        camera.azimuth_field_deg = 400.0;
+        s.sensing.sensors = vec![
+            SensorConfig::default_of(SensorKind::Adsb),
+            SensorConfig::Camera(camera),
+        ];
+        let error = s.validate().unwrap_err();
+        assert_eq!(
+            error.field,
+            ScenarioField::Sensor {
+                index: 1,
+                field: "azimuth_field_deg"
+            }
+        );
+        assert_eq!(error.to_string(), "sensing.sensors[1].azimuth_field_deg: 400°: a field of regard must be in (0°, 360°]");
+        s.sensing.sensors.pop();
+        s.sensing.tracker.confirm_hits = 0;
+        assert_eq!(
+            s.validate().unwrap_err().field,
+            ScenarioField::Tracker("confirm_hits")
+        );
+    }
 
     #[test]
     fn valid_scenario_passes() {
@@ -638,24 +662,24 @@ mod tests {
                 Box::new(|s| s.simulation.max_time_s = Some(-1.0)),
             ),
             (
-                ScenarioField::SensorRate,
-                Box::new(|s| s.sensor.rate_hz = 100.0),
+                ScenarioField::Sensor { index: 0, field: "rate_hz" },
+                Box::new(|s| paper(s).rate_hz = 100.0),
             ),
             (
-                ScenarioField::SensorRate,
-                Box::new(|s| s.sensor.rate_hz = f64::NAN),
+                ScenarioField::Sensor { index: 0, field: "rate_hz" },
+                Box::new(|s| paper(s).rate_hz = f64::NAN),
             ),
             (
-                ScenarioField::PositionSigma,
-                Box::new(|s| s.sensor.position_sigma_m = -1.0),
+                ScenarioField::Sensor { index: 0, field: "position_sigma_m" },
+                Box::new(|s| paper(s).position_sigma_m = -1.0),
             ),
             (
-                ScenarioField::VelocitySigma,
-                Box::new(|s| s.sensor.velocity_sigma_mps = f64::INFINITY),
+                ScenarioField::Sensor { index: 0, field: "velocity_sigma_mps" },
+                Box::new(|s| paper(s).velocity_sigma_mps = f64::INFINITY),
             ),
             (
                 ScenarioField::SensorSeed,
-                Box::new(|s| s.sensor.seed = MAX_SEED + 1),
+                Box::new(|s| s.sensing.seed = MAX_SEED + 1),
             ),
             (
                 ScenarioField::OwnshipVelocity,
@@ -707,12 +731,12 @@ mod tests {
                 Box::new(|s| s.simulation.rate_hz = 0.001),
             ),
             (
-                ScenarioField::PositionSigma,
-                Box::new(|s| s.sensor.position_sigma_m = 1e300),
+                ScenarioField::Sensor { index: 0, field: "position_sigma_m" },
+                Box::new(|s| paper(s).position_sigma_m = 1e300),
             ),
             (
-                ScenarioField::VelocitySigma,
-                Box::new(|s| s.sensor.velocity_sigma_mps = 1e300),
+                ScenarioField::Sensor { index: 0, field: "velocity_sigma_mps" },
+                Box::new(|s| paper(s).velocity_sigma_mps = 1e300),
             ),
             (
                 ScenarioField::ArrivalTolerance,
@@ -754,11 +778,11 @@ mod tests {
     fn the_limits_are_inclusive_and_say_why() {
         let mut s = scenario();
         s.planner.guidance.min_time_to_go_s = 1e-3;
-        s.sensor.position_sigma_m = MAX_POSITION_SIGMA_M;
+        paper(&mut s).position_sigma_m = wellclear_sense::config::MAX_SIGMA_M;
         s.simulation.rate_hz = MIN_RATE_HZ;
-        s.sensor.rate_hz = MIN_RATE_HZ;
+        paper(&mut s).rate_hz = MIN_RATE_HZ;
         assert_eq!(s.validate(), Ok(vec![]));
-        s.sensor.rate_hz = MIN_SENSOR_RATE_HZ;
+        paper(&mut s).rate_hz = wellclear_sense::config::MIN_RATE_HZ;
         assert_eq!(s.validate(), Ok(vec![]));
         s.planner.guidance.min_time_to_go_s = 1e-300;
         assert_eq!(
@@ -768,9 +792,9 @@ mod tests {
         // Regression (review of issue 7): a sensor at 10⁻⁹ Hz passed and the
         // run flew on its first measurement.
         let mut s = scenario();
-        s.sensor.rate_hz = 1e-9;
+        paper(&mut s).rate_hz = 1e-9;
         let error = s.validate().unwrap_err();
-        assert_eq!(error.field, ScenarioField::SensorRate);
+        assert_eq!(error.field, ScenarioField::Sensor { index: 0, field: "rate_hz" });
         assert_eq!(
             error.reason,
             "0.000000001 Hz is below the limit of 0.01 Hz (a measurement every 100 s)"

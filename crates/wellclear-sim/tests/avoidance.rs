@@ -9,7 +9,7 @@ use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::GuidanceLaw;
 use wellclear_core::planner::PlannerOptions;
 use wellclear_sim::reproduction::reproduce;
-use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensorConfig, SimulationConfig};
+use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensingConfig, SimulationConfig};
 use wellclear_sim::{NullObserver, Scenario, TrajectoryRecorder, run};
 
 fn obstacle(id: &str, position: [f64; 3], velocity: [f64; 3], safe: [f64; 3]) -> ObstacleConfig {
@@ -28,7 +28,7 @@ fn paper_scenario(obstacles: Vec<ObstacleConfig>) -> Scenario {
         description: String::new(),
         planner: PlannerOptions::default(),
         simulation: SimulationConfig::default(),
-        sensor: SensorConfig::default(),
+        sensing: SensingConfig::default(),
         ownship: OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.5, 0.5)),
         destination: DestinationConfig::at(Point3::new(8000.0, 250.0, -10.0)),
         obstacles,
@@ -156,7 +156,7 @@ fn the_same_seed_gives_bit_identical_runs() {
     assert_eq!(ra, rb);
     assert_eq!(a.rows, b.rows);
     let mut other = s.clone();
-    other.sensor.seed = 2;
+    other.sensing.seed = 2;
     assert_ne!(run(&other, &mut NullObserver).unwrap().cost, ra.cost);
 }
 

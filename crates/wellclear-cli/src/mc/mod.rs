@@ -12,9 +12,12 @@ use std::path::PathBuf;
 
 use wellclear_core::assessment::AvoidanceShape;
 use wellclear_core::guidance::GuidanceLaw;
+use wellclear_core::uncertainty::UncertaintyMode;
 use wellclear_io::mc::load_mc_config_file;
 use wellclear_mc::runner::Encounters;
 use wellclear_mc::{McConfig, McError, Shard, SourceName};
+use wellclear_sense::SensorKind;
+use wellclear_sense::config::SensorConfig;
 
 use crate::{BadInput, names};
 
@@ -88,6 +91,26 @@ pub struct McArgs {
         )
     )]
     safe_distance_m: Vec<f64>,
+    /// Sensors of the mitigated runs, with their defaults: `paper`,
+    /// `position`, `adsb`, `camera`, `radar`, or several joined by `+`
+    /// (`adsb+camera`) [default: the configuration's, the paper sensor]
+    #[arg(long, value_name = "KIND[+KIND]", value_parser = names::sensor_set())]
+    sensor: Option<wellclear_sense::kind::SensorSet>,
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        help = with_default("Fraction of intruders carrying ADS-B Out, in [0, 1]", McConfig::default().equipage)
+    )]
+    equipage: Option<f64>,
+    #[arg(
+        long,
+        value_parser = names::named::<UncertaintyMode>(),
+        help = with_default(
+            "How the track's uncertainty enters the criticality test",
+            McConfig::default().uncertainty.mode
+        )
+    )]
+    uncertainty: Option<UncertaintyMode>,
     /// Worker threads (they do not change the results) [default: all cores]
     #[arg(long, allow_negative_numbers = true)]
     threads: Option<usize>,
@@ -225,6 +248,20 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     }
     if !args.shape.is_empty() {
         config.shapes = args.shape.clone();
+    }
+    if let Some(set) = &args.sensor {
+        // The paper sensor is the `[sensor]` table's; the others come with
+        // their defaults.
+        config.sensors = match set.0.as_slice() {
+            [SensorKind::Paper] => Vec::new(),
+            kinds => kinds.iter().map(|k| SensorConfig::default_of(*k)).collect(),
+        };
+    }
+    if let Some(equipage) = args.equipage {
+        config.equipage = equipage;
+    }
+    if let Some(mode) = args.uncertainty {
+        config.uncertainty.mode = mode;
     }
     if !args.safe_distance_m.is_empty() {
         let [x, y, z] = args.safe_distance_m[..] else {

@@ -1,0 +1,222 @@
+//! One simulated flight, a step at a time (paper §4.1).
+//!
+//! Each step of `dt = 1/rate` ([`Simulation::step`]):
+//! 1. obstacles move to their true positions at `t`;
+//! 2. the [`Perception`] senses them (each due sensor, then the tracker, or
+//!    the paper's sensor alone) and hands the planner its estimates;
+//! 3. the planner turns the estimates into a command (Eq. 24);
+//! 4. separation metrics are taken on the true positions;
+//! 5. the ownship is integrated exactly over the step with the command held
+//!    (zero-order hold on the double integrator of Eq. 22):
+//!    `p ← p + v dt + ½ u dt²`, `v ← v + u dt`.
+//!
+//! The run ends when the ownship passes the destination in x (the crossing is
+//! solved inside the step) or at the maximum time.
+
+use nalgebra::{Point3, Vector3};
+use wellclear_core::OwnshipState;
+use wellclear_core::assessment::Obstacle;
+use wellclear_core::planner::{SequentialPlanner, Target};
+
+use crate::metrics::RunMetrics;
+use crate::perception::Perception;
+use crate::run::{RunSummary, SimError, StepObserver, StepRecord, propagate};
+use crate::scenario::{Scenario, ScenarioWarning};
+
+/// Whether a run goes on after a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepOutcome {
+    /// More steps to fly.
+    Continue,
+    /// The ownship passed the destination in x during the step.
+    Arrived,
+    /// The maximum time was reached.
+    TimedOut,
+}
+
+/// A run in progress: the truth, the perception, the planner and the
+/// metrics. [`crate::run`] flies one to its end.
+#[derive(Debug)]
+pub struct Simulation<'a> {
+    scenario: &'a Scenario,
+    warnings: Vec<ScenarioWarning>,
+    planner: SequentialPlanner,
+    perception: Perception,
+    dt: f64,
+    max_time_s: f64,
+    own: OwnshipState,
+    step: u64,
+    time_s: f64,
+    truth: Vec<Point3<f64>>,
+    truth_velocity: Vec<Vector3<f64>>,
+    separation: Vec<f64>,
+    metrics: RunMetrics,
+    done: bool,
+}
+
+impl<'a> Simulation<'a> {
+    /// A run of `scenario`, validated, at t = 0.
+    pub fn try_new(scenario: &'a Scenario) -> Result<Self, SimError> {
+        let warnings = scenario.validate()?;
+        let planner =
+            SequentialPlanner::try_new(scenario.planner).map_err(|source| SimError::Plan {
+                time_s: 0.0,
+                source,
+            })?;
+        let perception = Perception::try_new(scenario).map_err(SimError::Perception)?;
+        let count = scenario.obstacles.len();
+        Ok(Self {
+            scenario,
+            warnings,
+            planner,
+            perception,
+            dt: 1.0 / scenario.simulation.rate_hz,
+            max_time_s: scenario.max_time_s(),
+            own: scenario.ownship,
+            step: 0,
+            time_s: 0.0,
+            truth: scenario.obstacles.iter().map(|o| o.position_at(0.0)).collect(),
+            truth_velocity: vec![Vector3::zeros(); count],
+            separation: vec![f64::INFINITY; count],
+            metrics: RunMetrics::new(count),
+            done: false,
+        })
+    }
+
+    /// The ownship's state now.
+    pub fn ownship(&self) -> &OwnshipState {
+        &self.own
+    }
+
+    /// The time now, s.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// The perception (sensors, tracks, what the planner sees).
+    pub fn perception(&self) -> &Perception {
+        &self.perception
+    }
+
+    /// Lets `sensor` observe the frames of sensor `index` (a camera with
+    /// `images = true`, whose images the simulator cannot render itself).
+    pub fn set_frame_sensor(
+        &mut self,
+        index: usize,
+        sensor: Box<dyn wellclear_sense::FrameSensor>,
+    ) -> Result<(), SimError> {
+        self.perception
+            .set_frame_sensor(index, sensor)
+            .map_err(SimError::Perception)
+    }
+
+    /// Flies one guidance step, reporting it to `observer`. After a step
+    /// that did not return [`StepOutcome::Continue`], further calls do
+    /// nothing and return the same outcome.
+    pub fn step<O: StepObserver + ?Sized>(
+        &mut self,
+        observer: &mut O,
+    ) -> Result<StepOutcome, SimError> {
+        if self.done {
+            return Ok(self.final_outcome());
+        }
+        if let Some(index) = self.perception.missing_frame_sensor() {
+            return Err(SimError::Perception(crate::perception::PerceptionError(
+                format!(
+                    "sensor {index}: a camera with images = true needs an image pipeline (wellclear run provides one)"
+                ),
+            )));
+        }
+        if self.time_s > self.max_time_s {
+            self.done = true;
+            return Ok(StepOutcome::TimedOut);
+        }
+        let (scenario, time_s) = (self.scenario, self.time_s);
+        let avoidance = scenario.simulation.avoidance;
+        for (i, obstacle) in scenario.obstacles.iter().enumerate() {
+            (self.truth[i], self.truth_velocity[i]) = obstacle.state_at(time_s);
+        }
+        if avoidance {
+            self.perception.update(
+                self.step,
+                time_s,
+                &self.own,
+                &scenario.obstacles,
+                (&self.truth, &self.truth_velocity),
+            );
+        }
+        let avoided: &[Obstacle] = &[];
+        let seen = if avoidance {
+            self.perception.estimates()
+        } else {
+            avoided
+        };
+        let destination = scenario.destination.position_ned_m;
+        let plan = self
+            .planner
+            .plan(&self.own, &destination, seen)
+            .map_err(|source| SimError::Plan { time_s, source })?;
+        self.metrics.record_separation(
+            time_s,
+            &self.own,
+            &scenario.obstacles,
+            &self.truth,
+            &mut self.separation,
+        );
+        let target_obstacle = match plan.target {
+            Target::Destination => None,
+            Target::Obstacle { id, .. } => self.perception.obstacle_of(id),
+        };
+        observer.on_step(&StepRecord {
+            step: self.step,
+            time_s,
+            ownship: &self.own,
+            plan: &plan,
+            estimates: seen,
+            target_obstacle,
+            views: self.perception.views(),
+            obstacle_positions_ned_m: &self.truth,
+            obstacle_velocities_ned_mps: &self.truth_velocity,
+            normalized_separation_squared: &self.separation,
+        });
+        self.metrics.record_command(time_s, self.dt, &plan);
+
+        let u = plan.acceleration_ned_mps2;
+        let next = propagate(&self.own, &u, self.dt);
+        self.step += 1;
+        if next.position_ned_m.x >= destination.x {
+            // Constant forward speed: the crossing time inside the step is exact.
+            let tau = (destination.x - self.own.position_ned_m.x) / self.own.velocity_ned_mps.x;
+            let crossing = propagate(&self.own, &u, tau);
+            self.metrics.arrival = Some((
+                time_s + tau,
+                (crossing.position_ned_m - destination).norm(),
+            ));
+            self.done = true;
+            return Ok(StepOutcome::Arrived);
+        }
+        self.own = next;
+        self.time_s = self.step as f64 * self.dt;
+        Ok(StepOutcome::Continue)
+    }
+
+    fn final_outcome(&self) -> StepOutcome {
+        if self.metrics.arrival.is_some() {
+            StepOutcome::Arrived
+        } else {
+            StepOutcome::TimedOut
+        }
+    }
+
+    /// The results of the run so far (its end, after the last step).
+    pub fn summary(&self) -> RunSummary {
+        self.metrics.summary(
+            self.scenario,
+            &self.warnings,
+            self.step,
+            self.time_s,
+            self.dt,
+            self.perception.stats(),
+        )
+    }
+}

@@ -1,0 +1,512 @@
+//! A classical small-target detector for dark targets against the sky.
+//!
+//! 1. **Black top-hat**, `T = closing(I) − I`, with a square structuring
+//!    element of side `2 R + 1` ([`DetectorOptions::structuring_radius_px`],
+//!    default 7 × 7): the closing (dilation then erosion) fills every dark
+//!    feature narrower than the element, so `T` is large on small dark
+//!    targets and near zero on the sky gradient and on clouds, whose
+//!    features are tens of pixels wide. The square element is separable:
+//!    each of the dilation and erosion is a horizontal `1 × (2R+1)` pass then
+//!    a vertical one (imageproc's [`grayscale_dilate`]/[`grayscale_erode`]
+//!    with line masks), `4 (2R+1)` vectorisable row operations per pixel
+//!    instead of `2 (2R+1)²`.
+//! 2. **Robust threshold**: the mean `μ` and standard deviation `s` of `T`,
+//!    σ-clipped at 3 s twice (so targets and clutter do not inflate them),
+//!    from its 256-bin histogram. Seeds are pixels above `μ + k s`
+//!    ([`DetectorOptions::threshold_k`], default 6); a blob grows over the
+//!    8-connected pixels above `μ + k_h s`
+//!    ([`DetectorOptions::hysteresis_k`], default 3.5), so a target's dim
+//!    sub-pixel edges join its centroid and size. Both thresholds are at
+//!    least [`DetectorOptions::min_threshold_grey`] (a noise-free frame has
+//!    `s = 0`).
+//! 3. **Connected components** of the grown mask (imageproc's
+//!    [`connected_components`]) around each seed, strongest first: the
+//!    labelling runs on a 49 × 49 px window about the seed, doubled while
+//!    the seed's blob touches the window's edge, so its cost follows the
+//!    seeds, not the frame.
+//! 4. Per blob: the centroid weighted by `T` at the pixel centres, the area,
+//!    the largest extent (the Feret diameter over 8 directions) and the peak
+//!    of `T` (the contrast, grey levels).
+//!
+//! For σ = 3 sensor noise the filtered image has μ ≈ 4.8 and s ≈ 3.0 grey
+//! levels, so seeds need T ≥ 23: a target of 40 grey levels contrast is
+//! found once it covers about half a pixel. (At k = 5, T ≥ 19.6, the
+//! noise's own extremes, closing up to +3σ above a pixel at −4σ, gave
+//! about one false alarm per 1280 × 720 frame.)
+
+use std::collections::HashSet;
+
+use image::imageops::crop_imm;
+use image::{GrayImage, Luma};
+use imageproc::contrast::{ThresholdType, threshold};
+use imageproc::morphology::{Mask, grayscale_dilate, grayscale_erode};
+use imageproc::region_labelling::{Connectivity, connected_components};
+
+use crate::error::{VisionError, check_range, invalid};
+
+/// Settings of [`detect`] (defaults in the module documentation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DetectorOptions {
+    /// Half side of the square structuring element, px (3: 7 × 7): targets
+    /// up to about this wide are enhanced whole; wider ones show only their
+    /// thin parts (wings), as a real top-hat detector does.
+    pub structuring_radius_px: u8,
+    /// Seed threshold, in σ of the filtered image above its mean.
+    pub threshold_k: f64,
+    /// Growth (hysteresis) threshold, in σ above the mean; at most
+    /// `threshold_k`.
+    pub hysteresis_k: f64,
+    /// Floor of both thresholds above the mean, grey levels.
+    pub min_threshold_grey: f64,
+    /// Keep at most this many blobs per frame (the strongest): a tracker fed
+    /// hundreds of clutter blobs from a bad frame is no better off.
+    pub max_detections: usize,
+}
+
+impl Default for DetectorOptions {
+    fn default() -> Self {
+        Self {
+            structuring_radius_px: 3,
+            threshold_k: 6.0,
+            hysteresis_k: 3.5,
+            min_threshold_grey: 6.0,
+            max_detections: 16,
+        }
+    }
+}
+
+impl DetectorOptions {
+    /// Checks every field against its domain.
+    pub fn validate(&self) -> Result<(), VisionError> {
+        if !(1..=50).contains(&self.structuring_radius_px) {
+            return Err(invalid(
+                "structuring_radius_px",
+                format!("{}: must be in [1, 50] px", self.structuring_radius_px),
+            ));
+        }
+        check_range("threshold_k", self.threshold_k, 0.5, 100.0)?;
+        check_range("hysteresis_k", self.hysteresis_k, 0.0, self.threshold_k)?;
+        check_range("min_threshold_grey", self.min_threshold_grey, 1.0, 254.0)?;
+        if self.max_detections == 0 {
+            return Err(invalid("max_detections", "0: must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// One blob found by [`detect`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Detection {
+    /// Centroid weighted by the top-hat response, (u, v) px (pixel centres
+    /// at half-integers).
+    pub centroid_px: (f64, f64),
+    /// Largest extent of the blob (its Feret diameter), px: a single pixel
+    /// is √2 px across its diagonal.
+    pub extent_px: f64,
+    /// Number of pixels in the blob.
+    pub area_px: u32,
+    /// Largest top-hat response in the blob, grey levels.
+    pub peak_contrast: f64,
+    /// Bounding box, (min u, min v, max u, max v) px, inclusive.
+    pub bbox_px: (u32, u32, u32, u32),
+}
+
+/// What the threshold stage saw in one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameStatistics {
+    /// σ-clipped mean of the top-hat image, grey levels.
+    pub mean_grey: f64,
+    /// Its σ-clipped standard deviation, grey levels.
+    pub sigma_grey: f64,
+    /// The seed threshold, grey levels.
+    pub seed_threshold_grey: f64,
+    /// The growth threshold, grey levels.
+    pub grow_threshold_grey: f64,
+}
+
+/// Half side of the first window labelled around a seed, px: a 10 m
+/// aircraft at 300 m fits; larger blobs double it until they do.
+const INITIAL_WINDOW_HALF_PX: u32 = 24;
+
+/// A horizontal (`1 × (2R+1)`) or vertical line mask.
+fn line_mask(radius_px: u8, vertical: bool) -> Mask {
+    let len = 2 * u32::from(radius_px) + 1;
+    let (w, h) = if vertical { (1, len) } else { (len, 1) };
+    let line = GrayImage::from_pixel(w, h, Luma([255]));
+    let (cx, cy) = if vertical {
+        (0, radius_px)
+    } else {
+        (radius_px, 0)
+    };
+    Mask::from_image(&line, cx, cy)
+}
+
+/// The black top-hat `closing(I) − I` with a `(2R+1)²` square element, by
+/// separable line passes (see the module documentation).
+///
+/// ```
+/// use image::{GrayImage, Luma};
+/// use wellclear_vision::detect::black_top_hat;
+/// let mut sky = GrayImage::from_pixel(32, 32, Luma([180]));
+/// sky.put_pixel(10, 12, Luma([140])); // one dark pixel
+/// let t = black_top_hat(&sky, 3);
+/// assert_eq!(t.get_pixel(10, 12)[0], 40);
+/// assert_eq!(t.get_pixel(20, 20)[0], 0);
+/// ```
+pub fn black_top_hat(image: &GrayImage, radius_px: u8) -> GrayImage {
+    let (row, column) = (line_mask(radius_px, false), line_mask(radius_px, true));
+    let dilated = grayscale_dilate(&grayscale_dilate(image, &row), &column);
+    let mut closed = grayscale_erode(&grayscale_erode(&dilated, &row), &column);
+    for (c, &i) in closed.iter_mut().zip(image.iter()) {
+        *c = c.saturating_sub(i);
+    }
+    closed
+}
+
+/// σ-clipped mean and standard deviation of a 256-bin histogram.
+fn clipped_statistics(histogram: &[u64; 256]) -> (f64, f64) {
+    let (mut lo, mut hi) = (0.0, 255.0);
+    let (mut mean, mut sigma) = (0.0, 0.0);
+    for _ in 0..3 {
+        let (mut n, mut s, mut s2) = (0.0, 0.0, 0.0);
+        for (value, &count) in histogram.iter().enumerate() {
+            let v = value as f64;
+            if v >= lo && v <= hi {
+                let c = count as f64;
+                n += c;
+                s += c * v;
+                s2 += c * v * v;
+            }
+        }
+        if n == 0.0 {
+            break;
+        }
+        mean = s / n;
+        sigma = (s2 / n - mean * mean).max(0.0).sqrt();
+        lo = mean - 3.0 * sigma;
+        hi = mean + 3.0 * sigma;
+    }
+    (mean, sigma)
+}
+
+/// Running moments of one blob.
+#[derive(Clone, Copy)]
+struct Blob {
+    weight: f64,
+    sum_u: f64,
+    sum_v: f64,
+    area: u32,
+    peak: u8,
+    bbox: (u32, u32, u32, u32),
+    /// Min and max of the pixel centres projected on the 8 directions.
+    projections: [(f64, f64); 8],
+}
+
+impl Blob {
+    fn new() -> Self {
+        Self {
+            weight: 0.0,
+            sum_u: 0.0,
+            sum_v: 0.0,
+            area: 0,
+            peak: 0,
+            bbox: (u32::MAX, u32::MAX, 0, 0),
+            projections: [(f64::INFINITY, f64::NEG_INFINITY); 8],
+        }
+    }
+}
+
+/// The 8 directions of the Feret diameter, (cos, sin), every 22.5°.
+fn directions() -> [(f64, f64); 8] {
+    let mut d = [(0.0, 0.0); 8];
+    for (k, slot) in d.iter_mut().enumerate() {
+        let a = k as f64 * std::f64::consts::PI / 8.0;
+        *slot = (a.cos(), a.sin());
+    }
+    d
+}
+
+/// Finds small dark targets in `image` (see the module documentation),
+/// strongest first, with the frame's threshold statistics.
+pub fn detect_with_statistics(
+    image: &GrayImage,
+    options: &DetectorOptions,
+) -> Result<(Vec<Detection>, FrameStatistics), VisionError> {
+    options.validate()?;
+    let top_hat = black_top_hat(image, options.structuring_radius_px);
+    let mut histogram = [0u64; 256];
+    for &t in top_hat.iter() {
+        if let Some(h) = histogram.get_mut(usize::from(t)) {
+            *h += 1;
+        }
+    }
+    let (mean, sigma) = clipped_statistics(&histogram);
+    let seed = mean + (options.threshold_k * sigma).max(options.min_threshold_grey);
+    let grow = mean + (options.hysteresis_k * sigma).max(options.min_threshold_grey);
+    let statistics = FrameStatistics {
+        mean_grey: mean,
+        sigma_grey: sigma,
+        seed_threshold_grey: seed,
+        grow_threshold_grey: grow,
+    };
+    // `threshold` keeps values strictly above its level: a pixel grows a
+    // blob when T > ceil(grow) − 1, i.e. T ≥ grow.
+    let grow_level = grow.ceil().clamp(1.0, 255.0) as u8 - 1;
+    let (width, height) = image.dimensions();
+    // Seeds, strongest first. Labelling only windows around them (instead
+    // of the whole frame, whose hysteresis mask holds hundreds of noise
+    // pixels) keeps a frame's cost at the top-hat's.
+    let mut seeds: Vec<(u8, u32, u32)> = top_hat
+        .enumerate_pixels()
+        .filter(|(_, _, t)| f64::from(t[0]) >= seed)
+        .map(|(x, y, t)| (t[0], x, y))
+        .collect();
+    seeds.sort_by(|a, b| b.0.cmp(&a.0).then((a.2, a.1).cmp(&(b.2, b.1))));
+    let dirs = directions();
+    let mut claimed: HashSet<(u32, u32)> = HashSet::new();
+    let mut blobs: Vec<Blob> = Vec::new();
+    for &(_, sx, sy) in &seeds {
+        if blobs.len() >= options.max_detections {
+            break;
+        }
+        if claimed.contains(&(sx, sy)) {
+            continue;
+        }
+        let mut half = INITIAL_WINDOW_HALF_PX;
+        let pixels = loop {
+            let (x0, y0) = (sx.saturating_sub(half), sy.saturating_sub(half));
+            let (x1, y1) = ((sx + half).min(width - 1), (sy + half).min(height - 1));
+            let window = crop_imm(&top_hat, x0, y0, x1 - x0 + 1, y1 - y0 + 1).to_image();
+            let mask = threshold(&window, grow_level, ThresholdType::Binary);
+            let labels = connected_components(&mask, Connectivity::Eight, Luma([0u8]));
+            let seed_label = labels.get_pixel(sx - x0, sy - y0)[0];
+            let pixels: Vec<(u32, u32)> = labels
+                .enumerate_pixels()
+                .filter(|(_, _, l)| l[0] == seed_label)
+                .map(|(x, y, _)| (x + x0, y + y0))
+                .collect();
+            // A blob touching a window edge that is not the frame's may
+            // continue beyond it: label a larger window.
+            let clipped = pixels.iter().any(|&(x, y)| {
+                (x == x0 && x0 > 0)
+                    || (y == y0 && y0 > 0)
+                    || (x == x1 && x1 < width - 1)
+                    || (y == y1 && y1 < height - 1)
+            });
+            let whole = x0 == 0 && y0 == 0 && x1 == width - 1 && y1 == height - 1;
+            if !clipped || whole {
+                break pixels;
+            }
+            half = half.saturating_mul(2);
+        };
+        let mut blob = Blob::new();
+        for &(x, y) in &pixels {
+            claimed.insert((x, y));
+            let t = top_hat.get_pixel(x, y)[0];
+            let (u, v) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+            let w = f64::from(t);
+            blob.weight += w;
+            blob.sum_u += w * u;
+            blob.sum_v += w * v;
+            blob.area += 1;
+            blob.peak = blob.peak.max(t);
+            blob.bbox = (
+                blob.bbox.0.min(x),
+                blob.bbox.1.min(y),
+                blob.bbox.2.max(x),
+                blob.bbox.3.max(y),
+            );
+            for (p, &(c, s)) in blob.projections.iter_mut().zip(&dirs) {
+                let q = u * c + v * s;
+                *p = (p.0.min(q), p.1.max(q));
+            }
+        }
+        blobs.push(blob);
+    }
+    let mut detections: Vec<Detection> = blobs
+        .iter()
+        .filter(|b| b.area > 0 && f64::from(b.peak) >= seed && b.weight > 0.0)
+        .map(|b| {
+            let extent_px = b
+                .projections
+                .iter()
+                .zip(&dirs)
+                // A pixel's own width along the direction.
+                .map(|(p, &(c, s))| p.1 - p.0 + c.abs() + s.abs())
+                .fold(0.0, f64::max);
+            Detection {
+                centroid_px: (b.sum_u / b.weight, b.sum_v / b.weight),
+                extent_px,
+                area_px: b.area,
+                peak_contrast: f64::from(b.peak),
+                bbox_px: b.bbox,
+            }
+        })
+        .collect();
+    detections.sort_by(|a, b| b.peak_contrast.total_cmp(&a.peak_contrast));
+    detections.truncate(options.max_detections);
+    Ok((detections, statistics))
+}
+
+/// Finds small dark targets in `image`, strongest first (see the module
+/// documentation).
+///
+/// ```
+/// use image::{GrayImage, Luma};
+/// use wellclear_vision::{detect, DetectorOptions};
+/// let mut sky = GrayImage::from_pixel(64, 48, Luma([180]));
+/// for (x, y) in [(20, 30), (21, 30), (22, 30)] {
+///     sky.put_pixel(x, y, Luma([150]));
+/// }
+/// let found = detect(&sky, &DetectorOptions::default()).unwrap();
+/// assert_eq!(found.len(), 1);
+/// assert_eq!(found[0].centroid_px, (21.5, 30.5));
+/// assert_eq!(found[0].area_px, 3);
+/// ```
+pub fn detect(image: &GrayImage, options: &DetectorOptions) -> Result<Vec<Detection>, VisionError> {
+    detect_with_statistics(image, options).map(|(d, _)| d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+    use rand_distr::{Distribution, Normal};
+
+    fn noisy_sky(seed: u64, sigma: f64) -> GrayImage {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let normal = Normal::new(0.0, sigma).unwrap();
+        GrayImage::from_fn(320, 240, |_, y| {
+            let b = 160.0 + 0.1 * f64::from(y) + normal.sample(&mut rng);
+            Luma([b.round().clamp(0.0, 255.0) as u8])
+        })
+    }
+
+    /// The top-hat against a brute-force closing with the full square.
+    #[test]
+    fn separable_top_hat_equals_the_square_closing() {
+        let image = noisy_sky(1, 10.0);
+        let fast = black_top_hat(&image, 3);
+        let square = Mask::square(3);
+        let closed = grayscale_erode(&grayscale_dilate(&image, &square), &square);
+        for (x, y, p) in fast.enumerate_pixels() {
+            let expected = closed.get_pixel(x, y)[0] - image.get_pixel(x, y)[0];
+            assert_eq!(p[0], expected, "({x}, {y})");
+        }
+    }
+
+    #[test]
+    fn smooth_backgrounds_give_no_response() {
+        // A ramp and a broad dark bowl (a 60 px wide cloud gap) pass
+        // through the closing unchanged.
+        let image = GrayImage::from_fn(200, 100, |x, y| {
+            let dx = f64::from(x) - 100.0;
+            let dy = f64::from(y) - 50.0;
+            Luma([(150.0
+                + 0.2 * f64::from(y)
+                + 20.0 * (1.0 - (-(dx * dx + dy * dy) / 1800.0).exp())) as u8])
+        });
+        let t = black_top_hat(&image, 3);
+        assert!(t.iter().all(|&v| v <= 1), "max {:?}", t.iter().max());
+        assert!(
+            detect(&image, &DetectorOptions::default())
+                .unwrap()
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn noise_alone_gives_few_detections_and_a_target_is_found() {
+        let mut false_alarms = 0;
+        for seed in 0..10 {
+            let image = noisy_sky(seed, 3.0);
+            let (found, stats) =
+                detect_with_statistics(&image, &DetectorOptions::default()).unwrap();
+            false_alarms += found.len();
+            // The filtered noise floor: σ of the order of the sensor's.
+            assert!((1.5..4.5).contains(&stats.sigma_grey), "{stats:?}");
+        }
+        // 10 frames of 77k pixels.
+        assert!(false_alarms <= 2, "{false_alarms}");
+        let mut image = noisy_sky(99, 3.0);
+        for (x, y, d) in [(100, 80, 30), (101, 80, 20), (100, 81, 10)] {
+            let p = image.get_pixel_mut(x, y);
+            p[0] = p[0].saturating_sub(d);
+        }
+        // The target is the strongest blob (a noise blob may join it).
+        let found = detect(&image, &DetectorOptions::default()).unwrap();
+        assert!(!found.is_empty() && found.len() <= 2, "{found:?}");
+        let c = found[0].centroid_px;
+        assert!(
+            (c.0 - 100.9).abs() < 0.5 && (c.1 - 80.7).abs() < 0.5,
+            "{c:?}"
+        );
+    }
+
+    #[test]
+    fn extent_and_centroid_of_a_bar() {
+        // A 10 × 2 px dark bar: Feret diameter √(10² + 2²).
+        let mut image = GrayImage::from_pixel(64, 64, Luma([200]));
+        for x in 20..30 {
+            for y in 40..42 {
+                image.put_pixel(x, y, Luma([150]));
+            }
+        }
+        let found = detect(&image, &DetectorOptions::default()).unwrap();
+        assert_eq!(found.len(), 1);
+        let d = found[0];
+        assert_relative_eq!(d.centroid_px.0, 25.0, epsilon = 1e-9);
+        assert_relative_eq!(d.centroid_px.1, 41.0, epsilon = 1e-9);
+        assert_eq!(d.area_px, 20);
+        assert_eq!(d.bbox_px, (20, 40, 29, 41));
+        assert_eq!(d.peak_contrast, 50.0);
+        assert!(
+            (10.0..=104f64.sqrt() + 1e-9).contains(&d.extent_px),
+            "{}",
+            d.extent_px
+        );
+    }
+
+    #[test]
+    fn detections_are_strongest_first_and_capped() {
+        let mut image = GrayImage::from_pixel(128, 64, Luma([200]));
+        for k in 0..6u32 {
+            image.put_pixel(10 + 20 * k, 30, Luma([(190 - 20 * k) as u8]));
+        }
+        let options = DetectorOptions {
+            max_detections: 4,
+            ..DetectorOptions::default()
+        };
+        let found = detect(&image, &options).unwrap();
+        assert_eq!(found.len(), 4);
+        assert!(
+            found
+                .windows(2)
+                .all(|w| w[0].peak_contrast >= w[1].peak_contrast)
+        );
+        assert_eq!(found[0].peak_contrast, 110.0);
+    }
+
+    #[test]
+    fn bad_options_are_refused() {
+        let image = GrayImage::new(32, 32);
+        let bad = DetectorOptions {
+            hysteresis_k: 7.0,
+            ..DetectorOptions::default()
+        };
+        assert!(matches!(
+            detect(&image, &bad),
+            Err(VisionError::Invalid {
+                field: "hysteresis_k",
+                ..
+            })
+        ));
+        let bad = DetectorOptions {
+            structuring_radius_px: 0,
+            ..DetectorOptions::default()
+        };
+        assert!(detect(&image, &bad).is_err());
+    }
+}
