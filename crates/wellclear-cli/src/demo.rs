@@ -26,6 +26,12 @@ pub struct DemoArgs {
     /// Built-in scenarios to run, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "S,D")]
     scenarios: Vec<String>,
+    /// Replace every scenario's sensors by these, with their defaults (see
+    /// `run --sensor`), e.g. `position`: the paper's noise with velocities
+    /// estimated by the tracker. Only the paper sensor has a noise switch,
+    /// so with another sensor the noise-free column keeps its noise.
+    #[arg(long, value_name = "KIND[+KIND]", value_parser = crate::names::sensor_set())]
+    sensor: Option<wellclear_sense::kind::SensorSet>,
     #[command(flatten)]
     trajectory: TrajectoryArgs,
     /// Override a scenario key in every scenario (repeatable); see `run
@@ -81,7 +87,18 @@ fn load_all(args: &DemoArgs) -> anyhow::Result<Vec<(String, Loaded)>> {
         if loaded.iter().any(|(n, _)| *n == name) {
             return Err(BadInput(format!("--scenarios: {name} is listed twice")).into());
         }
-        let scenario = load_builtin(&name, &args.overrides)?;
+        let mut scenario = load_builtin(&name, &args.overrides)?;
+        if let Some(set) = &args.sensor {
+            scenario.scenario.sensing.sensors = set
+                .0
+                .iter()
+                .map(|kind| wellclear_sense::SensorConfig::default_of(*kind))
+                .collect();
+            scenario
+                .scenario
+                .validate()
+                .map_err(|e| BadInput(format!("{}: --sensor {set}: {e}", scenario.origin)))?;
+        }
         check_trajectory_size(
             &scenario.scenario,
             &scenario.origin,
@@ -138,8 +155,11 @@ pub fn demo(args: &DemoArgs) -> anyhow::Result<()> {
     write_atomically(&args.out.join("reproduction.json"), json.as_bytes())?;
     folder.keep();
     crate::out!(
-        "Reproduction of the paper's §4.1 ({} noise seeds; cost J = trapezoidal ∫‖u‖² dt, no ½, no terminal term){}\n\n",
+        "Reproduction of the paper's §4.1 ({} noise seeds; cost J = trapezoidal ∫‖u‖² dt, no ½, no terminal term){}{}\n\n",
         args.seeds,
+        args.sensor
+            .as_ref()
+            .map_or(String::new(), |set| format!("; sensors: {set}")),
         if args.overrides.is_empty() {
             String::new()
         } else {

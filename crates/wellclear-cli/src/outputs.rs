@@ -7,9 +7,15 @@ use std::path::Path;
 use anyhow::Context;
 use wellclear_io::OutputFolder;
 use wellclear_io::output::{MAX_TRAJECTORY_BYTES, TrajectoryEstimate};
+use wellclear_sense::SensorConfig;
+use wellclear_sim::perception::PerceptionError;
 use wellclear_sim::plausibility::PlausibilityCheck;
 use wellclear_sim::trajectory::TrajectoryRow;
-use wellclear_sim::{RunSummary, Scenario, StepObserver, StepRecord, TrajectoryRecorder, run};
+use wellclear_sim::{
+    RunSummary, Scenario, SimError, Simulation, StepObserver, StepOutcome, StepRecord,
+    TrajectoryRecorder,
+};
+use wellclear_vision::{ImageFrameSensor, KeptFrame, KeptFrames};
 
 use crate::BadInput;
 use crate::progress::Progress;
@@ -67,6 +73,8 @@ pub struct Flight {
     pub rows: Vec<TrajectoryRow>,
     /// The plausibility warnings of the run (also in `summary.warnings`).
     pub implausible: Vec<String>,
+    /// Annotated frames of the image-in-the-loop cameras (none without).
+    pub frames: Vec<KeptFrame>,
 }
 
 /// Flies `scenario`, recording one row every `record_every` steps if set,
@@ -92,9 +100,14 @@ pub fn fly(
     };
     let mut check = PlausibilityCheck::new(scenario);
     let mut recorder = record_every.map(TrajectoryRecorder::with_stride);
+    let frames = KeptFrames::default();
     let result = match &mut recorder {
-        Some(recorder) => run(scenario, &mut (&mut check, (recorder, &mut ticker))),
-        None => run(scenario, &mut (&mut check, &mut ticker)),
+        Some(recorder) => fly_with_images(
+            scenario,
+            &frames,
+            &mut (&mut check, (recorder, &mut ticker)),
+        ),
+        None => fly_with_images(scenario, &frames, &mut (&mut check, &mut ticker)),
     };
     ticker.flush();
     if let Some(progress) = &progress {
@@ -103,11 +116,50 @@ pub fn fly(
     let mut summary = result.with_context(|| format!("running {origin}"))?;
     let implausible = check.warnings();
     check.add_warnings_to(&mut summary);
+    let frames = frames.lock().map(|f| f.clone()).unwrap_or_default();
     Ok(Flight {
         summary,
         rows: recorder.map(|r| r.rows).unwrap_or_default(),
         implausible,
+        frames,
     })
+}
+
+/// Most annotated camera frames a run writes.
+const MAX_KEPT_FRAMES: usize = 8;
+
+/// Flies `scenario` to its end; every camera with `images = true` observes
+/// through the image pipeline (its frames seeded from the sensing seed and
+/// its index), keeping a few annotated frames in `frames`.
+fn fly_with_images<O: StepObserver>(
+    scenario: &Scenario,
+    frames: &KeptFrames,
+    observer: &mut O,
+) -> Result<RunSummary, SimError> {
+    let mut simulation = Simulation::try_new(scenario)?;
+    if scenario.simulation.avoidance {
+        for (index, sensor) in scenario.sensing.sensors.iter().enumerate() {
+            if let SensorConfig::Camera(camera) = sensor
+                && camera.images
+            {
+                let seed =
+                    wellclear_sense::sensors::stream_number(index, 0) ^ scenario.sensing.seed;
+                let frame_sensor = ImageFrameSensor::for_camera(
+                    *camera,
+                    index,
+                    seed,
+                    frames.clone(),
+                    MAX_KEPT_FRAMES,
+                )
+                .map_err(|e| {
+                    SimError::Perception(PerceptionError(format!("sensor {index}: {e}")))
+                })?;
+                simulation.set_frame_sensor(index, Box::new(frame_sensor))?;
+            }
+        }
+    }
+    while simulation.step(observer)? == StepOutcome::Continue {}
+    Ok(simulation.summary())
 }
 
 /// Refuses a trajectory above [`MAX_TRAJECTORY_BYTES`], naming the
@@ -141,5 +193,10 @@ pub fn prepare_out_dir(dir: &Path) -> anyhow::Result<OutputFolder> {
 pub fn write_outputs(dir: &Path, scenario: &Scenario, flight: &Flight) -> anyhow::Result<()> {
     wellclear_io::write_run_outputs(dir, scenario, &flight.rows, &flight.summary)
         .with_context(|| format!("writing outputs to {}", dir.display()))?;
+    for frame in &flight.frames {
+        let path = dir.join(format!("camera-frame-{:07.2}s.png", frame.time_s));
+        wellclear_io::output::write_png(&path, &frame.image)
+            .with_context(|| format!("writing outputs to {}", dir.display()))?;
+    }
     Ok(())
 }

@@ -156,7 +156,13 @@ fn out_writes_csv_json_and_plots() {
         "{header}"
     );
     assert!(
-        header.ends_with("intruder_n_m,intruder_e_m,intruder_d_m,intruder_normalized_separation")
+        header.ends_with(
+            "intruder_n_m,intruder_e_m,intruder_d_m,intruder_normalized_separation,\
+             intruder_track_id,intruder_est_n_m,intruder_est_e_m,intruder_est_d_m,\
+             intruder_est_vn_mps,intruder_est_ve_mps,intruder_est_vd_mps,\
+             intruder_position_sigma_m,intruder_velocity_sigma_mps"
+        ),
+        "{header}"
     );
     let rows = csv.lines().count() - 1;
     let summary: serde_json::Value =
@@ -227,7 +233,7 @@ fn bad_input_is_one_line_and_exit_code_2() {
         (
             "sensor.toml",
             valid.replacen("rate_hz = 15.0", "rate_hz = 100.0", 1),
-            "above the simulation rate",
+            "must be at most the simulation rate",
         ),
         (
             "sigma.toml",
@@ -482,8 +488,8 @@ fn a_trajectory_too_large_is_refused_before_the_run() {
     let err = stderr(&far);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.contains("trajectory.csv would be about 10.0 GB")
-            && err.contains("above the limit of 1 GB: pass --trajectory-every 10 (or more)"),
+        err.contains("trajectory.csv would be about 17.9 GB")
+            && err.contains("above the limit of 1 GB: pass --trajectory-every 18 (or more)"),
         "{err}"
     );
     let file = write(&dir, "many.toml", &many_obstacles(10_000));
@@ -495,7 +501,7 @@ fn a_trajectory_too_large_is_refused_before_the_run() {
     ]);
     assert_eq!(crowded.status.code(), Some(2), "{}", stderr(&crowded));
     assert!(
-        stderr(&crowded).contains("40015 columns"),
+        stderr(&crowded).contains("130015 columns"),
         "{}",
         stderr(&crowded)
     );
@@ -605,11 +611,11 @@ fn user_errors_of_run_exit_2_in_one_line() {
         ),
         (
             vec!["run", "S", "--set", "sensor.position_sigma_m=1e300"],
-            "built-in S: sensor.position_sigma_m: must be within [0, 10000] m, got 1e300",
+            "built-in S: sensor.position_sigma_m: 1e300: must be in [0, 10000]",
         ),
         (
             vec!["run", "S", "--set", "sensor.velocity_sigma_mps=1e300"],
-            "built-in S: sensor.velocity_sigma_mps: must be within [0, 1000] m/s, got 1e300",
+            "built-in S: sensor.velocity_sigma_mps: 1e300: must be in [0, 1000]",
         ),
     ];
     for (args, expected) in cases {
@@ -893,6 +899,7 @@ fn scenarios_show_prints_the_builtin_text() {
     for (name, text) in wellclear_io::BUILTINS {
         let out = wellclear(&["scenarios", "show", name]);
         assert!(out.status.success());
-        assert_eq!(stdout(&out), text, "{name}");
+        // The file's text, then its sensing as comments.
+        assert!(stdout(&out).starts_with(text), "{name}");
     }
 }

@@ -98,9 +98,9 @@ impl TrajectoryEstimate {
     /// use wellclear_io::output::TrajectoryEstimate;
     /// let (d, _) = wellclear_io::builtin("D").unwrap().unwrap();
     /// let every_step = TrajectoryEstimate::of(&d, 1);
-    /// assert_eq!((every_step.steps, every_step.rows, every_step.columns), (18751, 18751, 19));
-    /// // 6.6 MB estimated; D writes 4.6 MB (the estimate errs high).
-    /// assert_eq!(every_step.bytes, 6_638_080);
+    /// assert_eq!((every_step.steps, every_step.rows, every_step.columns), (18751, 18751, 28));
+    /// // 9.8 MB estimated, with the estimate columns (the estimate errs high).
+    /// assert_eq!(every_step.bytes, 9_844_684);
     /// assert_eq!(TrajectoryEstimate::of(&d, 10).rows, 1876);
     /// assert!(every_step.thinning_within_limit(1).is_none());
     /// ```
@@ -198,7 +198,11 @@ pub const ESTIMATE_COLUMNS: [&str; 9] = [
 /// The `target` column: `destination`, the id of the obstacle steered
 /// around (`target_obstacle`, its index), or `track N` for a track of no
 /// obstacle (a false alarm).
-pub fn target_label(scenario: &Scenario, target: &Target, target_obstacle: Option<usize>) -> String {
+pub fn target_label(
+    scenario: &Scenario,
+    target: &Target,
+    target_obstacle: Option<usize>,
+) -> String {
     match target {
         Target::Destination => "destination".to_owned(),
         Target::Obstacle { id, .. } => target_obstacle
@@ -275,6 +279,19 @@ pub fn write_trajectory_csv<W: Write>(
     }
     csv.flush()?;
     Ok(())
+}
+
+/// Writes `image` as a PNG to `path`, whole or not at all (the annotated
+/// frames of an image-in-the-loop camera).
+pub fn write_png(path: &Path, image: &image::RgbImage) -> Result<(), OutputError> {
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image
+        .write_to(&mut bytes, image::ImageFormat::Png)
+        .map_err(|e| OutputError::Plot {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+    crate::atomic::write_atomically(path, bytes.get_ref()).map(|_| ())
 }
 
 /// Writes `trajectory.csv` to `path`, whole or not at all.

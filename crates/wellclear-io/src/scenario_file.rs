@@ -1146,6 +1146,7 @@ pub fn toml_key(field: ScenarioField, sensors: SensorTables) -> String {
         ObstacleVelocity(i) => obstacle(i, ".velocity_mps"),
         ObstacleSafeDistance(i) => obstacle(i, ".safe_distance_m"),
         ObstacleWingspan(i) => obstacle(i, ".wingspan_m"),
+        Uncertainty(field) => format!("avoidance.{field}"),
     }
 }
 

@@ -77,6 +77,7 @@ pub fn config_key(field: ScenarioField) -> String {
             };
         }
         Tracker(field) => return format!("tracker.{field}"),
+        Uncertainty(field) => return format!("uncertainty.{field}"),
         ObstacleWingspan(_) => "intruder_wingspan_m",
         // The sensor seed of an encounter is derived (63 bits), never set.
         SensorSeed => "seed",
@@ -346,6 +347,16 @@ impl McConfig {
         }
         SafetyEllipsoid::try_new(Vector3::from(self.safe_distance_m))
             .map_err(|e| config_error("safe_distance_m", e.to_string()))?;
+        if let Some(index) = self
+            .sensors
+            .iter()
+            .position(|s| matches!(s, SensorConfig::Camera(camera) if camera.images))
+        {
+            return Err(config_error(
+                &format!("sensors[{index}].images"),
+                "image-in-the-loop cameras fly single runs only (wellclear run); the Monte Carlo uses the calibrated probabilistic camera",
+            ));
+        }
         if !(0.0..=1.0).contains(&self.equipage) {
             return Err(config_error(
                 "equipage",
@@ -355,8 +366,8 @@ impl McConfig {
         check_value(
             "intruder_wingspan_m",
             self.intruder_wingspan_m,
-            Some(0.1),
-            1000.0,
+            Some(wellclear_sim::validation::MIN_WINGSPAN_M),
+            wellclear_sim::validation::MAX_WINGSPAN_M,
             " m",
         )?;
         check_value(

@@ -7,11 +7,9 @@ use wellclear_core::assessment::{AssessmentOptions, AvoidanceShape};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::GuidanceOptions;
 use wellclear_core::planner::PlannerOptions;
-use wellclear_sim::Scenario;
 use wellclear_sense::config::{PaperSensor, SensorConfig};
-use wellclear_sim::scenario::{
-    DestinationConfig, ObstacleConfig, SensingConfig, SimulationConfig,
-};
+use wellclear_sim::Scenario;
+use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensingConfig, SimulationConfig};
 
 use wellclear_sim::scenario::{MAX_SEED, ScenarioField};
 

@@ -36,7 +36,8 @@ fn check_rate(rate_hz: f64, simulation_rate_hz: f64) -> Result<(), SensorError> 
         return Err(error(
             "rate_hz",
             format!(
-                "{rate_hz} Hz is below the limit of {MIN_RATE_HZ} Hz (a measurement every 100 s)"
+                "{} Hz is below the limit of {MIN_RATE_HZ} Hz (a measurement every 100 s)",
+                number_text(rate_hz)
             ),
         ));
     }
@@ -49,28 +50,58 @@ fn check_rate(rate_hz: f64, simulation_rate_hz: f64) -> Result<(), SensorError> 
     Ok(())
 }
 
+/// A number as people write it: `0.5`, `10000`; `1e300`, `1e-9` beyond.
+fn number_text(value: f64) -> String {
+    if value == 0.0 || !value.is_finite() || (1e-3..1e5).contains(&value.abs()) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
+}
+
 fn check_non_negative(field: &'static str, value: f64, max: f64) -> Result<(), SensorError> {
     if !(value.is_finite() && (0.0..=max).contains(&value)) {
-        return Err(error(field, format!("{value}: must be in [0, {max}]")));
+        return Err(error(
+            field,
+            format!(
+                "{}: must be in [0, {}]",
+                number_text(value),
+                number_text(max)
+            ),
+        ));
     }
     Ok(())
 }
 
 fn check_positive(field: &'static str, value: f64, max: f64) -> Result<(), SensorError> {
     if !(value.is_finite() && value > 0.0 && value <= max) {
-        return Err(error(field, format!("{value}: must be in (0, {max}]")));
+        return Err(error(
+            field,
+            format!(
+                "{}: must be in (0, {}]",
+                number_text(value),
+                number_text(max)
+            ),
+        ));
     }
     Ok(())
 }
 
 fn check_probability(field: &'static str, value: f64) -> Result<(), SensorError> {
     if !(0.0..=1.0).contains(&value) {
-        return Err(error(field, format!("{value}: must be a probability in [0, 1]")));
+        return Err(error(
+            field,
+            format!("{value}: must be a probability in [0, 1]"),
+        ));
     }
     Ok(())
 }
 
-fn check_field_of_regard(field: &'static str, value_deg: f64, max_deg: f64) -> Result<(), SensorError> {
+fn check_field_of_regard(
+    field: &'static str,
+    value_deg: f64,
+    max_deg: f64,
+) -> Result<(), SensorError> {
     if !(value_deg.is_finite() && value_deg > 0.0 && value_deg <= max_deg) {
         return Err(error(
             field,
@@ -410,7 +441,11 @@ impl SensorConfig {
                 check_non_negative("sigma_rad", s.sigma_rad, MAX_SIGMA_RAD)?;
                 check_field_of_regard("azimuth_field_deg", s.azimuth_field_deg, 360.0)?;
                 check_field_of_regard("elevation_field_deg", s.elevation_field_deg, 180.0)?;
-                check_positive("half_detection_range_m", s.half_detection_range_m, MAX_RANGE_M)?;
+                check_positive(
+                    "half_detection_range_m",
+                    s.half_detection_range_m,
+                    MAX_RANGE_M,
+                )?;
                 check_probability("max_detection_probability", s.max_detection_probability)?;
                 check_non_negative("size_prior_sigma", s.size_prior_sigma, 10.0)?;
                 check_non_negative("size_sigma_rad", s.size_sigma_rad, MAX_SIGMA_RAD)
@@ -492,7 +527,10 @@ impl TrackerConfig {
                 format!("{}: must be in (0, 1)", self.gate_probability),
             ));
         }
-        if self.confirm_hits == 0 || self.confirm_hits > self.confirm_window || self.confirm_window > 64 {
+        if self.confirm_hits == 0
+            || self.confirm_hits > self.confirm_window
+            || self.confirm_window > 64
+        {
             return Err(error(
                 "confirm_hits",
                 format!(
@@ -502,9 +540,25 @@ impl TrackerConfig {
             ));
         }
         check_positive("delete_after_s", self.delete_after_s, 1e4)?;
-        check_positive("max_position_sigma_m", self.max_position_sigma_m, MAX_RANGE_M)?;
-        check_positive("initial_velocity_sigma_mps", self.initial_velocity_sigma_mps, MAX_SIGMA_MPS)?;
-        check_positive("bearing_range_prior_m", self.bearing_range_prior_m, MAX_RANGE_M)?;
-        check_positive("bearing_range_prior_sigma_m", self.bearing_range_prior_sigma_m, MAX_RANGE_M)
+        check_positive(
+            "max_position_sigma_m",
+            self.max_position_sigma_m,
+            MAX_RANGE_M,
+        )?;
+        check_positive(
+            "initial_velocity_sigma_mps",
+            self.initial_velocity_sigma_mps,
+            MAX_SIGMA_MPS,
+        )?;
+        check_positive(
+            "bearing_range_prior_m",
+            self.bearing_range_prior_m,
+            MAX_RANGE_M,
+        )?;
+        check_positive(
+            "bearing_range_prior_sigma_m",
+            self.bearing_range_prior_sigma_m,
+            MAX_RANGE_M,
+        )
     }
 }

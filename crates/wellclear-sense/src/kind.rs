@@ -86,7 +86,11 @@ impl std::str::FromStr for SensorSet {
             value: text.to_owned(),
             reason: reason.to_owned(),
         };
-        if kinds.iter().enumerate().any(|(i, k)| kinds[..i].contains(k)) {
+        if kinds
+            .iter()
+            .enumerate()
+            .any(|(i, k)| kinds[..i].contains(k))
+        {
             return Err(refuse("each sensor kind at most once"));
         }
         if kinds.len() > 1 && kinds.contains(&SensorKind::Paper) {

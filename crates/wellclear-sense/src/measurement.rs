@@ -111,8 +111,9 @@ impl Measurement {
                     finite(a.own_position_ned_m.coords.as_slice())
                         && finite(&[a.azimuth_rad, a.elevation_rad])
                         && sigma(&[a.sigma_rad])
-                        && a.range
-                            .is_none_or(|r| r.range_m.is_finite() && r.range_m > 0.0 && sigma(&[r.sigma_m]))
+                        && a.range.is_none_or(|r| {
+                            r.range_m.is_finite() && r.range_m > 0.0 && sigma(&[r.sigma_m])
+                        })
                 }
             }
     }

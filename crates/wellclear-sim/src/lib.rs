@@ -21,6 +21,6 @@ pub mod trajectory;
 pub mod validation;
 
 pub use run::{NullObserver, RunSummary, SimError, StepObserver, StepRecord, run};
-pub use simulation::{Simulation, StepOutcome};
 pub use scenario::Scenario;
+pub use simulation::{Simulation, StepOutcome};
 pub use trajectory::TrajectoryRecorder;

@@ -95,7 +95,10 @@ impl RunMetrics {
             Target::Destination => None,
             Target::Obstacle { id, .. } => Some(id),
         };
-        if self.previous_target.is_some_and(|previous| previous != target) {
+        if self
+            .previous_target
+            .is_some_and(|previous| previous != target)
+        {
             self.target_switches += 1;
         }
         self.previous_target = Some(target);

@@ -421,9 +421,10 @@ fn paper_update(
                 wingspan_m: obstacle.wingspan_m,
                 adsb_equipped: obstacle.adsb_equipped,
             };
-            let measurement = paper
-                .model
-                .measure(&mut paper.channels[i], time_s, ownship, &truth, i);
+            let measurement =
+                paper
+                    .model
+                    .measure(&mut paper.channels[i], time_s, ownship, &truth, i);
             if measurement.is_some() {
                 stats[i].first_detection_time_s.get_or_insert(time_s);
                 paper.last[i] = measurement;
@@ -452,7 +453,7 @@ fn paper_update(
         let view = ObstacleView {
             track_id: None,
             position_ned_m: estimate.position_ned_m,
-            velocity_ned_mps: velocity_ned_mps,
+            velocity_ned_mps,
             position_sigma_m: paper.settings.position_sigma_m,
             velocity_sigma_mps: paper.settings.velocity_sigma_mps,
         };

@@ -35,7 +35,7 @@ pub enum StepOutcome {
 }
 
 /// A run in progress: the truth, the perception, the planner and the
-/// metrics. [`crate::run`] flies one to its end.
+/// metrics. [`crate::run()`] flies one to its end.
 #[derive(Debug)]
 pub struct Simulation<'a> {
     scenario: &'a Scenario,
@@ -75,7 +75,11 @@ impl<'a> Simulation<'a> {
             own: scenario.ownship,
             step: 0,
             time_s: 0.0,
-            truth: scenario.obstacles.iter().map(|o| o.position_at(0.0)).collect(),
+            truth: scenario
+                .obstacles
+                .iter()
+                .map(|o| o.position_at(0.0))
+                .collect(),
             truth_velocity: vec![Vector3::zeros(); count],
             separation: vec![f64::INFINITY; count],
             metrics: RunMetrics::new(count),
@@ -188,10 +192,8 @@ impl<'a> Simulation<'a> {
             // Constant forward speed: the crossing time inside the step is exact.
             let tau = (destination.x - self.own.position_ned_m.x) / self.own.velocity_ned_mps.x;
             let crossing = propagate(&self.own, &u, tau);
-            self.metrics.arrival = Some((
-                time_s + tau,
-                (crossing.position_ned_m - destination).norm(),
-            ));
+            self.metrics.arrival =
+                Some((time_s + tau, (crossing.position_ned_m - destination).norm()));
             self.done = true;
             return Ok(StepOutcome::Arrived);
         }

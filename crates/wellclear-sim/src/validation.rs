@@ -22,6 +22,10 @@ pub const MAX_SAFE_DISTANCE_M: f64 = 1e6;
 /// Smallest accepted safe distance, m (1 mm): smaller than any object a
 /// sensor resolves; at 10⁻³⁰⁰ m the ellipsoid's metric `1/d²` overflows.
 pub const MIN_SAFE_DISTANCE_M: f64 = 1e-3;
+/// Smallest accepted obstacle wingspan, m (a small drone's 10 cm).
+pub const MIN_WINGSPAN_M: f64 = 0.1;
+/// Largest accepted obstacle wingspan, m (an airliner spans 80 m).
+pub const MAX_WINGSPAN_M: f64 = 1000.0;
 /// Largest accepted simulation rate, Hz.
 pub const MAX_RATE_HZ: f64 = 1e4;
 /// Smallest accepted simulation rate, Hz: below it one step spans more than
@@ -104,6 +108,8 @@ pub enum ScenarioField {
     ObstacleSafeDistance(usize),
     /// `obstacles[i].wingspan_m`.
     ObstacleWingspan(usize),
+    /// `planner.assessment.uncertainty.<field>`.
+    Uncertainty(&'static str),
 }
 
 impl std::fmt::Display for ScenarioField {
@@ -131,6 +137,7 @@ impl std::fmt::Display for ScenarioField {
             Self::ObstaclePath(i) => write!(f, "obstacles[{i}].motion.path"),
             Self::ObstacleSafeDistance(i) => write!(f, "obstacles[{i}].safety"),
             Self::ObstacleWingspan(i) => write!(f, "obstacles[{i}].wingspan_m"),
+            Self::Uncertainty(field) => write!(f, "planner.assessment.uncertainty.{field}"),
         }
     }
 }
@@ -166,6 +173,12 @@ impl ScenarioError {
                     AssessmentError::InvalidSafeTime(_) => ScenarioField::SafeTime,
                     AssessmentError::InvalidInflation(_) => ScenarioField::Inflation,
                     AssessmentError::InvalidEscapeLeadTime(_) => ScenarioField::EscapeLeadTime,
+                    AssessmentError::InvalidConfidenceSigmas(_) => {
+                        ScenarioField::Uncertainty("confidence_sigmas")
+                    }
+                    AssessmentError::InvalidProbabilityThreshold(_) => {
+                        ScenarioField::Uncertainty("probability_threshold")
+                    }
                     _ => ScenarioField::GuidanceLaw,
                 };
                 Self::new(field, source.to_string())
@@ -377,8 +390,12 @@ impl Scenario {
         if sensing.sensors.is_empty() {
             return Err(ScenarioError::new(Sensors, "needs at least one sensor"));
         }
-        if sensing.sensors.len() > 1 && sensing.as_paper().is_none()
-            && sensing.sensors.iter().any(|s| s.kind() == SensorKind::Paper)
+        if sensing.sensors.len() > 1
+            && sensing.as_paper().is_none()
+            && sensing
+                .sensors
+                .iter()
+                .any(|s| s.kind() == SensorKind::Paper)
         {
             return Err(ScenarioError::new(
                 Sensors,
@@ -386,9 +403,15 @@ impl Scenario {
             ));
         }
         for (index, sensor) in sensing.sensors.iter().enumerate() {
-            sensor
-                .validate(self.simulation.rate_hz)
-                .map_err(|e| ScenarioError::new(Sensor { index, field: e.field }, e.reason))?;
+            sensor.validate(self.simulation.rate_hz).map_err(|e| {
+                ScenarioError::new(
+                    Sensor {
+                        index,
+                        field: e.field,
+                    },
+                    e.reason,
+                )
+            })?;
         }
         sensing
             .tracker
@@ -466,6 +489,17 @@ impl Scenario {
     /// Obstacle `i`: its motion within the limits, its safe distances and a
     /// unique, non-empty id.
     fn validate_obstacle(&self, i: usize, obstacle: &ObstacleConfig) -> Result<(), ScenarioError> {
+        if !(obstacle.wingspan_m.is_finite()
+            && (MIN_WINGSPAN_M..=MAX_WINGSPAN_M).contains(&obstacle.wingspan_m))
+        {
+            return Err(ScenarioError::new(
+                ScenarioField::ObstacleWingspan(i),
+                format!(
+                    "{} m: must be within [{MIN_WINGSPAN_M}, {MAX_WINGSPAN_M}] m",
+                    obstacle.wingspan_m
+                ),
+            ));
+        }
         match &obstacle.motion {
             ObstacleMotion::ConstantVelocity {
                 position_ned_m,
@@ -584,11 +618,15 @@ mod tests {
         s.sensing.sensors.clear();
         assert_eq!(s.validate().unwrap_err().field, ScenarioField::Sensors);
         let mut s = scenario();
-        s.sensing.sensors.push(SensorConfig::default_of(SensorKind::Camera));
+        s.sensing
+            .sensors
+            .push(SensorConfig::default_of(SensorKind::Camera));
         assert_eq!(s.validate().unwrap_err().field, ScenarioField::Sensors);
         let mut s = scenario();
-        let mut camera = wellclear_sense::config::CameraSensor::default();
-        camera.azimuth_field_deg = 400.0;
+        let camera = wellclear_sense::config::CameraSensor {
+            azimuth_field_deg: 400.0,
+            ..Default::default()
+        };
         s.sensing.sensors = vec![
             SensorConfig::default_of(SensorKind::Adsb),
             SensorConfig::Camera(camera),
@@ -601,7 +639,10 @@ mod tests {
                 field: "azimuth_field_deg"
             }
         );
-        assert_eq!(error.to_string(), "sensing.sensors[1].azimuth_field_deg: 400°: a field of regard must be in (0°, 360°]");
+        assert_eq!(
+            error.to_string(),
+            "sensing.sensors[1].azimuth_field_deg: 400°: a field of regard must be in (0°, 360°]"
+        );
         s.sensing.sensors.pop();
         s.sensing.tracker.confirm_hits = 0;
         assert_eq!(
@@ -662,19 +703,31 @@ mod tests {
                 Box::new(|s| s.simulation.max_time_s = Some(-1.0)),
             ),
             (
-                ScenarioField::Sensor { index: 0, field: "rate_hz" },
+                ScenarioField::Sensor {
+                    index: 0,
+                    field: "rate_hz",
+                },
                 Box::new(|s| paper(s).rate_hz = 100.0),
             ),
             (
-                ScenarioField::Sensor { index: 0, field: "rate_hz" },
+                ScenarioField::Sensor {
+                    index: 0,
+                    field: "rate_hz",
+                },
                 Box::new(|s| paper(s).rate_hz = f64::NAN),
             ),
             (
-                ScenarioField::Sensor { index: 0, field: "position_sigma_m" },
+                ScenarioField::Sensor {
+                    index: 0,
+                    field: "position_sigma_m",
+                },
                 Box::new(|s| paper(s).position_sigma_m = -1.0),
             ),
             (
-                ScenarioField::Sensor { index: 0, field: "velocity_sigma_mps" },
+                ScenarioField::Sensor {
+                    index: 0,
+                    field: "velocity_sigma_mps",
+                },
                 Box::new(|s| paper(s).velocity_sigma_mps = f64::INFINITY),
             ),
             (
@@ -731,11 +784,17 @@ mod tests {
                 Box::new(|s| s.simulation.rate_hz = 0.001),
             ),
             (
-                ScenarioField::Sensor { index: 0, field: "position_sigma_m" },
+                ScenarioField::Sensor {
+                    index: 0,
+                    field: "position_sigma_m",
+                },
                 Box::new(|s| paper(s).position_sigma_m = 1e300),
             ),
             (
-                ScenarioField::Sensor { index: 0, field: "velocity_sigma_mps" },
+                ScenarioField::Sensor {
+                    index: 0,
+                    field: "velocity_sigma_mps",
+                },
                 Box::new(|s| paper(s).velocity_sigma_mps = 1e300),
             ),
             (
@@ -794,10 +853,16 @@ mod tests {
         let mut s = scenario();
         paper(&mut s).rate_hz = 1e-9;
         let error = s.validate().unwrap_err();
-        assert_eq!(error.field, ScenarioField::Sensor { index: 0, field: "rate_hz" });
+        assert_eq!(
+            error.field,
+            ScenarioField::Sensor {
+                index: 0,
+                field: "rate_hz"
+            }
+        );
         assert_eq!(
             error.reason,
-            "0.000000001 Hz is below the limit of 0.01 Hz (a measurement every 100 s)"
+            "1e-9 Hz is below the limit of 0.01 Hz (a measurement every 100 s)"
         );
     }
 

@@ -1,6 +1,10 @@
 //! Render + detect one default 1280 × 720 frame (a 10 m target at 1.5 km),
 //! and each stage alone.
 
+// A bench aborts on a broken setup like a test does.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+#![allow(missing_docs)]
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Point3, Vector3};
 use rand::SeedableRng;

@@ -20,7 +20,8 @@
 //! [`CameraSensor`] is fitted to the detection rates of all cells by least
 //! squares: `p_max` in closed form for each `r₅₀`, `r₅₀` by a log-spaced
 //! search refined by golden section. The angular σ is the pooled per-axis
-//! RMS of all associated detections.
+//! RMS of the associated detections of the cells whose target spans at
+//! most [`SMALL_TARGET_MAX_PX`].
 
 use nalgebra::{Point3, Vector3};
 use rand::{RngExt, SeedableRng};
@@ -42,6 +43,14 @@ const OWN_SPEED_MPS: f64 = 30.0;
 const TARGET_SPEED_MPS: f64 = 60.0;
 /// Largest flight-path angle of a calibration target, rad (10°).
 const MAX_FLIGHT_PATH_RAD: f64 = 0.174_532_925_199_432_95;
+/// Largest angular size (wingspan over range) of a cell whose angular
+/// errors enter the pooled σ, px. Larger targets exceed the 7 px
+/// structuring element: the top-hat passes only their thin parts (wings,
+/// tail), whose centroid wanders by pixels (a 20 m aircraft at 250 m:
+/// 15 mrad RMS), and a tracker would not use a camera bearing there anyway;
+/// the probabilistic model's σ describes the small targets of the
+/// detection range.
+pub const SMALL_TARGET_MAX_PX: f64 = 16.0;
 /// Fraction of the half field of view the target direction is drawn from.
 const FOV_FRACTION: f64 = 0.8;
 
@@ -85,8 +94,8 @@ pub struct Calibration {
     /// (equal across wingspans if the detection range scales with size),
     /// (wingspan m, r₅₀ m).
     pub half_detection_range_by_wingspan_m: Vec<(f64, f64)>,
-    /// Pooled per-axis RMS angular error of all detections, rad (`None`
-    /// without detections).
+    /// Pooled per-axis RMS angular error of the detections of small targets
+    /// (at most [`SMALL_TARGET_MAX_PX`] across), rad (`None` without any).
     pub sigma_rad: Option<f64>,
 }
 
@@ -257,8 +266,12 @@ pub fn calibrate_with(
                     }
                 }
             }
-            pooled_sq += sq;
-            pooled_n += n_err;
+            // Only small targets enter the pooled σ (see
+            // `SMALL_TARGET_MAX_PX`).
+            if wingspan_m / range_m * image_camera.focal_length_px() <= SMALL_TARGET_MAX_PX {
+                pooled_sq += sq;
+                pooled_n += n_err;
+            }
             cells.push(CalibrationCell {
                 wingspan_m,
                 range_m,

@@ -9,7 +9,7 @@
 //!    per-pixel Gaussian sensor noise, and each intruder as the
 //!    anti-aliased silhouette of a box-model aircraft projected through a
 //!    pinhole camera ([`camera::ImageCamera`]);
-//! 2. **detects** small dark targets ([`detect`]): black top-hat
+//! 2. **detects** small dark targets ([`mod@detect`]): black top-hat
 //!    (closing − image) with a square structuring element made of separable
 //!    min/max passes, a robust (median/MAD) threshold with hysteresis,
 //!    connected components, and per-blob centroid, extent and contrast;
@@ -31,6 +31,7 @@ pub mod calibration;
 pub mod camera;
 pub mod detect;
 pub mod error;
+pub mod frame_sensor;
 pub mod pipeline;
 pub mod render;
 
@@ -38,5 +39,6 @@ pub use calibration::{Calibration, CalibrationCell, calibrate, calibrate_with};
 pub use camera::ImageCamera;
 pub use detect::{Detection, DetectorOptions, detect};
 pub use error::VisionError;
+pub use frame_sensor::{ImageFrameSensor, KeptFrame, KeptFrames};
 pub use pipeline::{ImageCameraSensor, Observation, annotate};
 pub use render::{SceneOptions, Sky, render_frame};

@@ -230,15 +230,19 @@ pub fn annotate(
         );
         draw_hollow_rect_mut(&mut out, Rect::at(x0, y0).of_size(w, h), Rgb([0, 255, 0]));
     }
-    if let Some((u, v)) = truth_px {
-        if u.is_finite() && v.is_finite() && u.abs() < 1e6 && v.abs() < 1e6 {
-            draw_cross_mut(
-                &mut out,
-                Rgb([255, 0, 0]),
-                u.floor() as i32,
-                v.floor() as i32,
-            );
-        }
+    // Far-off-image truths are skipped: their pixel does not fit an i32.
+    if let Some((u, v)) = truth_px
+        && u.is_finite()
+        && v.is_finite()
+        && u.abs() < 1e6
+        && v.abs() < 1e6
+    {
+        draw_cross_mut(
+            &mut out,
+            Rgb([255, 0, 0]),
+            u.floor() as i32,
+            v.floor() as i32,
+        );
     }
     out
 }
@@ -418,7 +422,8 @@ mod diagnostics {
             let mut rng = ChaCha8Rng::seed_from_u64(1);
             for _ in 0..3 {
                 let frame = render_frame(&camera, &sky, &own, &[], &mut rng).unwrap();
-                let (d, stats) = detect_with_statistics(&frame, &DetectorOptions::default()).unwrap();
+                let (d, stats) =
+                    detect_with_statistics(&frame, &DetectorOptions::default()).unwrap();
                 println!("{name}: {stats:?}");
                 for x in d {
                     println!("   {x:?}");

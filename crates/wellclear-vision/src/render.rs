@@ -650,8 +650,10 @@ pub fn render_frame(
                 *r -= c.contrast_grey * a;
             }
         }
+        // Round half up by truncation after the clamp (values are ≥ 0):
+        // `f32::round` is a library call per pixel, this vectorises.
         for (o, &r) in out.iter_mut().zip(&row) {
-            *o = r.round().clamp(0.0, 255.0) as u8;
+            *o = (r.clamp(0.0, 255.0) + 0.5) as u8;
         }
     }
     Ok(frame)

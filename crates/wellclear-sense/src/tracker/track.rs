@@ -303,6 +303,12 @@ pub(crate) fn position_sigma_m(covariance: &Matrix6<f64>) -> f64 {
     (covariance.fixed_view::<3, 3>(0, 0).trace() / 3.0).sqrt()
 }
 
+/// The bit of `sensor` in [`Track`]'s sensor set (sensors past 63 share
+/// the last bit).
+fn sensor_bit(sensor: usize) -> u64 {
+    1 << sensor.min(63)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -370,10 +376,4 @@ mod tests {
         assert!(back.trace() > t.covariance.trace());
         assert_eq!(t.predicted(f64::NAN, &config).1, t.covariance);
     }
-}
-
-/// The bit of `sensor` in [`Track`]'s sensor set (sensors past 63 share
-/// the last bit).
-fn sensor_bit(sensor: usize) -> u64 {
-    1 << sensor.min(63)
 }
