@@ -206,6 +206,7 @@ fn track<W: Write>(
                 t.status == TrackStatus::Confirmed,
                 &state,
                 &covariance,
+                t.icao,
             )
             .write(out)?;
         }

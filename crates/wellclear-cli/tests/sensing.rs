@@ -1,6 +1,7 @@
 //! Sensing through the real binary: `--sensor` on run, the per-obstacle
-//! detection and track results, an image-in-the-loop camera writing its
-//! annotated frames, and the Monte Carlo refusing image cameras.
+//! detection and track results, the track figure of a tracked run, an
+//! image-in-the-loop camera writing its annotated frames, and the Monte
+//! Carlo refusing image cameras.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
@@ -31,6 +32,31 @@ fn a_tracked_sensor_reports_detection_and_track_quality() {
     let paper: serde_json::Value = serde_json::from_slice(&paper.stdout).unwrap();
     assert_eq!(paper["sensors"], "paper");
     assert_eq!(paper["obstacles"][0]["track_rms_velocity_error_mps"], 0.0);
+}
+
+/// Issue 8 §5: a camera run of H writes the `track` figure beside the
+/// views; its top view draws the track's estimated path.
+#[test]
+fn a_tracked_run_writes_the_track_figure() {
+    let dir = scratch("track-figure");
+    let out = wellclear(&[
+        "run",
+        "H",
+        "--sensor",
+        "camera",
+        "--set",
+        "obstacle[0].wingspan_m=1.5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let png = std::fs::read(dir.join("track.png")).unwrap();
+    assert_eq!(&png[..4], b"\x89PNG");
+    let svg = std::fs::read_to_string(dir.join("track.svg")).unwrap();
+    assert!(svg.contains("hovering-intruder (track "), "{svg}");
+    assert!(svg.contains("first confirmed track, t = "), "{svg}");
+    let top = std::fs::read_to_string(dir.join("top_view.svg")).unwrap();
+    assert!(top.contains("hovering-intruder estimate (confirmed track)"));
 }
 
 #[test]

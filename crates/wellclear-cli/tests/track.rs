@@ -16,7 +16,7 @@ fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
-const OUTPUT_HEADER: &str = "time_s,track_id,confirmed,n_m,e_m,d_m,vn_mps,ve_mps,vd_mps,position_sigma_m,velocity_sigma_mps";
+const OUTPUT_HEADER: &str = "time_s,track_id,confirmed,n_m,e_m,d_m,vn_mps,ve_mps,vd_mps,position_sigma_m,velocity_sigma_mps,icao";
 
 /// One output row.
 #[derive(Debug, Clone, Copy)]
@@ -28,6 +28,7 @@ struct Row {
     velocity_ned_mps: [f64; 3],
     position_sigma_m: f64,
     velocity_sigma_mps: f64,
+    icao: Option<u32>,
 }
 
 fn parse_output(stdout: &[u8]) -> Vec<Row> {
@@ -37,7 +38,7 @@ fn parse_output(stdout: &[u8]) -> Vec<Row> {
     lines
         .map(|line| {
             let f: Vec<&str> = line.split(',').collect();
-            assert_eq!(f.len(), 11, "{line}");
+            assert_eq!(f.len(), 12, "{line}");
             let n = |i: usize| f[i].parse::<f64>().unwrap();
             Row {
                 time_s: n(0),
@@ -51,6 +52,7 @@ fn parse_output(stdout: &[u8]) -> Vec<Row> {
                 velocity_ned_mps: [n(6), n(7), n(8)],
                 position_sigma_m: n(9),
                 velocity_sigma_mps: n(10),
+                icao: (!f[11].is_empty()).then(|| u32::from_str_radix(f[11], 16).unwrap()),
             }
         })
         .collect()
@@ -270,6 +272,8 @@ fn adsb_and_camera_rows_of_one_target_make_one_track() {
     assert_eq!(last.len(), 1, "one track at the end: {last:?}");
     let track = last[0];
     assert!(track.confirmed, "{track:?}");
+    // The track names the address of the reports it holds.
+    assert_eq!(track.icao, Some(0xA1B2C3), "{track:?}");
     let ids: std::collections::BTreeSet<u64> = rows.iter().map(|r| r.track_id).collect();
     assert_eq!(ids.len(), 1, "tracks {ids:?}");
     let error_m = distance(track.position_ned_m, truth_at(track.time_s));

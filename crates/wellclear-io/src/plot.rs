@@ -1,8 +1,9 @@
 //! Plots of a run, as SVG and PNG: a top view (x–y) and a side view (x–z)
 //! with each obstacle's ellipsoid cross-section and the aiming points used
-//! (as in the paper's Figs. 3–4), and the command magnitude against time.
-//! Every title names the run: its law, shape, seed and noise, or
-//! `unmitigated`.
+//! (as in the paper's Figs. 3–4), and the estimated path of each tracked
+//! obstacle; the command magnitude against time; and, when a sensor's
+//! tracks followed an obstacle, the `track` figure ([`track`]). Every title
+//! names the run: its law, shape, seed and noise, or `unmitigated`.
 //!
 //! PNG text uses the DejaVu Sans font embedded by the `dejavu` crate, so no
 //! system font is needed.
@@ -11,6 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use wellclear_core::planner::Target;
 use wellclear_sim::trajectory::TrajectoryRow;
@@ -18,6 +20,8 @@ use wellclear_sim::{RunSummary, Scenario};
 
 use crate::atomic::{TemporaryPath, write_atomically};
 use crate::output::OutputError;
+
+pub mod track;
 
 /// Pixel size of every plot.
 pub const PLOT_SIZE: (u32, u32) = (1100, 650);
@@ -134,7 +138,13 @@ struct Outline {
     color: RGBColor,
     /// The obstacle's track, when it moves.
     track: Option<Vec<(f64, f64)>>,
+    /// Its position as a confirmed track estimated it, every
+    /// [`PATH_STRIDE`] rows (`None`: not tracked then).
+    estimate: Vec<Option<(f64, f64)>>,
 }
+
+/// Rows between the points of an obstacle's drawn paths.
+const PATH_STRIDE: usize = 15;
 
 /// The row nearest to `time_s` (rows are in time order).
 fn row_at(rows: &[TrajectoryRow], time_s: f64) -> Option<&TrajectoryRow> {
@@ -166,7 +176,7 @@ fn outlines(
             let moving = o.is_moving();
             let track = moving.then(|| {
                 rows.iter()
-                    .step_by(15)
+                    .step_by(PATH_STRIDE)
                     .filter_map(|r| r.obstacle_positions_ned_m.get(k).map(|p| view.project(p)))
                     .collect()
             });
@@ -181,6 +191,7 @@ fn outlines(
                 ownship: row_at(rows, s.time_of_min_s).map(|r| view.project(&r.position_ned_m)),
                 color: PALETTE[k % PALETTE.len()],
                 track,
+                estimate: track::estimated_path(rows, k, PATH_STRIDE, |p| view.project(p)),
             }
         })
         .collect()
@@ -250,33 +261,7 @@ fn draw_view<DB: DrawingBackend>(
         .draw()?;
 
     for o in &obstacles {
-        let ((cx, cy), (ax, ay), color) = (o.centre, o.semi_axes, o.color);
-        let outline: Vec<(f64, f64)> = (0..=180)
-            .map(|i| {
-                let a = f64::from(i) * std::f64::consts::TAU / 180.0;
-                (cx + ax * a.cos(), cy + ay * a.sin())
-            })
-            .collect();
-        chart
-            .draw_series(LineSeries::new(outline, color.stroke_width(2)))?
-            .label(o.label.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        chart.draw_series(std::iter::once(Circle::new((cx, cy), 4, color.filled())))?;
-        if let Some(at) = o.ownship {
-            chart.draw_series(std::iter::once(Circle::new(at, 7, color.stroke_width(2))))?;
-        }
-        if let Some(track) = &o.track {
-            let track: Vec<(f64, f64)> = track.iter().copied().filter(in_view).collect();
-            let light = lighter(color);
-            chart
-                .draw_series(LineSeries::new(track, light.stroke_width(2)))?
-                .label(format!("{} track", o.id))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], light.stroke_width(2))
-                });
-        }
+        draw_outline(&mut chart, o, &in_view)?;
     }
     draw_path(&mut chart, rows, &trajectory, destination, view, &in_view)?;
     chart
@@ -295,6 +280,54 @@ type ViewChart<'a, DB> = ChartContext<
     DB,
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
 >;
+
+/// An obstacle's cross-section, its centre and the ownship then, its true
+/// track (when it moves) and its estimated path (when tracked).
+fn draw_outline<DB: DrawingBackend>(
+    chart: &mut ViewChart<'_, DB>,
+    o: &Outline,
+    in_view: &dyn Fn(&(f64, f64)) -> bool,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let ((cx, cy), (ax, ay), color) = (o.centre, o.semi_axes, o.color);
+    let outline: Vec<(f64, f64)> = (0..=180)
+        .map(|i| {
+            let a = f64::from(i) * std::f64::consts::TAU / 180.0;
+            (cx + ax * a.cos(), cy + ay * a.sin())
+        })
+        .collect();
+    chart
+        .draw_series(LineSeries::new(outline, color.stroke_width(2)))?
+        .label(o.label.clone())
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    chart.draw_series(std::iter::once(Circle::new((cx, cy), 4, color.filled())))?;
+    if let Some(at) = o.ownship {
+        chart.draw_series(std::iter::once(Circle::new(at, 7, color.stroke_width(2))))?;
+    }
+    if let Some(track) = &o.track {
+        let track: Vec<(f64, f64)> = track.iter().copied().filter(in_view).collect();
+        let light = lighter(color);
+        chart
+            .draw_series(LineSeries::new(track, light.stroke_width(2)))?
+            .label(format!("{} track", o.id))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], light.stroke_width(2))
+            });
+    }
+    // The estimate dashed in the obstacle's colour, beside the lighter truth.
+    let dashed = o.color.stroke_width(2);
+    let in_view_only = o.estimate.iter().map(|p| p.filter(in_view));
+    for (n, run) in track::runs(in_view_only).into_iter().enumerate() {
+        let drawn = chart.draw_series(DashedLineSeries::new(run, 6, 4, dashed))?;
+        if n == 0 {
+            drawn
+                .label(format!("{} estimate (confirmed track)", o.id))
+                .legend(move |(x, y)| {
+                    DashedPathElement::new(vec![(x, y), (x + 20, y)], 6, 4, dashed)
+                });
+        }
+    }
+    Ok(())
+}
 
 /// The aiming points used, the ownship's path and the destination.
 fn draw_path<DB: DrawingBackend>(
@@ -434,6 +467,11 @@ impl Plot {
 pub(crate) trait Figure {
     /// Draws the figure on `root`; the error is the backend's message.
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+
+    /// Its size in pixels.
+    fn size(&self) -> (u32, u32) {
+        PLOT_SIZE
+    }
 }
 
 /// Writes `figure` as `dir/stem.svg` and `dir/stem.png`, each whole or not
@@ -446,13 +484,13 @@ pub(crate) fn write_figure(
     let svg = dir.join(format!("{stem}.svg"));
     let mut text = String::new();
     figure
-        .draw(&SVGBackend::with_string(&mut text, PLOT_SIZE).into_drawing_area())
+        .draw(&SVGBackend::with_string(&mut text, figure.size()).into_drawing_area())
         .map_err(|e| plot_error(&svg, e))?;
     write_atomically(&svg, text.as_bytes())?;
     let png = dir.join(format!("{stem}.png"));
     let temporary = TemporaryPath::new(&png)?;
     figure
-        .draw(&BitMapBackend::new(temporary.path(), PLOT_SIZE).into_drawing_area())
+        .draw(&BitMapBackend::new(temporary.path(), figure.size()).into_drawing_area())
         .map_err(|e| plot_error(&png, e))?;
     temporary.commit()?;
     Ok([svg, png])
@@ -484,8 +522,10 @@ fn thinned(rows: &[TrajectoryRow]) -> Vec<TrajectoryRow> {
     rows.iter().step_by(stride).cloned().collect()
 }
 
-/// Writes `top_view`, `side_view` and `command` plots, each as `.svg` and
-/// `.png`, into `dir`; returns the paths written.
+/// Writes `top_view`, `side_view` and `command` plots, and `track` when a
+/// confirmed track followed an obstacle ([`track`]; never with the paper's
+/// sensor alone), each as `.svg` and `.png`, into `dir`; returns the paths
+/// written.
 pub fn write_run_plots(
     dir: &Path,
     scenario: &Scenario,
@@ -509,6 +549,16 @@ pub fn write_run_plots(
             summary,
         };
         written.extend(write_figure(dir, plot.stem(), &figure)?);
+    }
+    let obstacles = track::tracked_obstacles(rows);
+    if !obstacles.is_empty() {
+        let figure = track::TrackFigure {
+            scenario,
+            rows,
+            summary,
+            obstacles,
+        };
+        written.extend(write_figure(dir, track::STEM, &figure)?);
     }
     Ok(written)
 }
@@ -546,7 +596,7 @@ mod tests {
 
     /// The texts of an SVG with their right edge, px (estimated: DejaVu
     /// Sans digits are 0.64 em wide).
-    fn texts(svg: &str) -> Vec<(String, f64)> {
+    pub(super) fn texts(svg: &str) -> Vec<(String, f64)> {
         svg.split("<text ")
             .skip(1)
             .map(|element| {

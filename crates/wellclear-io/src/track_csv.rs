@@ -137,7 +137,7 @@ pub fn sensor_index(kind: SensorKind) -> Option<usize> {
 }
 
 /// The output's header row.
-pub const OUTPUT_HEADER: &str = "time_s,track_id,confirmed,n_m,e_m,d_m,vn_mps,ve_mps,vd_mps,position_sigma_m,velocity_sigma_mps\n";
+pub const OUTPUT_HEADER: &str = "time_s,track_id,confirmed,n_m,e_m,d_m,vn_mps,ve_mps,vd_mps,position_sigma_m,velocity_sigma_mps,icao\n";
 
 /// A measurement file that cannot be read.
 #[derive(Debug, thiserror::Error)]
@@ -741,16 +741,21 @@ pub struct TrackRow {
     pub position_sigma_m: f64,
     /// √(trace/3) of the velocity covariance, m/s.
     pub velocity_sigma_mps: f64,
+    /// The ICAO address of the ADS-B reports the track holds, if any:
+    /// written as six upper-case hexadecimal digits, as decoders print it.
+    pub icao: Option<u32>,
 }
 
 impl TrackRow {
-    /// The row of a state `(n, e, d, vn, ve, vd)` and its covariance.
+    /// The row of a state `(n, e, d, vn, ve, vd)` and its covariance, of a
+    /// track holding the ICAO address `icao`.
     pub fn from_state(
         time_s: f64,
         track_id: u64,
         confirmed: bool,
         state: &Vector6<f64>,
         covariance: &Matrix6<f64>,
+        icao: Option<u32>,
     ) -> Self {
         let block_sigma = |from: usize| {
             ((covariance[(from, from)]
@@ -768,6 +773,7 @@ impl TrackRow {
             velocity_ned_mps: [state[3], state[4], state[5]],
             position_sigma_m: block_sigma(0),
             velocity_sigma_mps: block_sigma(3),
+            icao,
         }
     }
 
@@ -776,15 +782,19 @@ impl TrackRow {
         let [n, e, d] = self.position_ned_m;
         let [vn, ve, vd] = self.velocity_ned_mps;
         // `{}` of an `f64` is the shortest decimal that reads back to it.
-        writeln!(
+        write!(
             out,
-            "{},{},{},{n},{e},{d},{vn},{ve},{vd},{},{}",
+            "{},{},{},{n},{e},{d},{vn},{ve},{vd},{},{},",
             self.time_s,
             self.track_id,
             self.confirmed,
             self.position_sigma_m,
             self.velocity_sigma_mps
-        )
+        )?;
+        match self.icao {
+            Some(icao) => writeln!(out, "{icao:06X}"),
+            None => writeln!(out),
+        }
     }
 }
 
@@ -1176,18 +1186,25 @@ mod tests {
     fn rows_round_trip_and_sigma_is_the_rms_of_the_block() {
         let state = Vector6::new(1.5, -2.0, 0.1 + 0.2, 3.0, 4.0, -0.0);
         let covariance = Matrix6::from_diagonal(&Vector6::new(1.0, 4.0, 7.0, 0.5, 0.5, 2.0));
-        let row = TrackRow::from_state(2.5, 7, true, &state, &covariance);
+        let row = TrackRow::from_state(2.5, 7, true, &state, &covariance, None);
         assert_relative_eq!(row.position_sigma_m, 2.0);
         assert_relative_eq!(row.velocity_sigma_mps, 1.0);
         let mut out = Vec::new();
         row.write(&mut out).unwrap();
         let line = String::from_utf8(out).unwrap();
-        assert_eq!(line, "2.5,7,true,1.5,-2,0.30000000000000004,3,4,-0,2,1\n");
+        assert_eq!(line, "2.5,7,true,1.5,-2,0.30000000000000004,3,4,-0,2,1,\n");
+        // An address prints as decoders print it, zero-padded to six digits.
+        let mut out = Vec::new();
+        TrackRow::from_state(2.5, 7, true, &state, &covariance, Some(0xAB12))
+            .write(&mut out)
+            .unwrap();
+        assert!(String::from_utf8(out).unwrap().ends_with(",00AB12\n"));
         assert_eq!(line.split(',').count(), OUTPUT_HEADER.split(',').count());
         let back: Vec<f64> = line
             .trim()
             .split(',')
             .skip(3)
+            .take(8)
             .map(|f| f.parse().unwrap())
             .collect();
         assert_eq!(back[2], 0.1 + 0.2);

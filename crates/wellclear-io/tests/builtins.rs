@@ -57,3 +57,35 @@ fn noise_free_costs_of_the_readme_are_reproduced_exactly() {
         assert_eq!(r.cost, cost, "{name} {law}");
     }
 }
+
+/// The README table's `position` rows (S and D with the paper's noise and
+/// the velocity estimated by the tracker, `demo --sensor position`): the
+/// cost of the base-seed run, whose noise that sensor cannot switch off.
+/// The noise's rare ziggurat tail draws call `ln` and `exp`, which a
+/// platform's libm may round differently in the last bit, hence a relative
+/// tolerance instead of bit equality; any change of the tracker's
+/// arithmetic shows far above it.
+#[test]
+fn position_sensor_costs_of_the_readme_are_reproduced() {
+    use wellclear_sense::SensorConfig;
+    use wellclear_sense::kind::SensorKind;
+    let expected = [
+        ("S", GuidanceLaw::ProportionalNavigation, 3.593503504295626),
+        ("S", GuidanceLaw::OptimalRendezvous, 2.430098633441782),
+        ("D", GuidanceLaw::ProportionalNavigation, 36.812821269103836),
+        ("D", GuidanceLaw::OptimalRendezvous, 46.05440003985101),
+    ];
+    for (name, law, cost) in expected {
+        let (mut scenario, _) = builtin(name).unwrap().unwrap();
+        scenario.planner.law = law;
+        scenario.sensing.sensors = vec![SensorConfig::default_of(SensorKind::Position)];
+        scenario.validate().unwrap();
+        let r = run(&scenario.without_noise(), &mut NullObserver).unwrap();
+        assert!(
+            ((r.cost - cost) / cost).abs() < 1e-9,
+            "{name} {law}: {} against {cost}",
+            r.cost
+        );
+        assert!(r.reached_destination, "{name} {law}");
+    }
+}

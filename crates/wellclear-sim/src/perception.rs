@@ -11,7 +11,9 @@
 //!   sensed obstacle it can (its own misses, range and field of regard),
 //!   one scan per sensor goes to the [`Tracker`], stale tracks are pruned,
 //!   and the planner sees the **confirmed** tracks predicted to the step's
-//!   time, each as `ObstacleId(track id)` with its covariance.
+//!   time, each as `ObstacleId(track id)` with its covariance (predicted
+//!   too when an uncertainty mode reads it; under `none`, which does not,
+//!   the track's own, to spare a 6 × 6 prediction per track and step).
 //!
 //! A track's safe distances are those of the obstacle whose measurements
 //! it follows (the simulation's stand-in for classification: an ADS-B
@@ -22,6 +24,7 @@ use nalgebra::{Matrix6, Point3, Vector3, Vector6};
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::{Obstacle, ObstacleId};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
+use wellclear_core::uncertainty::UncertaintyMode;
 use wellclear_sense::config::{PaperSensor, SensorConfig};
 use wellclear_sense::sensors::{SensorChannel, SensorModel};
 use wellclear_sense::tracker::{Track, TrackStatus, Tracker};
@@ -111,6 +114,10 @@ struct TrackedPerception {
     scan: Vec<Measurement>,
     /// Safe distances of a track of no obstacle.
     fallback_safety: Option<SafetyEllipsoid>,
+    /// The planner reads the covariance (an uncertainty mode other than
+    /// `none`): only then is each track's covariance predicted to every
+    /// step, the dearest part of sensing at 75 Hz.
+    predict_covariance: bool,
 }
 
 #[derive(Debug)]
@@ -182,6 +189,8 @@ impl Perception {
                 tracker,
                 scan: Vec::with_capacity(count),
                 fallback_safety: largest_safety(&scenario.obstacles),
+                predict_covariance: scenario.planner.assessment.uncertainty.mode
+                    != UncertaintyMode::None,
             })
         };
         // Before the first measurement the paper's planner saw the truth at
@@ -194,7 +203,7 @@ impl Perception {
                 .map(|(i, o)| {
                     let (position_ned_m, velocity_ned_mps) = o.state_at(0.0);
                     Obstacle::exact(
-                        ObstacleId(i as u64),
+                        crate::run::obstacle_id(i),
                         position_ned_m,
                         velocity_ned_mps,
                         o.safety,
@@ -341,7 +350,15 @@ impl Perception {
             if track.status != TrackStatus::Confirmed {
                 continue;
             }
-            let (state, covariance) = track.predicted(time_s, config);
+            let state = track.predicted_state(time_s);
+            // Under `none` the planner does not read the covariance
+            // (`wellclear_core::uncertainty`): it gets the track's own.
+            let covariance = if tracked.predict_covariance {
+                track.predicted(time_s, config).1
+            } else {
+                track.covariance
+            };
+            let (position_sigma_m, velocity_sigma_mps) = track.predicted_sigmas(time_s, config);
             let truth = track.truth_index.filter(|i| *i < obstacles.len());
             let Some(safety) = truth
                 .map(|i| obstacles[i].safety)
@@ -363,8 +380,8 @@ impl Perception {
                 track_id: Some(track.id.0),
                 position_ned_m,
                 velocity_ned_mps,
-                position_sigma_m: (covariance.fixed_view::<3, 3>(0, 0).trace() / 3.0).sqrt(),
-                velocity_sigma_mps: (covariance.fixed_view::<3, 3>(3, 3).trace() / 3.0).sqrt(),
+                position_sigma_m,
+                velocity_sigma_mps,
             };
             // Several tracks on one obstacle: the view is the most certain.
             if let Some(i) = truth

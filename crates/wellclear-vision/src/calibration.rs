@@ -29,6 +29,7 @@ use rand_chacha::ChaCha8Rng;
 use wellclear_core::OwnshipState;
 use wellclear_sense::config::{CameraSensor, REFERENCE_WINGSPAN_M};
 use wellclear_sense::measurement::{azimuth_elevation, line_of_sight};
+use wellclear_sense::sensors::camera_detection_probability;
 use wellclear_sense::{Measurement, MeasurementValue};
 
 use crate::camera::ImageCamera;
@@ -113,7 +114,9 @@ impl Calibration {
 }
 
 /// The probabilistic model's per-frame detection probability,
-/// `p_max / (1 + (r / (r₅₀ b / 10 m))⁴)`.
+/// `p_max / (1 + (r / (r₅₀ b / 10 m))⁴)`, for a given `r₅₀` (of the
+/// reference 10 m wingspan) and `p_max`: the camera model's own
+/// [`camera_detection_probability`] with those two settings.
 ///
 /// ```
 /// use wellclear_vision::calibration::detection_probability;
@@ -126,8 +129,12 @@ pub fn detection_probability(
     half_range_m: f64,
     max_probability: f64,
 ) -> f64 {
-    let r50 = half_range_m * wingspan_m / REFERENCE_WINGSPAN_M;
-    max_probability / (1.0 + (range_m / r50).powi(4))
+    let model = CameraSensor {
+        half_detection_range_m: half_range_m,
+        max_detection_probability: max_probability,
+        ..CameraSensor::default()
+    };
+    camera_detection_probability(&model, range_m, wingspan_m)
 }
 
 /// [`calibrate_with`] with the default scene and detector.
@@ -488,6 +495,58 @@ mod tests {
         let applied = cal.apply(&CameraSensor::default());
         assert_eq!(applied.half_detection_range_m, cal.half_detection_range_m);
         assert_eq!(applied.rate_hz, 15.0);
+    }
+
+    /// The range from size of a 10 m target (assumed 10 m) over the
+    /// calibration's random aspects reads true on average within
+    /// 0.8–1.25 at 2 km, 1 km and 500 m. Without the extension of the
+    /// blob over its faint columns (`extension_k: None`: the thresholded
+    /// blob's Feret diameter alone, the extent before the extension
+    /// existed) the 2 km cell (the same frames: the first cell's stream)
+    /// reads ≥ 1.3× long: the wings of head-on and quartering targets never
+    /// join the blob. (Seed 3: 1.13, 1.02 and 1.05, and 1.59 without; seeds
+    /// 0–7: 0.98–1.16, and 1.34–1.66 without.)
+    #[test]
+    fn range_from_size_reads_true_on_average() {
+        let camera = ImageCamera::default();
+        let ranges = [2000.0, 1000.0, 500.0];
+        let ratios = |extension_k: Option<f64>, ranges: &[f64]| -> Vec<f64> {
+            let detector = DetectorOptions {
+                extension_k,
+                ..DetectorOptions::default()
+            };
+            let cal = calibrate_with(
+                &CameraSensor::default(),
+                &camera,
+                &SceneOptions::default(),
+                &detector,
+                ranges,
+                &[REFERENCE_WINGSPAN_M],
+                40,
+                3,
+            )
+            .unwrap();
+            cal.cells
+                .iter()
+                .map(|c| {
+                    assert!(c.detected_frames >= 30, "{c:?}");
+                    c.mean_range_ratio.unwrap()
+                })
+                .collect()
+        };
+        let extended = ratios(DetectorOptions::default().extension_k, &ranges);
+        let blob_only = ratios(None, &ranges[..1]);
+        for (r, ratio) in ranges.iter().zip(&extended) {
+            assert!(
+                (0.8..=1.25).contains(ratio),
+                "{r} m: {ratio} ({extended:?})"
+            );
+        }
+        // The extension only ever lengthens the extent: never longer ranges.
+        assert!(
+            blob_only[0] > 1.3 && blob_only[0] >= extended[0],
+            "{blob_only:?}"
+        );
     }
 
     /// The calibration table of the defaults (run with `--ignored

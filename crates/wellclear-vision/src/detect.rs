@@ -25,8 +25,56 @@
 //!    the seed's blob touches the window's edge, so its cost follows the
 //!    seeds, not the frame.
 //! 4. Per blob: the centroid weighted by `T` at the pixel centres, the area,
-//!    the largest extent (the Feret diameter over 8 directions) and the peak
-//!    of `T` (the contrast, grey levels).
+//!    the peak of `T` (the contrast, grey levels) and the extent: the
+//!    largest of the blob's Feret diameter (over 8 directions) and its
+//!    lengths along four axes after the **extension** below.
+//!
+//! **Extension (the size the range is read from).** A wing is thin, 0.02
+//! of the span: a 10 m wing covers 0.22 of a pixel row at 1 km and 0.11 at
+//! 2 km, and darkens its pixels by 3–8 grey levels (less when it straddles
+//! two rows), below the growth threshold (μ + 3.5 s ≈ 15). Those pixels
+//! never join the blob: seen head-on or quartering, the blob is the
+//! fuselage alone, and its Feret diameter read the range from size
+//! 1.3–1.6× long at 1–2 km. Each column of such a part is recovered by
+//! summing `T − μ` across a band of 3 pixels centred on a line through the
+//! blob's centroid: the band sum `B` carries the part's whole line density
+//! λ (grey levels per pixel of length) wherever it falls in the band, while
+//! its noise is only `σ_B ≈ √3 s` (5.5 grey levels measured on the default
+//! sky against √3 s = 5.2: the closing correlates neighbours slightly).
+//! From each end of the blob's projection on the line, the length steps
+//! outwards one pixel at a time while `B > k_e √3 s`
+//! ([`DetectorOptions::extension_k`], default `k_e` = 1). The lines are the
+//! two principal axes of the blob's `T`-weighted second moments and the
+//! image's row and column through the centroid (a compact head-on core has
+//! no reliable principal axis, and the wings of a level aircraft seen by
+//! the level camera lie along the row); the longest counts. The length
+//! along a line is the span of the walked pixel centres plus one pixel's
+//! width along it (as for the Feret diameter); a walk stops at the frame's
+//! edge and after [`MAX_EXTENSION_PX`] steps. The centroid, area and box
+//! stay the thresholded blob's.
+//!
+//! The threshold sets the trade-off, from the normal tail `q = 1 − Φ(k_e)`:
+//! on a clean end a background column passes with probability `q` (0.16 at
+//! `k_e` = 1, 0.175 measured), so the walk overruns by `q / (1 − q)` ≈
+//! 0.19 px on average if the columns were independent (a geometric run;
+//! 0.235 px measured, the closing's plateaus correlating neighbouring
+//! columns), under ½ px over both ends — within the ±½ px of a
+//! whole-pixel end (the longest of the four lines overruns more: a
+//! one-pixel target measures 2.35 px on average instead of its √2, see
+//! the tests); a part with λ = σ_B is followed with probability ½ per
+//! column, one with λ = 2σ_B with 0.84. A lower `k_e` follows fainter parts
+//! and overruns more (0.5: 0.58 px per end measured), a higher one the
+//! reverse (2: 0.04 px).
+//!
+//! Remaining error of the extent (10 m target, all aspects, default
+//! scene; the range it gives is discussed at
+//! [`ImageCameraSensor::range_from_extent`](crate::pipeline::ImageCameraSensor::range_from_extent)):
+//! whole-pixel ends (±½ px each) and the overrun above; parts with λ below
+//! about σ_B (a 10 m wing seen head-on past ~2 km: λ ≈ 3.4 grey levels
+//! against σ_B ≈ 5.5) are followed only part of the way, so the extent
+//! still reads short there; and targets wider than the structuring element
+//! in both directions (a 10 m aircraft inside ~300 m) show only their thin
+//! parts, whose blobs can be fragments.
 //!
 //! For σ = 3 sensor noise the filtered image has μ ≈ 4.8 and s ≈ 3.0 grey
 //! levels, so seeds need T ≥ 23: a target of 40 grey levels contrast is
@@ -58,6 +106,11 @@ pub struct DetectorOptions {
     pub hysteresis_k: f64,
     /// Floor of both thresholds above the mean, grey levels.
     pub min_threshold_grey: f64,
+    /// Threshold of the extension of a blob along its axes (see the
+    /// module documentation), in σ of a 3-pixel band sum of the filtered
+    /// image (`√3 s`), 0 to 100; `None`: no extension, the extent is the
+    /// thresholded blob's Feret diameter.
+    pub extension_k: Option<f64>,
     /// Keep at most this many blobs per frame (the strongest): a tracker fed
     /// hundreds of clutter blobs from a bad frame is no better off.
     pub max_detections: usize,
@@ -70,6 +123,7 @@ impl Default for DetectorOptions {
             threshold_k: 6.0,
             hysteresis_k: 3.5,
             min_threshold_grey: 6.0,
+            extension_k: Some(1.0),
             max_detections: 16,
         }
     }
@@ -87,6 +141,9 @@ impl DetectorOptions {
         check_range("threshold_k", self.threshold_k, 0.5, 100.0)?;
         check_range("hysteresis_k", self.hysteresis_k, 0.0, self.threshold_k)?;
         check_range("min_threshold_grey", self.min_threshold_grey, 1.0, 254.0)?;
+        if let Some(k) = self.extension_k {
+            check_range("extension_k", k, 0.0, 100.0)?;
+        }
         if self.max_detections == 0 {
             return Err(invalid("max_detections", "0: must be at least 1"));
         }
@@ -100,8 +157,11 @@ pub struct Detection {
     /// Centroid weighted by the top-hat response, (u, v) px (pixel centres
     /// at half-integers).
     pub centroid_px: (f64, f64),
-    /// Largest extent of the blob (its Feret diameter), px: a single pixel
-    /// is √2 px across its diagonal.
+    /// Largest extent of the target, px: the largest of the blob's Feret
+    /// diameter (a single pixel is √2 px across its diagonal) and its
+    /// lengths along its principal axes and the image's row and column once
+    /// extended over the faint columns next to it (see the module
+    /// documentation).
     pub extent_px: f64,
     /// Number of pixels in the blob.
     pub area_px: u32,
@@ -127,6 +187,11 @@ pub struct FrameStatistics {
 /// Half side of the first window labelled around a seed, px: a 10 m
 /// aircraft at 300 m fits; larger blobs double it until they do.
 const INITIAL_WINDOW_HALF_PX: u32 = 24;
+
+/// Most pixels a blob's extent is extended by at each end of each axis: a
+/// wing 7× longer than a 10 px core fits, and noise alone never runs that
+/// far (probability 0.18⁶⁴ at the default threshold).
+pub const MAX_EXTENSION_PX: u32 = 64;
 
 /// A horizontal (`1 × (2R+1)`) or vertical line mask.
 fn line_mask(radius_px: u8, vertical: bool) -> Mask {
@@ -195,6 +260,19 @@ struct Blob {
     weight: f64,
     sum_u: f64,
     sum_v: f64,
+    /// The seed pixel's centre, (u, v) px: the second moments are summed
+    /// about it (exact zeros for a single pixel, no cancellation of
+    /// squared frame coordinates).
+    origin: (f64, f64),
+    /// `Σ w Δu`, `Σ w Δv`, `Σ w Δu²`, `Σ w Δv²`, `Σ w Δu Δv` about `origin`.
+    sum_du: f64,
+    sum_dv: f64,
+    sum_uu: f64,
+    sum_vv: f64,
+    sum_uv: f64,
+    /// Longest length along the four lines of the extension, px (0: not
+    /// extended).
+    extended_px: f64,
     area: u32,
     peak: u8,
     bbox: (u32, u32, u32, u32),
@@ -203,16 +281,103 @@ struct Blob {
 }
 
 impl Blob {
-    fn new() -> Self {
+    fn new(origin: (f64, f64)) -> Self {
         Self {
             weight: 0.0,
             sum_u: 0.0,
             sum_v: 0.0,
+            origin,
+            sum_du: 0.0,
+            sum_dv: 0.0,
+            sum_uu: 0.0,
+            sum_vv: 0.0,
+            sum_uv: 0.0,
+            extended_px: 0.0,
             area: 0,
             peak: 0,
             bbox: (u32::MAX, u32::MAX, 0, 0),
             projections: [(f64::INFINITY, f64::NEG_INFINITY); 8],
         }
+    }
+
+    /// The centroid, (u, v) px.
+    fn centroid(&self) -> (f64, f64) {
+        (self.sum_u / self.weight, self.sum_v / self.weight)
+    }
+
+    /// The principal axes of the `T`-weighted second moments about the
+    /// centroid, unit (major, minor); horizontal first for a blob without
+    /// a preferred direction (a single pixel).
+    fn principal_axes(&self) -> ((f64, f64), (f64, f64)) {
+        let (du, dv) = (self.sum_du / self.weight, self.sum_dv / self.weight);
+        let uu = self.sum_uu / self.weight - du * du;
+        let vv = self.sum_vv / self.weight - dv * dv;
+        let uv = self.sum_uv / self.weight - du * dv;
+        let angle = 0.5 * (2.0 * uv).atan2(uu - vv);
+        let (s, c) = angle.sin_cos();
+        ((c, s), (-s, c))
+    }
+}
+
+/// What the extension of a blob along its axes needs of the frame.
+struct Extension<'a> {
+    top_hat: &'a GrayImage,
+    /// The filtered image's mean, grey levels.
+    mean_grey: f64,
+    /// A band column extends the blob when its sum of `T − μ` exceeds this,
+    /// grey levels.
+    threshold_grey: f64,
+}
+
+impl Extension<'_> {
+    /// `Σ (T − μ)` over the 3 pixels across `axis` at `s` px along it from
+    /// `centre` (nearest pixels; those outside the frame add nothing);
+    /// `None` when the band's middle is outside the frame.
+    fn band_sum(&self, centre: (f64, f64), axis: (f64, f64), s: f64) -> Option<f64> {
+        let (width, height) = self.top_hat.dimensions();
+        let pixel = |u: f64, v: f64| {
+            let inside = u >= 0.0 && v >= 0.0 && u < f64::from(width) && v < f64::from(height);
+            // In the frame, so the casts are in range.
+            inside
+                .then(|| f64::from(self.top_hat.get_pixel(u as u32, v as u32)[0]) - self.mean_grey)
+        };
+        let (u, v) = (centre.0 + s * axis.0, centre.1 + s * axis.1);
+        let middle = pixel(u, v)?;
+        let side = |n: f64| pixel(u - n * axis.1, v + n * axis.0).unwrap_or(0.0);
+        Some(middle + side(-1.0) + side(1.0))
+    }
+
+    /// The length of `pixels` along `axis` (through `centre`) once each end
+    /// has stepped outwards over the band columns above the threshold, px:
+    /// the span of the pixel centres plus a pixel's width along `axis`.
+    fn length(&self, pixels: &[(u32, u32)], centre: (f64, f64), axis: (f64, f64)) -> f64 {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &(x, y) in pixels {
+            let s =
+                (f64::from(x) + 0.5 - centre.0) * axis.0 + (f64::from(y) + 0.5 - centre.1) * axis.1;
+            lo = lo.min(s);
+            hi = hi.max(s);
+        }
+        if lo > hi {
+            return 0.0;
+        }
+        let above = |s: f64| {
+            self.band_sum(centre, axis, s)
+                .is_some_and(|b| b > self.threshold_grey)
+        };
+        for _ in 0..MAX_EXTENSION_PX {
+            if !above(hi + 1.0) {
+                break;
+            }
+            hi += 1.0;
+        }
+        for _ in 0..MAX_EXTENSION_PX {
+            if !above(lo - 1.0) {
+                break;
+            }
+            lo -= 1.0;
+        }
+        hi - lo + axis.0.abs() + axis.1.abs()
     }
 }
 
@@ -263,6 +428,11 @@ pub fn detect_with_statistics(
         .collect();
     seeds.sort_by(|a, b| b.0.cmp(&a.0).then((a.2, a.1).cmp(&(b.2, b.1))));
     let dirs = directions();
+    let extension = options.extension_k.map(|k| Extension {
+        top_hat: &top_hat,
+        mean_grey: mean,
+        threshold_grey: k * 3f64.sqrt() * sigma,
+    });
     let mut claimed: HashSet<(u32, u32)> = HashSet::new();
     let mut blobs: Vec<Blob> = Vec::new();
     for &(_, sx, sy) in &seeds {
@@ -299,7 +469,7 @@ pub fn detect_with_statistics(
             }
             half = half.saturating_mul(2);
         };
-        let mut blob = Blob::new();
+        let mut blob = Blob::new((f64::from(sx) + 0.5, f64::from(sy) + 0.5));
         for &(x, y) in &pixels {
             claimed.insert((x, y));
             let t = top_hat.get_pixel(x, y)[0];
@@ -308,6 +478,12 @@ pub fn detect_with_statistics(
             blob.weight += w;
             blob.sum_u += w * u;
             blob.sum_v += w * v;
+            let (du, dv) = (u - blob.origin.0, v - blob.origin.1);
+            blob.sum_du += w * du;
+            blob.sum_dv += w * dv;
+            blob.sum_uu += w * du * du;
+            blob.sum_vv += w * dv * dv;
+            blob.sum_uv += w * du * dv;
             blob.area += 1;
             blob.peak = blob.peak.max(t);
             blob.bbox = (
@@ -321,13 +497,23 @@ pub fn detect_with_statistics(
                 *p = (p.0.min(q), p.1.max(q));
             }
         }
+        if let Some(extension) = &extension
+            && blob.weight > 0.0
+        {
+            let centre = blob.centroid();
+            let (major, minor) = blob.principal_axes();
+            blob.extended_px = [major, minor, (1.0, 0.0), (0.0, 1.0)]
+                .into_iter()
+                .map(|axis| extension.length(&pixels, centre, axis))
+                .fold(0.0, f64::max);
+        }
         blobs.push(blob);
     }
     let mut detections: Vec<Detection> = blobs
         .iter()
         .filter(|b| b.area > 0 && f64::from(b.peak) >= seed && b.weight > 0.0)
         .map(|b| {
-            let extent_px = b
+            let feret_px = b
                 .projections
                 .iter()
                 .zip(&dirs)
@@ -335,8 +521,8 @@ pub fn detect_with_statistics(
                 .map(|(p, &(c, s))| p.1 - p.0 + c.abs() + s.abs())
                 .fold(0.0, f64::max);
             Detection {
-                centroid_px: (b.sum_u / b.weight, b.sum_v / b.weight),
-                extent_px,
+                centroid_px: b.centroid(),
+                extent_px: feret_px.max(b.extended_px),
                 area_px: b.area,
                 peak_contrast: f64::from(b.peak),
                 bbox_px: b.bbox,
@@ -467,6 +653,86 @@ mod tests {
             "{}",
             d.extent_px
         );
+    }
+
+    /// A part too faint to join the blob (4 grey levels, under the 6 grey
+    /// floor of the thresholds) still counts in the extent: without noise
+    /// the walk follows it exactly.
+    #[test]
+    fn faint_thin_parts_extend_the_extent() {
+        let mut image = GrayImage::from_pixel(64, 48, Luma([200]));
+        for x in 22..40 {
+            image.put_pixel(x, 20, Luma([196]));
+        }
+        for (x, y) in [(30, 20), (31, 20), (30, 21), (31, 21)] {
+            image.put_pixel(x, y, Luma([160]));
+        }
+        let found = detect(&image, &DetectorOptions::default()).unwrap();
+        assert_eq!(found.len(), 1, "{found:?}");
+        let d = found[0];
+        assert_eq!((d.area_px, d.bbox_px), (4, (30, 20, 31, 21)));
+        assert_relative_eq!(d.extent_px, 18.0, epsilon = 1e-9);
+        let blob_only = DetectorOptions {
+            extension_k: None,
+            ..DetectorOptions::default()
+        };
+        // Without the extension: the core's diagonal, √8.
+        let d = detect(&image, &blob_only).unwrap()[0];
+        assert_relative_eq!(d.extent_px, 8f64.sqrt(), epsilon = 1e-9);
+    }
+
+    /// In σ = 3 noise (40 frames): a 22 px line straddling two rows (8
+    /// grey levels in each, mostly under the growth threshold μ + 3.5 s ≈
+    /// 15; band sum 16 ≈ 2.9 σ_B, so 2.5 % of its columns fall under the
+    /// threshold and stop a walk early) is measured 19.6 px long on
+    /// average, where the blob alone is 3.6 px; a one-pixel target's
+    /// extent is 2.35 px on average instead of its √2 (the longest of the
+    /// walks, each overrunning by about 0.24 px per end).
+    #[test]
+    fn the_extension_in_noise() {
+        let blob_only = DetectorOptions {
+            extension_k: None,
+            ..DetectorOptions::default()
+        };
+        let (mut extended, mut alone, mut single) = (0.0, 0.0, 0.0);
+        const SEEDS: u64 = 40;
+        for seed in 0..SEEDS {
+            let mut image = noisy_sky(100 + seed, 3.0);
+            for x in 140..162 {
+                for y in [100, 101] {
+                    let p = image.get_pixel_mut(x, y);
+                    p[0] = p[0].saturating_sub(8);
+                }
+            }
+            for (x, y) in [(150, 100), (151, 100), (150, 101), (151, 101)] {
+                let p = image.get_pixel_mut(x, y);
+                p[0] = p[0].saturating_sub(32);
+            }
+            let strongest = |options: &DetectorOptions| {
+                detect(&image, options)
+                    .unwrap()
+                    .into_iter()
+                    .find(|d| (d.centroid_px.0 - 151.0).abs() < 4.0)
+                    .unwrap()
+            };
+            extended += strongest(&DetectorOptions::default()).extent_px;
+            alone += strongest(&blob_only).extent_px;
+            let mut image = noisy_sky(200 + seed, 3.0);
+            let p = image.get_pixel_mut(60, 60);
+            p[0] = p[0].saturating_sub(40);
+            let d = detect(&image, &DetectorOptions::default())
+                .unwrap()
+                .into_iter()
+                .find(|d| d.bbox_px.0.abs_diff(60) <= 1 && d.bbox_px.1.abs_diff(60) <= 1)
+                .unwrap();
+            single += d.extent_px;
+        }
+        let n = SEEDS as f64;
+        let (extended, alone, single) = (extended / n, alone / n, single / n);
+        // Measured: 19.6, 3.6 and 2.35 px.
+        assert!((extended - 22.0).abs() < 3.0, "{extended} px");
+        assert!(alone < 8.0, "{alone} px");
+        assert!(single < 3.0, "{single} px");
     }
 
     #[test]

@@ -116,9 +116,32 @@ impl ImageCameraSensor {
             .max(self.camera.boresight_ifov_rad() / 12f64.sqrt())
     }
 
-    /// The size-based range of a blob `extent_px` across, with its σ:
+    /// The size-based range of a detection `extent_px` across, with its σ:
     /// `r = b / θ`, `θ = extent / F` for the assumed wingspan `b`, and
     /// `σ_r = r √(σ_b² + (σ_θ r / b)²)` as in the probabilistic model.
+    ///
+    /// The model reads the detection's extent ([`Detection::extent_px`]:
+    /// the thresholded blob extended over the faint columns along its axes,
+    /// see [`mod@crate::detect`]) as the wingspan. What remains of its error,
+    /// as the mean of estimated / true range of a 10 m target assumed 10 m
+    /// over the calibration's random aspects ([`crate::calibration`], 20
+    /// frames per cell, seed 1, the default scene):
+    ///
+    /// * aspect: the silhouette's largest extent is the span seen head-on or
+    ///   from above, but the 8 m fuselage seen from the side, so even exact
+    ///   extents read long on average (1.06 for the bounding box of the
+    ///   projected silhouette over these aspects);
+    /// * faint parts and whole pixels: 1.06 at 500 m, 1.18 at 1 km, 1.15 at
+    ///   1.5 km, 1.07 at 2 km, 1.03 at 2.5 km, 0.95 at 3 km (the
+    ///   extension's overrun of a pixel or so takes over from the missed
+    ///   faint parts as the target shrinks to a few pixels); with the blob's
+    ///   Feret diameter alone (`extension_k: None`) 1.08, 1.38, 1.46, 1.44,
+    ///   1.53 and 1.85;
+    /// * a target wider than the detector's structuring element in both
+    ///   directions (a 10 m one inside ~300 m, a 20 m one inside ~600 m)
+    ///   shows only fragments: 1.7 at 250 m (2.6 with the blob alone);
+    /// * the wingspan guess scales the range: a 5 m target reads about 2×
+    ///   far, a 20 m one 0.5× (what `size_prior_sigma` stands for in σ_r).
     pub fn range_from_extent(&self, extent_px: f64) -> Option<Range> {
         let angle_rad = extent_px / self.camera.focal_length_px();
         if !(angle_rad > 0.0) {

@@ -61,6 +61,15 @@ impl Assigner {
         self.columns.sort_unstable();
         self.columns.dedup();
         let (n, m) = (self.rows.len(), self.columns.len());
+        if n == candidates.len() && m == candidates.len() {
+            // No track or measurement in two pairs (the usual scan: each
+            // intruder alone in its gate): every pair is in the optimum,
+            // since a gated pair costs at most the unassigned cost.
+            self.pairs
+                .extend(candidates.iter().map(|c| (c.track, c.measurement)));
+            self.pairs.sort_unstable();
+            return;
+        }
         // One dummy column per row: the row's "unassigned".
         let width = m + n;
         // Any solution with a forbidden pair costs more than leaving every

@@ -25,9 +25,9 @@
 //! Cholesky factorisation succeeds), otherwise the update is refused and
 //! the caller keeps the previous estimate.
 
-use nalgebra::{Matrix6, SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{Matrix6, Point3, SMatrix, SVector, Vector3, Vector6};
 
-use crate::measurement::{Angles, Measurement, MeasurementValue, azimuth_elevation};
+use crate::measurement::{Angles, Measurement, MeasurementValue, Range, azimuth_elevation};
 
 /// Floor of a position or range variance, m² ((1 mm)²): a σ of zero
 /// would make the innovation covariance singular.
@@ -105,10 +105,86 @@ pub fn symmetrise<const D: usize>(matrix: &SMatrix<f64, D, D>) -> SMatrix<f64, D
     (matrix + matrix.transpose()) * 0.5
 }
 
-/// Whether every entry is finite and the matrix is symmetric positive
-/// definite (its Cholesky factorisation succeeds).
+/// The smallest pivot [`is_positive_definite`] accepts, relative to its
+/// diagonal entry: a matrix closer to singular than that (a correlation
+/// within ~1e-10 of ±1) is at the mercy of rounding, and two
+/// factorisations of it can disagree on its definiteness.
+pub const PIVOT_MARGIN: f64 = 1e-10;
+
+/// Whether every entry is finite and the matrix is positive definite with
+/// a margin, as its lower triangle says (the triangle a Cholesky
+/// factorisation reads): every pivot of its `L D Lᵀ` factorisation exceeds
+/// [`PIVOT_MARGIN`] times its diagonal entry. The pivots are the squares
+/// of the Cholesky diagonal, so an accepted matrix has a Cholesky factor
+/// (`matrix.cholesky().is_some()`), found here without square roots or a
+/// kept factor, which matters because every prediction and update is
+/// checked.
+///
+/// ```
+/// use nalgebra::Matrix6;
+/// use wellclear_sense::tracker::filter::is_positive_definite;
+/// let mut p = Matrix6::identity() * 4.0;
+/// p[(1, 0)] = 3.9; // |ρ| < 1: still positive definite
+/// p[(0, 1)] = 3.9;
+/// assert!(is_positive_definite(&p));
+/// p[(1, 0)] = 4.1; // |ρ| > 1
+/// assert!(!is_positive_definite(&p));
+/// ```
 pub fn is_positive_definite(matrix: &Matrix6<f64>) -> bool {
-    matrix.iter().all(|v| v.is_finite()) && matrix.cholesky().is_some()
+    // A sum of finite numbers times zero is zero; any NaN or infinity
+    // (or an overflowing sum, refused too) makes it NaN.
+    let mut sum = 0.0;
+    for v in matrix.as_slice() {
+        sum += v;
+    }
+    if sum * 0.0 != 0.0 {
+        return false;
+    }
+    // L (unit diagonal not stored) and D, filled column by column; each
+    // column is its own instance so that every loop has a constant trip
+    // count, which the compiler unrolls into straight-line code.
+    let mut l = [[0.0f64; 6]; 6];
+    let mut d = [0.0f64; 6];
+    ldl_column::<0>(matrix, &mut l, &mut d)
+        && ldl_column::<1>(matrix, &mut l, &mut d)
+        && ldl_column::<2>(matrix, &mut l, &mut d)
+        && ldl_column::<3>(matrix, &mut l, &mut d)
+        && ldl_column::<4>(matrix, &mut l, &mut d)
+        && ldl_column::<5>(matrix, &mut l, &mut d)
+}
+
+/// Column `J` of the `L D Lᵀ` factorisation of [`is_positive_definite`]:
+/// its pivot `D[J]` and `L[i][J]` below it, from the columns before.
+/// `false` if the pivot is not above the margin (or not a number).
+#[inline(always)]
+fn ldl_column<const J: usize>(
+    matrix: &Matrix6<f64>,
+    l: &mut [[f64; 6]; 6],
+    d: &mut [f64; 6],
+) -> bool {
+    // w[k] = L[J][k] D[k].
+    let mut w = [0.0f64; 6];
+    let diagonal = matrix[(J, J)];
+    let mut pivot = diagonal;
+    for k in 0..J {
+        w[k] = l[J][k] * d[k];
+        pivot -= w[k] * l[J][k];
+    }
+    // `!(…)` also refuses a NaN.
+    if !(pivot > PIVOT_MARGIN * diagonal && pivot > 0.0) {
+        return false;
+    }
+    d[J] = pivot;
+    // One division, then products: divisions are slow and serial.
+    let inverse = 1.0 / pivot;
+    for i in J + 1..6 {
+        let mut v = matrix[(i, J)];
+        for k in 0..J {
+            v -= l[i][k] * w[k];
+        }
+        l[i][J] = v * inverse;
+    }
+    true
 }
 
 /// `covariance` if it is positive definite, else with its diagonal
@@ -119,11 +195,18 @@ pub fn is_positive_definite(matrix: &Matrix6<f64>) -> bool {
 /// 1 mm) rounding can make `F P Fᵀ` singular. Inflating is conservative.
 /// `None` if no jitter helps (non-finite entries).
 pub fn regularised(covariance: Matrix6<f64>) -> Option<Matrix6<f64>> {
-    if is_positive_definite(&covariance) {
-        return Some(covariance);
+    let mut covariance = covariance;
+    regularise(&mut covariance).then_some(covariance)
+}
+
+/// [`regularised`] in place: `false`, leaving `covariance` unchanged, where
+/// it returns `None` (no copy of the matrix on the common path).
+pub fn regularise(covariance: &mut Matrix6<f64>) -> bool {
+    if is_positive_definite(covariance) {
+        return true;
     }
     for relative in [1e-12, 1e-9, 1e-6] {
-        let mut inflated = covariance;
+        let mut inflated = *covariance;
         for i in 0..6 {
             let floor = if i < 3 {
                 POSITION_VARIANCE_FLOOR_M2
@@ -133,10 +216,11 @@ pub fn regularised(covariance: Matrix6<f64>) -> Option<Matrix6<f64>> {
             inflated[(i, i)] += relative * covariance[(i, i)].abs() + floor;
         }
         if is_positive_definite(&inflated) {
-            return Some(inflated);
+            *covariance = inflated;
+            return true;
         }
     }
-    None
+    false
 }
 
 /// An angle wrapped to (−π, π].
@@ -157,6 +241,10 @@ pub(crate) struct Linear<const D: usize> {
     innovation: SVector<f64, D>,
     h: SMatrix<f64, D, 6>,
     r: SMatrix<f64, D, D>,
+    /// `H`'s velocity columns are zero (a position, angles or range
+    /// measured at the state's time): the update reads only the position
+    /// rows of `P`, which halves its products.
+    position_only: bool,
 }
 
 /// A linearised measurement of any of the dimensions sensors produce:
@@ -189,22 +277,50 @@ impl<const D: usize> Linear<D> {
             innovation: self.innovation,
             h: self.h * back,
             r: symmetrise(&r),
+            position_only: false,
         }
     }
 
     /// Squared Mahalanobis distance `νᵀ S⁻¹ ν` of the innovation.
     fn distance_squared(&self, covariance: &Matrix6<f64>) -> Option<f64> {
-        let s = symmetrise(&(self.h * covariance * self.h.transpose() + self.r));
+        let s = if self.position_only {
+            self.innovation_covariance_of_position(covariance)
+        } else {
+            symmetrise(&(self.h * covariance * self.h.transpose() + self.r))
+        };
         let cholesky = s.cholesky()?;
         let whitened = cholesky.l().solve_lower_triangular(&self.innovation)?;
         let d2 = whitened.norm_squared();
         d2.is_finite().then_some(d2)
     }
 
+    /// `S = H_p P_pp H_pᵀ + R`, symmetrised, when `H = [H_p 0]`.
+    fn innovation_covariance_of_position(&self, covariance: &Matrix6<f64>) -> SMatrix<f64, D, D> {
+        let h_position = self.h.fixed_columns::<3>(0);
+        let hp = h_position * covariance.fixed_view::<3, 3>(0, 0);
+        symmetrise(&(hp * h_position.transpose() + self.r))
+    }
+
+    /// Applies [`Self::update`] to `state` and `covariance` in place;
+    /// `false`, leaving them unchanged, where it returns `None`.
+    fn update_in_place(&self, state: &mut Vector6<f64>, covariance: &mut Matrix6<f64>) -> bool {
+        match self.update(state, covariance) {
+            Some(updated) => {
+                *state = updated.state;
+                *covariance = updated.covariance;
+                true
+            }
+            None => false,
+        }
+    }
+
     /// The Joseph-form update `P' = (I − KH) P (I − KH)ᵀ + K R Kᵀ`, or
     /// `None` if `S` or `P'` is not positive definite or anything is not
     /// finite.
     fn update(&self, state: &Vector6<f64>, covariance: &Matrix6<f64>) -> Option<Updated> {
+        if self.position_only {
+            return self.update_of_position(state, covariance);
+        }
         let hp = self.h * covariance;
         let s = symmetrise(&(hp * self.h.transpose() + self.r));
         let cholesky = s.cholesky()?;
@@ -221,6 +337,143 @@ impl<const D: usize> Linear<D> {
             covariance: p,
         })
     }
+
+    /// [`Self::update`] when `H = [H_p 0]`: the same Joseph form with the
+    /// products by `H` reduced to its position block (`H P` reads the
+    /// position rows of `P`, `A Hᵀ` the position columns of `A`), written
+    /// over plain arrays with constant bounds: the compiler unrolls every
+    /// loop, which makes this update about twice as fast as the same
+    /// products through nalgebra's generic ones.
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops over the matrices read like the formulas"
+    )]
+    fn update_of_position(
+        &self,
+        state: &Vector6<f64>,
+        covariance: &Matrix6<f64>,
+    ) -> Option<Updated> {
+        let h = &self.h;
+        let p = covariance;
+        // H P (D × 6).
+        let mut hp = [[0.0f64; 6]; D];
+        for (r, row) in hp.iter_mut().enumerate() {
+            for (c, entry) in row.iter_mut().enumerate() {
+                *entry = h[(r, 0)] * p[(0, c)] + h[(r, 1)] * p[(1, c)] + h[(r, 2)] * p[(2, c)];
+            }
+        }
+        // S = (H P) Hᵀ + R, symmetrised.
+        let mut s = SMatrix::<f64, D, D>::zeros();
+        for r in 0..D {
+            for c in 0..D {
+                s[(r, c)] = hp[r][0] * h[(c, 0)]
+                    + hp[r][1] * h[(c, 1)]
+                    + hp[r][2] * h[(c, 2)]
+                    + self.r[(r, c)];
+            }
+        }
+        // Kᵀ = S⁻¹ H P, then K (6 × D).
+        let gain_t = solve_spd(&symmetrise(&s), &hp)?;
+        let mut gain = [[0.0f64; D]; 6];
+        for (i, row) in gain.iter_mut().enumerate() {
+            for (r, entry) in row.iter_mut().enumerate() {
+                *entry = gain_t[r][i];
+            }
+        }
+        let mut x = *state;
+        for (i, row) in gain.iter().enumerate() {
+            for r in 0..D {
+                x[i] += row[r] * self.innovation[r];
+            }
+        }
+        // A = P − K H P; M = K R − A Hᵀ; P' = A + M Kᵀ (see `update`).
+        let mut a = [[0.0f64; 6]; 6];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, entry) in row.iter_mut().enumerate() {
+                let mut v = p[(i, j)];
+                for r in 0..D {
+                    v -= gain[i][r] * hp[r][j];
+                }
+                *entry = v;
+            }
+        }
+        let mut m = [[0.0f64; D]; 6];
+        for (i, row) in m.iter_mut().enumerate() {
+            for (r, entry) in row.iter_mut().enumerate() {
+                let mut v = -(a[i][0] * h[(r, 0)] + a[i][1] * h[(r, 1)] + a[i][2] * h[(r, 2)]);
+                for q in 0..D {
+                    v += gain[i][q] * self.r[(q, r)];
+                }
+                *entry = v;
+            }
+        }
+        let mut updated = Matrix6::zeros();
+        for i in 0..6 {
+            for j in 0..6 {
+                let mut v = a[i][j];
+                for r in 0..D {
+                    v += m[i][r] * gain[j][r];
+                }
+                updated[(i, j)] = v;
+            }
+        }
+        let updated = symmetrise(&updated);
+        (x.iter().all(|v| v.is_finite()) && is_positive_definite(&updated)).then_some(Updated {
+            state: x,
+            covariance: updated,
+        })
+    }
+}
+
+/// `S⁻¹ B` for a symmetric positive definite `S` (D × D) and the rows of
+/// `B` (D × 6), by an unrolled Cholesky factorisation; `None` if `S` is not
+/// positive definite or not finite.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "index loops over the matrices read like the formulas"
+)]
+fn solve_spd<const D: usize>(s: &SMatrix<f64, D, D>, b: &[[f64; 6]; D]) -> Option<[[f64; 6]; D]> {
+    // S = L Lᵀ, the diagonal of L kept as its inverse.
+    let mut l = [[0.0f64; D]; D];
+    let mut inverse_diagonal = [0.0f64; D];
+    for j in 0..D {
+        let mut diagonal = s[(j, j)];
+        for k in 0..j {
+            diagonal -= l[j][k] * l[j][k];
+        }
+        if !(diagonal > 0.0 && diagonal.is_finite()) {
+            return None;
+        }
+        // Divisions are slow and serial: one per row, then products.
+        let inverse = 1.0 / diagonal.sqrt();
+        inverse_diagonal[j] = inverse;
+        for i in j + 1..D {
+            let mut v = s[(i, j)];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            l[i][j] = v * inverse;
+        }
+    }
+    // L Y = B, then Lᵀ X = Y, column by column of B.
+    let mut x = *b;
+    for c in 0..6 {
+        for i in 0..D {
+            let mut v = x[i][c];
+            for k in 0..i {
+                v -= l[i][k] * x[k][c];
+            }
+            x[i][c] = v * inverse_diagonal[i];
+        }
+        for i in (0..D).rev() {
+            let mut v = x[i][c];
+            for k in i + 1..D {
+                v -= l[k][i] * x[k][c];
+            }
+            x[i][c] = v * inverse_diagonal[i];
+        }
+    }
+    Some(x)
 }
 
 impl Model {
@@ -295,18 +548,11 @@ fn linearise(value: &MeasurementValue, state: &Vector6<f64>) -> Option<Model> {
         MeasurementValue::Position {
             position_ned_m,
             sigma_m,
-        } => {
-            let mut h = SMatrix::<f64, 3, 6>::zeros();
-            h.fixed_view_mut::<3, 3>(0, 0).fill_with_identity();
-            let r = SMatrix::<f64, 3, 3>::from_diagonal(
-                &sigma_m.map(|s| variance(s, POSITION_VARIANCE_FLOOR_M2)),
-            );
-            Some(Model::Three(Linear {
-                innovation: position_ned_m.coords - position,
-                h,
-                r,
-            }))
-        }
+        } => Some(Model::Three(position_model(
+            position_ned_m,
+            sigma_m,
+            &position,
+        ))),
         MeasurementValue::PositionVelocity {
             position_ned_m,
             position_sigma_m,
@@ -331,73 +577,190 @@ fn linearise(value: &MeasurementValue, state: &Vector6<f64>) -> Option<Model> {
                 innovation: z - state,
                 h: Matrix6::identity(),
                 r: Matrix6::from_diagonal(&r),
+                position_only: false,
             }))
         }
-        MeasurementValue::Angles(angles) => linearise_angles(angles, &position),
+        MeasurementValue::Angles(angles) => {
+            let geometry = AnglesGeometry::try_new(angles, &position)?;
+            Some(match &angles.range {
+                None => Model::Two(geometry.bearing_model()),
+                Some(range) => Model::Three(geometry.bearing_range_model(range)),
+            })
+        }
     }
 }
 
-/// The EKF model of azimuth, elevation and optional range of
-/// `p − own_position`.
-fn linearise_angles(angles: &Angles, position: &Vector3<f64>) -> Option<Model> {
-    let relative = position - angles.own_position_ned_m.coords;
-    let range_m = relative.norm();
-    let horizontal_m = relative.x.hypot(relative.y);
-    if !(range_m.is_finite()
-        && range_m >= MIN_RANGE_M
-        && horizontal_m >= MIN_COS_ELEVATION * range_m)
-    {
-        return None;
-    }
-    let (azimuth, elevation) = azimuth_elevation(&relative);
-    let (n, e, d) = (relative.x, relative.y, relative.z);
-    let (h2, r2) = (horizontal_m * horizontal_m, range_m * range_m);
-    // ∂az/∂p and ∂el/∂p (el = atan2(−d, ρ), ρ = √(n² + e²)).
-    let d_azimuth = [-e / h2, n / h2, 0.0];
-    let d_elevation = [
-        d * n / (r2 * horizontal_m),
-        d * e / (r2 * horizontal_m),
-        -horizontal_m / r2,
-    ];
-    let angle_variance = variance(angles.sigma_rad, ANGLE_VARIANCE_FLOOR_RAD2);
-    let innovation_angles = [
-        wrap_angle_rad(angles.azimuth_rad - azimuth),
-        angles.elevation_rad - elevation,
-    ];
-    match angles.range {
-        None => {
-            let mut h = SMatrix::<f64, 2, 6>::zeros();
-            for j in 0..3 {
-                h[(0, j)] = d_azimuth[j];
-                h[(1, j)] = d_elevation[j];
-            }
-            Some(Model::Two(Linear {
-                innovation: SVector::<f64, 2>::from(innovation_angles),
-                h,
-                r: SMatrix::<f64, 2, 2>::from_diagonal_element(angle_variance),
-            }))
+/// Updates `state` and `covariance` in place with a measurement of the
+/// position alone (a position, or angles with or without range) made at
+/// the state's own time: the tracker's common case, done without the
+/// [`Model`] enum (whose 600-byte moves cost as much as the arithmetic).
+/// `None` for a degenerate geometry or a measurement with a velocity
+/// (unchanged); `Some(false)` when the update is refused numerically
+/// (unchanged); `Some(true)` when applied.
+pub(crate) fn update_position_only(
+    value: &MeasurementValue,
+    state: &mut Vector6<f64>,
+    covariance: &mut Matrix6<f64>,
+) -> Option<bool> {
+    let position = state.fixed_rows::<3>(0).into_owned();
+    match value {
+        MeasurementValue::Position {
+            position_ned_m,
+            sigma_m,
+        } => Some(
+            position_model(position_ned_m, sigma_m, &position).update_in_place(state, covariance),
+        ),
+        MeasurementValue::Angles(angles) => {
+            let geometry = AnglesGeometry::try_new(angles, &position)?;
+            Some(match &angles.range {
+                None => geometry.bearing_model().update_in_place(state, covariance),
+                Some(range) => geometry
+                    .bearing_range_model(range)
+                    .update_in_place(state, covariance),
+            })
         }
-        Some(range) => {
-            let mut h = SMatrix::<f64, 3, 6>::zeros();
-            for j in 0..3 {
-                h[(0, j)] = d_azimuth[j];
-                h[(1, j)] = d_elevation[j];
-                h[(2, j)] = relative[j] / range_m;
+        MeasurementValue::PositionVelocity { .. } => None,
+    }
+}
+
+/// The squared Mahalanobis distance and dimension of a measurement of the
+/// position alone made at the state's own time, like
+/// [`update_position_only`] without the [`Model`] enum. `None` for a
+/// degenerate geometry, a measurement with a velocity, or a failure.
+pub(crate) fn distance_squared_position_only(
+    value: &MeasurementValue,
+    state: &Vector6<f64>,
+    covariance: &Matrix6<f64>,
+) -> Option<(f64, usize)> {
+    let position = state.fixed_rows::<3>(0).into_owned();
+    match value {
+        MeasurementValue::Position {
+            position_ned_m,
+            sigma_m,
+        } => Some((
+            position_model(position_ned_m, sigma_m, &position).distance_squared(covariance)?,
+            3,
+        )),
+        MeasurementValue::Angles(angles) => {
+            let geometry = AnglesGeometry::try_new(angles, &position)?;
+            match &angles.range {
+                None => Some((geometry.bearing_model().distance_squared(covariance)?, 2)),
+                Some(range) => Some((
+                    geometry
+                        .bearing_range_model(range)
+                        .distance_squared(covariance)?,
+                    3,
+                )),
             }
-            let r = SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(
-                angle_variance,
-                angle_variance,
-                variance(range.sigma_m, POSITION_VARIANCE_FLOOR_M2),
-            ));
-            Some(Model::Three(Linear {
-                innovation: Vector3::new(
-                    innovation_angles[0],
-                    innovation_angles[1],
-                    range.range_m - range_m,
-                ),
-                h,
-                r,
-            }))
+        }
+        MeasurementValue::PositionVelocity { .. } => None,
+    }
+}
+
+/// The model of a measured position about the predicted `position`.
+fn position_model(
+    position_ned_m: &Point3<f64>,
+    sigma_m: &Vector3<f64>,
+    position: &Vector3<f64>,
+) -> Linear<3> {
+    let mut h = SMatrix::<f64, 3, 6>::zeros();
+    h.fixed_view_mut::<3, 3>(0, 0).fill_with_identity();
+    let r = SMatrix::<f64, 3, 3>::from_diagonal(
+        &sigma_m.map(|s| variance(s, POSITION_VARIANCE_FLOOR_M2)),
+    );
+    Linear {
+        innovation: position_ned_m.coords - position,
+        h,
+        r,
+        position_only: true,
+    }
+}
+
+/// The EKF linearisation of azimuth, elevation and optional range of
+/// `p − own_position` about a predicted position `p`.
+struct AnglesGeometry {
+    /// `p − own_position`, m.
+    relative: Vector3<f64>,
+    range_m: f64,
+    /// ∂az/∂p and ∂el/∂p.
+    d_azimuth: [f64; 3],
+    d_elevation: [f64; 3],
+    /// Measured minus predicted azimuth (wrapped) and elevation, rad.
+    innovation_angles: [f64; 2],
+    angle_variance_rad2: f64,
+}
+
+impl AnglesGeometry {
+    /// `None` when the target is at the sensor or within
+    /// [`MIN_COS_ELEVATION`] of straight above or below it.
+    fn try_new(angles: &Angles, position: &Vector3<f64>) -> Option<Self> {
+        let relative = position - angles.own_position_ned_m.coords;
+        let range_m = relative.norm();
+        let horizontal_m = relative.x.hypot(relative.y);
+        if !(range_m.is_finite()
+            && range_m >= MIN_RANGE_M
+            && horizontal_m >= MIN_COS_ELEVATION * range_m)
+        {
+            return None;
+        }
+        let (azimuth, elevation) = azimuth_elevation(&relative);
+        let (n, e, d) = (relative.x, relative.y, relative.z);
+        let (h2, r2) = (horizontal_m * horizontal_m, range_m * range_m);
+        // el = atan2(−d, ρ), ρ = √(n² + e²).
+        Some(Self {
+            relative,
+            range_m,
+            d_azimuth: [-e / h2, n / h2, 0.0],
+            d_elevation: [
+                d * n / (r2 * horizontal_m),
+                d * e / (r2 * horizontal_m),
+                -horizontal_m / r2,
+            ],
+            innovation_angles: [
+                wrap_angle_rad(angles.azimuth_rad - azimuth),
+                angles.elevation_rad - elevation,
+            ],
+            angle_variance_rad2: variance(angles.sigma_rad, ANGLE_VARIANCE_FLOOR_RAD2),
+        })
+    }
+
+    /// Azimuth and elevation.
+    fn bearing_model(&self) -> Linear<2> {
+        let mut h = SMatrix::<f64, 2, 6>::zeros();
+        for j in 0..3 {
+            h[(0, j)] = self.d_azimuth[j];
+            h[(1, j)] = self.d_elevation[j];
+        }
+        Linear {
+            innovation: SVector::<f64, 2>::from(self.innovation_angles),
+            h,
+            r: SMatrix::<f64, 2, 2>::from_diagonal_element(self.angle_variance_rad2),
+            position_only: true,
+        }
+    }
+
+    /// Azimuth, elevation and range.
+    fn bearing_range_model(&self, range: &Range) -> Linear<3> {
+        let mut h = SMatrix::<f64, 3, 6>::zeros();
+        for j in 0..3 {
+            h[(0, j)] = self.d_azimuth[j];
+            h[(1, j)] = self.d_elevation[j];
+            h[(2, j)] = self.relative[j] / self.range_m;
+        }
+        let r = SMatrix::<f64, 3, 3>::from_diagonal(&Vector3::new(
+            self.angle_variance_rad2,
+            self.angle_variance_rad2,
+            variance(range.sigma_m, POSITION_VARIANCE_FLOOR_M2),
+        ));
+        Linear {
+            innovation: Vector3::new(
+                self.innovation_angles[0],
+                self.innovation_angles[1],
+                range.range_m - self.range_m,
+            ),
+            h,
+            r,
+            position_only: true,
         }
     }
 }
@@ -555,6 +918,82 @@ mod tests {
             .unwrap();
         assert_relative_eq!(late.state, x_exact, epsilon = 1e-9);
         assert_relative_eq!(late.covariance, p_exact, epsilon = 1e-9);
+    }
+
+    /// The position-only products give the dense update and distance, for
+    /// every model whose Jacobian has zero velocity columns.
+    #[test]
+    fn position_only_update_matches_the_dense_one() {
+        fn check<const D: usize>(model: &Linear<D>, x: &Vector6<f64>, p: &Matrix6<f64>) {
+            assert!(model.position_only);
+            assert!(model.h.fixed_columns::<3>(3).iter().all(|v| *v == 0.0));
+            let dense = Linear {
+                position_only: false,
+                ..*model
+            };
+            let (fast, slow) = (model.update(x, p).unwrap(), dense.update(x, p).unwrap());
+            assert_relative_eq!(fast.state, slow.state, epsilon = 1e-9, max_relative = 1e-12);
+            assert_relative_eq!(
+                fast.covariance,
+                slow.covariance,
+                epsilon = 1e-9,
+                max_relative = 1e-12
+            );
+            assert_relative_eq!(
+                model.distance_squared(p).unwrap(),
+                dense.distance_squared(p).unwrap(),
+                max_relative = 1e-12
+            );
+        }
+        let p = spd_covariance() * 40.0;
+        let x = Vector6::new(900.0, -400.0, -250.0, -30.0, 5.0, 1.0);
+        let position = position_measurement(0.0, [905.0, -398.0, -251.0], 5.0);
+        let Some(Model::Three(model)) = linearise(&position.value, &x) else {
+            panic!("expected a 3-D model");
+        };
+        check(&model, &x, &p);
+        for range in [
+            None,
+            Some(Range {
+                range_m: 1000.0,
+                sigma_m: 30.0,
+            }),
+        ] {
+            let value = MeasurementValue::Angles(Angles {
+                own_position_ned_m: Point3::new(0.0, 0.0, -300.0),
+                azimuth_rad: -0.41,
+                elevation_rad: 0.06,
+                sigma_rad: 0.5e-3,
+                range,
+            });
+            match linearise(&value, &x) {
+                Some(Model::Two(model)) => check(&model, &x, &p),
+                Some(Model::Three(model)) => check(&model, &x, &p),
+                other => panic!("unexpected model {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn the_pivot_test_agrees_with_cholesky() {
+        let base = spd_covariance();
+        let mut seen = [false; 2];
+        for k in 0..200u32 {
+            // A family crossing the boundary of positive definiteness.
+            let shift = f64::from(k) * 0.05 - 5.0;
+            let mut m = base;
+            m[(2, 4)] += shift * 3.0;
+            m[(4, 2)] += shift * 3.0;
+            m[(5, 5)] += shift;
+            let definite = is_positive_definite(&m);
+            assert_eq!(definite, m.cholesky().is_some(), "shift {shift}");
+            seen[usize::from(definite)] = true;
+        }
+        assert_eq!(seen, [true, true], "the family crosses the boundary");
+        let mut nan = base;
+        nan[(5, 0)] = f64::NAN;
+        assert!(!is_positive_definite(&nan));
+        assert!(!is_positive_definite(&(base * f64::MAX)));
     }
 
     #[test]

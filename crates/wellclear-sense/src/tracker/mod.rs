@@ -47,7 +47,6 @@ mod tests;
 pub use track::{Track, TrackId, TrackStatus, UpdateError};
 
 use association::{Assigner, Candidate};
-use track::position_sigma_m;
 
 use crate::config::{SensorError, TrackerConfig};
 use crate::measurement::{Measurement, MeasurementValue};
@@ -250,12 +249,12 @@ impl Tracker {
         let before = self.tracks.len();
         self.tracks.retain(|track| {
             let stale = time_s - track.last_update_s > config.delete_after_s;
-            let (_, covariance) = if time_s > track.time_s {
-                track.predicted(time_s, &config)
+            // Closed form: pruning runs at every step, on every track.
+            let sigma_m = if time_s > track.time_s {
+                track.predicted_sigmas(time_s, &config).0
             } else {
-                (track.state, track.covariance)
+                track.position_sigma_m()
             };
-            let sigma_m = position_sigma_m(&covariance);
             !stale && sigma_m <= config.max_position_sigma_m
         });
         self.counters.deleted_tracks += (before - self.tracks.len()) as u64;

@@ -165,6 +165,64 @@ impl Track {
         }
     }
 
+    /// The state alone predicted to `time_s`, `F(dt) x` (the state of
+    /// [`Self::predicted`] without its covariance: what a consumer that
+    /// needs no covariance asks at every step). The current state for a
+    /// non-finite time or result.
+    ///
+    /// ```
+    /// # use nalgebra::{Vector6, Matrix6};
+    /// # use wellclear_sense::config::TrackerConfig;
+    /// # use wellclear_sense::tracker::Tracker;
+    /// # use wellclear_sense::{Measurement, MeasurementValue};
+    /// # let mut tracker = Tracker::try_new(TrackerConfig::default()).unwrap();
+    /// # tracker.process_scan(&[Measurement { time_s: 0.0, sensor: 0,
+    /// #     value: MeasurementValue::PositionVelocity { position_ned_m: [100.0, 0.0, 0.0].into(),
+    /// #         position_sigma_m: [5.0; 3].into(), velocity_ned_mps: [-20.0, 3.0, 0.0].into(),
+    /// #         velocity_sigma_mps: [1.0; 3].into(), icao: None },
+    /// #     truth_index: None }]);
+    /// let track = &tracker.tracks()[0]; // at 100 m north, flying at (−20, 3, 0) m/s
+    /// let later = track.predicted_state(2.0);
+    /// assert!((later[0] - 60.0).abs() < 1e-9 && (later[1] - 6.0).abs() < 1e-9);
+    /// ```
+    pub fn predicted_state(&self, time_s: f64) -> Vector6<f64> {
+        let dt_s = time_s - self.time_s;
+        if !dt_s.is_finite() {
+            return self.state;
+        }
+        let mut x = self.state;
+        for i in 0..3 {
+            x[i] += dt_s * self.state[i + 3];
+        }
+        if x.iter().all(|v| v.is_finite()) {
+            x
+        } else {
+            self.state
+        }
+    }
+
+    /// The RMS position and velocity σ per axis (`√(trace/3)` of the
+    /// position and velocity blocks) of the covariance predicted to
+    /// `time_s`, in closed form without the covariance: the traces of
+    /// `F P Fᵀ + Q` are `tr P_pp + 2 dt tr P_pv + dt² tr P_vv + q |dt|³`
+    /// and `tr P_vv + 3 q |dt|`. They agree with [`Self::predicted`]'s
+    /// (up to its regularisation of a singular result, ~1e-12 relative).
+    pub fn predicted_sigmas(&self, time_s: f64, config: &TrackerConfig) -> (f64, f64) {
+        let dt_s = time_s - self.time_s;
+        let p = &self.covariance;
+        let trace_pp = p[(0, 0)] + p[(1, 1)] + p[(2, 2)];
+        let trace_vv = p[(3, 3)] + p[(4, 4)] + p[(5, 5)];
+        if !dt_s.is_finite() || dt_s == 0.0 {
+            return ((trace_pp / 3.0).sqrt(), (trace_vv / 3.0).sqrt());
+        }
+        let trace_pv = p[(0, 3)] + p[(1, 4)] + p[(2, 5)];
+        let q = config.acceleration_psd_m2ps3;
+        let dt = dt_s.abs();
+        let position = trace_pp + 2.0 * dt_s * trace_pv + dt_s * dt_s * trace_vv + q * dt * dt * dt;
+        let velocity = trace_vv + 3.0 * q * dt;
+        ((position / 3.0).sqrt(), (velocity / 3.0).sqrt())
+    }
+
     /// Predicts the track forward to `time_s` (no-op unless later than
     /// [`Self::time_s`]), regularising the covariance if rounding made it
     /// singular ([`filter::regularised`]). Returns `false`, leaving it
@@ -174,16 +232,13 @@ impl Track {
         if !(dt_s > 0.0 && dt_s.is_finite()) {
             return true;
         }
-        let (x, p) = filter::predict(
+        let (x, mut p) = filter::predict(
             &self.state,
             &self.covariance,
             dt_s,
             config.acceleration_psd_m2ps3,
         );
-        let Some(p) = filter::regularised(p) else {
-            return false;
-        };
-        if !x.iter().all(|v| v.is_finite()) {
+        if !(x.iter().all(|v| v.is_finite()) && filter::regularise(&mut p)) {
             return false;
         }
         self.state = x;
@@ -204,6 +259,16 @@ impl Track {
     ) -> Option<(f64, usize)> {
         if !measurement.is_valid() {
             return None;
+        }
+        let position_only = !matches!(measurement.value, MeasurementValue::PositionVelocity { .. });
+        if position_only && measurement.time_s == self.time_s {
+            // The common case (the tracker predicts every track to the
+            // scan's time first), without the general model.
+            return filter::distance_squared_position_only(
+                &measurement.value,
+                &self.state,
+                &self.covariance,
+            );
         }
         let later = measurement.time_s > self.time_s;
         let (x, p, time_s) = if later {
@@ -233,18 +298,35 @@ impl Track {
         if !self.predict_to(measurement.time_s, config) {
             return Err(UpdateError::Numerical);
         }
-        let model = effective_model(
-            &self.state,
-            self.time_s,
-            measurement,
-            config.acceleration_psd_m2ps3,
-        )
-        .ok_or(UpdateError::Degenerate)?;
-        let updated = model
-            .update(&self.state, &self.covariance)
-            .ok_or(UpdateError::Numerical)?;
-        self.state = updated.state;
-        self.covariance = updated.covariance;
+        let in_sequence = measurement.time_s == self.time_s;
+        let applied = match measurement.value {
+            MeasurementValue::Position { .. } | MeasurementValue::Angles(_) if in_sequence => {
+                filter::update_position_only(
+                    &measurement.value,
+                    &mut self.state,
+                    &mut self.covariance,
+                )
+            }
+            _ => effective_model(
+                &self.state,
+                self.time_s,
+                measurement,
+                config.acceleration_psd_m2ps3,
+            )
+            .map(|model| match model.update(&self.state, &self.covariance) {
+                Some(updated) => {
+                    self.state = updated.state;
+                    self.covariance = updated.covariance;
+                    true
+                }
+                None => false,
+            }),
+        };
+        match applied {
+            None => return Err(UpdateError::Degenerate),
+            Some(false) => return Err(UpdateError::Numerical),
+            Some(true) => {}
+        }
         self.last_update_s = self.last_update_s.max(measurement.time_s);
         self.truth_index = measurement.truth_index;
         if let MeasurementValue::PositionVelocity {
@@ -311,6 +393,7 @@ fn sensor_bit(sensor: usize) -> u64 {
 
 #[cfg(test)]
 mod tests {
+    use super::position_sigma_m as position_sigma_m_of;
     use super::*;
     use nalgebra::{Point3, Vector3};
 
@@ -375,5 +458,30 @@ mod tests {
         assert!((back.trace() - forward.trace()).abs() < 1e-9);
         assert!(back.trace() > t.covariance.trace());
         assert_eq!(t.predicted(f64::NAN, &config).1, t.covariance);
+    }
+
+    #[test]
+    fn closed_form_predictions_match_the_full_one() {
+        let config = TrackerConfig::default();
+        let mut t = track();
+        t.state = Vector6::new(1000.0, -200.0, -300.0, -40.0, 6.0, 1.5);
+        let a = Matrix6::from_fn(|i, j| ((i * 5 + j * 7) % 6) as f64 - 2.5);
+        t.covariance = a * a.transpose() + Matrix6::identity() * 2.0;
+        for time_s in [0.0, 0.013, 1.0, -0.5, 7.0] {
+            let (x, p) = t.predicted(time_s, &config);
+            approx::assert_relative_eq!(t.predicted_state(time_s), x, max_relative = 1e-14);
+            let (position_sigma_m, velocity_sigma_mps) = t.predicted_sigmas(time_s, &config);
+            approx::assert_relative_eq!(
+                position_sigma_m,
+                position_sigma_m_of(&p),
+                max_relative = 1e-12
+            );
+            approx::assert_relative_eq!(
+                velocity_sigma_mps,
+                (p.fixed_view::<3, 3>(3, 3).trace() / 3.0).sqrt(),
+                max_relative = 1e-12
+            );
+        }
+        assert_eq!(t.predicted_state(f64::INFINITY), t.state);
     }
 }
