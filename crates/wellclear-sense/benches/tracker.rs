@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the tracker's per-measurement work: (a) one
-//! prediction and Position update of a confirmed track, (b) one camera EKF
+//! prediction and Position update of a confirmed track, streaming (as in
+//! the tracker) and on a fresh copy each time, (b) one camera EKF
 //! update (angles and range), both with the routines `process_scan`
 //! applies to an associated pair ([`Track::predict_to`], [`Track::update`]),
 //! and (c) a whole scan of one measurement on one track (gating,
@@ -79,8 +80,34 @@ fn benches(c: &mut Criterion) {
     let (tracker, next) = steady_tracker();
     let track: Track = tracker.tracks()[0].clone();
 
-    let measurement = position_at(next);
+    // The per-measurement work of a steady track: one track, warm in the
+    // cache as in the tracker, predicted to and updated with each of a
+    // stream of 15 Hz measurements (precomputed, so the stream's
+    // arithmetic is not timed; a fresh copy of the track every
+    // STREAM_LENGTH measurements).
+    const STREAM_LENGTH: usize = 1 << 14;
+    let stream: Vec<Measurement> = (next..next + STREAM_LENGTH as u64)
+        .map(position_at)
+        .collect();
+    let mut streaming = track.clone();
+    let mut k = 0;
     c.bench_function("tracker/predict_update_position", |b| {
+        b.iter(|| {
+            if k == STREAM_LENGTH {
+                streaming = track.clone();
+                k = 0;
+            }
+            let m = &stream[k];
+            k += 1;
+            streaming.predict_to(black_box(m.time_s), &config);
+            streaming.update(black_box(m), &config).unwrap();
+        })
+    });
+
+    // The same on a fresh copy of the track each time, out of the cache
+    // (criterion's batched inputs): an upper bound.
+    let measurement = position_at(next);
+    c.bench_function("tracker/predict_update_position_fresh_copy", |b| {
         b.iter_batched_ref(
             || track.clone(),
             |t| {

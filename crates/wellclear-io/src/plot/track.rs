@@ -151,7 +151,7 @@ fn draw_track<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let shown = &figure.obstacles[..figure.obstacles.len().min(MAX_TRACKED_OBSTACLES)];
-    let mut what = "track estimate − truth, ±2σ shaded".to_owned();
+    let mut what = "track − truth, ±2σ shaded".to_owned();
     if shown.len() < figure.obstacles.len() {
         what += &format!(
             " (first {} of {} tracked obstacles)",
@@ -159,7 +159,9 @@ fn draw_track<DB: DrawingBackend>(
             figure.obstacles.len()
         );
     }
-    let body = root.titled(&title(figure.scenario, figure.summary, &what), (FONT, 26))?;
+    // 22 px, not the views' 26: a Monte Carlo run's title carries a
+    // 19-digit seed and would not fit the width.
+    let body = root.titled(&title(figure.scenario, figure.summary, &what), (FONT, 22))?;
     // No tracked obstacle: the title alone (write_run_plots writes none).
     let blocks = if shown.is_empty() {
         Vec::new()
@@ -504,7 +506,7 @@ mod tests {
         let has = |text: &str| labels.iter().any(|l| l == text);
         let starts = |text: &str| labels.iter().any(|l| l.starts_with(text));
         assert!(
-            has("A (spn, ellipsoid, seed 1, noise on): track estimate − truth, ±2σ shaded"),
+            has("A (spn, ellipsoid, seed 1, noise on): track − truth, ±2σ shaded"),
             "{labels:?}"
         );
         let ids = track_ids(&run.1, 0);
