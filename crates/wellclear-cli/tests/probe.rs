@@ -7,9 +7,8 @@ mod common;
 use common::{scratch, wellclear, with_closed_stdout};
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 const HEADER: &str = "id,own_n_m,own_e_m,own_d_m,own_vn_mps,own_ve_mps,own_vd_mps,int_n_m,int_e_m,int_d_m,int_vn_mps,int_ve_mps,int_vd_mps";
 
@@ -22,25 +21,6 @@ fn probe_rows(dir: &Path, standard: &str, body: &str) -> Output {
     let path = dir.join(format!("{standard}.csv"));
     std::fs::write(&path, format!("{HEADER}\n{body}")).unwrap();
     wellclear(&["probe", "--standard", standard, path.to_str().unwrap()])
-}
-
-fn probe_stdin(args: &[&str], input: &[u8]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_wellclear"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let input = input.to_vec();
-    let writer = std::thread::spawn(move || {
-        // The probe may stop reading at a bad row: a broken pipe is fine.
-        let _ = stdin.write_all(&input);
-    });
-    let out = child.wait_with_output().unwrap();
-    writer.join().unwrap();
-    out
 }
 
 /// Finding 1.2: squares of huge positions or speeds overflowed into a false
@@ -127,7 +107,7 @@ fn boundaries_follow_daidalus() {
 #[test]
 fn a_zero_or_negative_lookahead_is_refused() {
     for value in ["0", "-5"] {
-        let out = probe_stdin(
+        let out = common::with_stdin(
             &["probe", "--standard", "nmac", "--lookahead-s", value, "-"],
             format!("{HEADER}\n").as_bytes(),
         );
@@ -169,7 +149,7 @@ fn large_input(rows: usize, bad: Option<(usize, &str)>) -> String {
 fn a_bad_row_late_in_a_large_input_writes_nothing() {
     let rows = 300_000;
     let good = large_input(rows, None);
-    let out = probe_stdin(&["probe", "--standard", "do365", "-"], good.as_bytes());
+    let out = common::with_stdin(&["probe", "--standard", "do365", "-"], good.as_bytes());
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert_eq!(out.stdout.iter().filter(|&&b| b == b'\n').count(), rows + 1);
     assert!(out.stdout.len() > 8 << 20, "small enough to stay in memory");
@@ -191,7 +171,7 @@ fn a_bad_row_late_in_a_large_input_writes_nothing() {
         std::fs::write(&path, &input).unwrap();
         for out in [
             wellclear(&["probe", "--standard", "do365", path.to_str().unwrap()]),
-            probe_stdin(&["probe", "--standard", "do365", "-"], input.as_bytes()),
+            common::with_stdin(&["probe", "--standard", "do365", "-"], input.as_bytes()),
         ] {
             assert_eq!(out.status.code(), Some(2));
             assert!(out.stdout.is_empty(), "partial output");

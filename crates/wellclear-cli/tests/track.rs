@@ -8,9 +8,7 @@ mod common;
 use common::{scratch, wellclear, with_closed_stdout};
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
 
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
@@ -69,24 +67,6 @@ fn last_block(rows: &[Row]) -> Vec<Row> {
 
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()
-}
-
-fn run_stdin(args: &[&str], input: &[u8]) -> Output {
-    let mut child = Command::new(common::binary())
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stdin = child.stdin.take().unwrap();
-    let input = input.to_vec();
-    let writer = std::thread::spawn(move || {
-        let _ = stdin.write_all(&input);
-    });
-    let out = child.wait_with_output().unwrap();
-    writer.join().unwrap();
-    out
 }
 
 /// SplitMix64 with Box–Muller normals: seeded noise without a dependency.
@@ -197,7 +177,7 @@ fn position_rows_give_one_confirmed_track_with_the_true_velocity() {
 #[test]
 fn stdin_out_file_and_confirmed_only() {
     let log = position_log(7);
-    let from_stdin = run_stdin(&["track", "-"], log.as_bytes());
+    let from_stdin = common::with_stdin(&["track", "-"], log.as_bytes());
     assert!(from_stdin.status.success(), "{}", text(&from_stdin.stderr));
     let dir = scratch("track-stdin");
     let input = dir.join("in.csv");
@@ -219,7 +199,7 @@ fn stdin_out_file_and_confirmed_only() {
         2,
         "a temporary left"
     );
-    let confirmed = run_stdin(&["track", "--confirmed-only", "-"], log.as_bytes());
+    let confirmed = common::with_stdin(&["track", "--confirmed-only", "-"], log.as_bytes());
     let rows = parse_output(&confirmed.stdout);
     assert!(!rows.is_empty() && rows.iter().all(|r| r.confirmed));
     assert!(rows.len() < parse_output(&from_file.stdout).len());
@@ -265,7 +245,7 @@ fn adsb_and_camera_rows_of_one_target_make_one_track() {
         )
         .unwrap();
     }
-    let out = run_stdin(&["track", "-"], csv.as_bytes());
+    let out = common::with_stdin(&["track", "-"], csv.as_bytes());
     assert!(out.status.success(), "{}", text(&out.stderr));
     let rows = parse_output(&out.stdout);
     let last = last_block(&rows);
@@ -342,7 +322,7 @@ fn a_bad_row_exits_2_with_one_line_and_writes_nothing() {
             "a temporary left"
         );
         // Stdin: named `stdin`, nothing on stdout.
-        let out = run_stdin(&["track", "-"], &std::fs::read(&input).unwrap());
+        let out = common::with_stdin(&["track", "-"], &std::fs::read(&input).unwrap());
         assert_eq!(out.status.code(), Some(2));
         assert!(out.stdout.is_empty(), "partial output");
         assert!(
@@ -352,7 +332,7 @@ fn a_bad_row_exits_2_with_one_line_and_writes_nothing() {
         );
     }
     // An unknown column, a missing file.
-    let out = run_stdin(&["track", "-"], b"time_s,kind,speed_mps\n");
+    let out = common::with_stdin(&["track", "-"], b"time_s,kind,speed_mps\n");
     assert_eq!(out.status.code(), Some(2));
     assert!(
         text(&out.stderr).contains("stdin: line 1: unknown column \"speed_mps\""),
@@ -387,7 +367,7 @@ fn tracker_options_are_checked() {
         let mut all = vec!["track"];
         all.extend_from_slice(args);
         all.push("-");
-        let out = run_stdin(&all, log.as_bytes());
+        let out = common::with_stdin(&all, log.as_bytes());
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         let err = text(&out.stderr);
         assert!(err.contains(expected), "{err} lacks {expected}");
@@ -395,10 +375,10 @@ fn tracker_options_are_checked() {
         assert!(out.stdout.is_empty());
     }
     // A usage error of clap's own: exit 2 too.
-    let out = run_stdin(&["track", "--confirm", "3", "-"], log.as_bytes());
+    let out = common::with_stdin(&["track", "--confirm", "3", "-"], log.as_bytes());
     assert_eq!(out.status.code(), Some(2));
     // Accepted values change nothing else.
-    let out = run_stdin(
+    let out = common::with_stdin(
         &[
             "track",
             "--confirm",

@@ -77,7 +77,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     let camera = ImageCamera::default();
     let spans: Vec<f64> = SPANS.iter().map(|(b, _)| *b).collect();
     let cal = calibrate(&settings, &camera, &RANGES_M, &spans, frames, SEED)?;
-    print_table(&cal);
+    println!("{cal}");
 
     std::fs::create_dir_all(&out_dir)?;
     let path = out_dir.join(FILE_NAME);
@@ -96,31 +96,6 @@ fn main() -> Result<(), Box<dyn Error>> {
     root.present()?;
     println!("wrote {}", path.display());
     Ok(())
-}
-
-/// The table and fit, as `print_default_calibration` prints them.
-fn print_table(cal: &Calibration) {
-    println!("wingspan_m range_m rate rms_mrad range_ratio false_alarms");
-    for c in &cal.cells {
-        println!(
-            "{:5.1} {:6.0} {:5.3} {:6.3} {:6.3} {}",
-            c.wingspan_m,
-            c.range_m,
-            c.detection_rate,
-            c.rms_angular_error_rad.map_or(f64::NAN, |e| e * 1e3),
-            c.mean_range_ratio.unwrap_or(f64::NAN),
-            c.false_alarms
-        );
-    }
-    println!(
-        "r50 {:.0} m, p_max {:.3}, residual {:.3}, sigma {:.3} mrad, false alarms/frame {:.4}, r50 by wingspan {:?}",
-        cal.half_detection_range_m,
-        cal.max_detection_probability,
-        cal.fit_rms_residual,
-        cal.sigma_rad.unwrap_or(f64::NAN) * 1e3,
-        cal.false_alarms_per_frame,
-        cal.half_detection_range_by_wingspan_m
-    );
 }
 
 /// A legend entry without data: `style` drawn as a 24 px line, dashed or

@@ -100,6 +100,40 @@ pub struct Calibration {
     pub sigma_rad: Option<f64>,
 }
 
+impl std::fmt::Display for Calibration {
+    /// The calibration table, one line per cell, then the fit: what the
+    /// `print_default_calibration` test and the `calibration_plot` example
+    /// print.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "wingspan_m range_m rate rms_mrad range_ratio false_alarms"
+        )?;
+        for c in &self.cells {
+            writeln!(
+                f,
+                "{:5.1} {:6.0} {:5.3} {:6.3} {:6.3} {}",
+                c.wingspan_m,
+                c.range_m,
+                c.detection_rate,
+                c.rms_angular_error_rad.map_or(f64::NAN, |e| e * 1e3),
+                c.mean_range_ratio.unwrap_or(f64::NAN),
+                c.false_alarms
+            )?;
+        }
+        write!(
+            f,
+            "r50 {:.0} m, p_max {:.3}, residual {:.3}, sigma {:.3} mrad, false alarms/frame {:.4}, r50 by wingspan {:?}",
+            self.half_detection_range_m,
+            self.max_detection_probability,
+            self.fit_rms_residual,
+            self.sigma_rad.unwrap_or(f64::NAN) * 1e3,
+            self.false_alarms_per_frame,
+            self.half_detection_range_by_wingspan_m
+        )
+    }
+}
+
 impl Calibration {
     /// `base` with the fitted `half_detection_range_m`,
     /// `max_detection_probability` and (if measured) `sigma_rad`.
@@ -571,27 +605,7 @@ mod tests {
             1,
         )
         .unwrap();
-        println!("wingspan_m range_m rate rms_mrad range_ratio false_alarms");
-        for c in &cal.cells {
-            println!(
-                "{:5.1} {:6.0} {:5.3} {:6.3} {:6.3} {}",
-                c.wingspan_m,
-                c.range_m,
-                c.detection_rate,
-                c.rms_angular_error_rad.map_or(f64::NAN, |e| e * 1e3),
-                c.mean_range_ratio.unwrap_or(f64::NAN),
-                c.false_alarms
-            );
-        }
-        println!(
-            "r50 {:.0} m, p_max {:.3}, residual {:.3}, sigma {:.3} mrad, false alarms/frame {:.4}, r50 by wingspan {:?}",
-            cal.half_detection_range_m,
-            cal.max_detection_probability,
-            cal.fit_rms_residual,
-            cal.sigma_rad.unwrap_or(f64::NAN) * 1e3,
-            cal.false_alarms_per_frame,
-            cal.half_detection_range_by_wingspan_m
-        );
+        println!("{cal}");
     }
 
     #[test]

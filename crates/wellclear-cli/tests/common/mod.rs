@@ -26,6 +26,29 @@ pub fn wellclear(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// Runs the binary with `input` on its stdin, written from a thread so a
+/// large input cannot dead-lock against the output; a broken pipe (the
+/// binary stopped reading at a bad row) is fine.
+pub fn with_stdin(args: &[&str], input: &[u8]) -> Output {
+    use std::io::Write as _;
+    use std::process::Stdio;
+    let mut child = Command::new(binary())
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let input = input.to_vec();
+    let writer = std::thread::spawn(move || {
+        let _ = stdin.write_all(&input);
+    });
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    out
+}
+
 /// Runs the binary with stdout a pipe whose reader is gone before it
 /// writes (`wellclear … | head -0`), progress lines held back.
 pub fn with_closed_stdout(args: &[&str]) -> Output {
