@@ -1,6 +1,8 @@
 //! Criterion benchmarks of the tracker's per-measurement work: (a) one
 //! prediction and Position update of a confirmed track, streaming (as in
-//! the tracker) and on a fresh copy each time, (b) one camera EKF
+//! the tracker; axes uncorrelated, as in a track started from positions,
+//! or correlated by an earlier angles update) and on a fresh copy each
+//! time, (b) one camera EKF
 //! update (angles and range), both with the routines `process_scan`
 //! applies to an associated pair ([`Track::predict_to`], [`Track::update`]),
 //! and (c) a whole scan of one measurement on one track (gating,
@@ -75,25 +77,25 @@ fn steady_tracker() -> (Tracker, u64) {
     (tracker, steps)
 }
 
-fn benches(c: &mut Criterion) {
-    let config = TrackerConfig::default();
-    let (tracker, next) = steady_tracker();
-    let track: Track = tracker.tracks()[0].clone();
+const STREAM_LENGTH: usize = 1 << 14;
 
-    // The per-measurement work of a steady track: one track, warm in the
-    // cache as in the tracker, predicted to and updated with each of a
-    // stream of 15 Hz measurements (precomputed, so the stream's
-    // arithmetic is not timed; a fresh copy of the track every
-    // STREAM_LENGTH measurements).
-    const STREAM_LENGTH: usize = 1 << 14;
-    let stream: Vec<Measurement> = (next..next + STREAM_LENGTH as u64)
-        .map(position_at)
-        .collect();
+/// The per-measurement work of a steady track: one track, warm in the
+/// cache as in the tracker, predicted to and updated with each of a stream
+/// of 15 Hz measurements (precomputed, so the stream's arithmetic is not
+/// timed; a fresh copy of `track` every `restart_every` measurements).
+fn bench_stream(
+    c: &mut Criterion,
+    name: &str,
+    track: &Track,
+    stream: &[Measurement],
+    restart_every: usize,
+) {
+    let config = TrackerConfig::default();
     let mut streaming = track.clone();
     let mut k = 0;
-    c.bench_function("tracker/predict_update_position", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
-            if k == STREAM_LENGTH {
+            if k == restart_every {
                 streaming = track.clone();
                 k = 0;
             }
@@ -103,6 +105,39 @@ fn benches(c: &mut Criterion) {
             streaming.update(black_box(m), &config).unwrap();
         })
     });
+}
+
+fn benches(c: &mut Criterion) {
+    let config = TrackerConfig::default();
+    let (tracker, next) = steady_tracker();
+    let track: Track = tracker.tracks()[0].clone();
+
+    let stream: Vec<Measurement> = (next..next + STREAM_LENGTH as u64)
+        .map(position_at)
+        .collect();
+    // A track started from positions has uncorrelated axes, and keeps
+    // them (the tracker's axis-by-axis shortcut).
+    bench_stream(
+        c,
+        "tracker/predict_update_position",
+        &track,
+        &stream,
+        STREAM_LENGTH,
+    );
+    // One angles update correlates the axes: the general 6 × 6 routines.
+    // Position updates alone make the correlation decay geometrically
+    // (through subnormal numbers, which are slow, after a few hundred
+    // updates), so the track is restarted every 4 s (60 measurements) as
+    // if the camera updated it again.
+    let mut coupled = track.clone();
+    coupled.update(&angles_at(track.time_s), &config).unwrap();
+    bench_stream(
+        c,
+        "tracker/predict_update_position_coupled",
+        &coupled,
+        &stream,
+        60,
+    );
 
     // The same on a fresh copy of the track each time, out of the cache
     // (criterion's batched inputs): an upper bound.

@@ -24,9 +24,14 @@
 //! Every result is checked: all finite and `P` positive definite (its
 //! Cholesky factorisation succeeds), otherwise the update is refused and
 //! the caller keeps the previous estimate.
+//!
+//! While a track's axes are uncorrelated (started from positions, updated
+//! with positions), its prediction, position updates and checks run axis
+//! by axis in [`super::decoupled`], with the same results.
 
 use nalgebra::{Matrix6, Point3, SMatrix, SVector, Vector3, Vector6};
 
+use super::decoupled;
 use crate::measurement::{Angles, Measurement, MeasurementValue, Range, azimuth_elevation};
 
 /// Floor of a position or range variance, m² ((1 mm)²): a σ of zero
@@ -55,10 +60,7 @@ pub fn transition(dt_s: f64) -> Matrix6<f64> {
 /// density `psd_m2ps3` per axis. Backwards in time it is also added (with
 /// `|dt|`), which keeps a retrodicted covariance conservative.
 pub fn process_noise(dt_s: f64, psd_m2ps3: f64) -> Matrix6<f64> {
-    let dt = dt_s.abs();
-    let position = psd_m2ps3 * dt * dt * dt / 3.0;
-    let cross = psd_m2ps3 * dt * dt / 2.0;
-    let velocity = psd_m2ps3 * dt;
+    let [position, cross, velocity] = process_noise_entries(dt_s, psd_m2ps3);
     let mut q = Matrix6::zeros();
     for i in 0..3 {
         q[(i, i)] = position;
@@ -69,9 +71,21 @@ pub fn process_noise(dt_s: f64, psd_m2ps3: f64) -> Matrix6<f64> {
     q
 }
 
+/// The three distinct entries of [`process_noise`] per axis: position
+/// variance, position-velocity covariance, velocity variance.
+pub(crate) fn process_noise_entries(dt_s: f64, psd_m2ps3: f64) -> [f64; 3] {
+    let dt = dt_s.abs();
+    [
+        psd_m2ps3 * dt * dt * dt / 3.0,
+        psd_m2ps3 * dt * dt / 2.0,
+        psd_m2ps3 * dt,
+    ]
+}
+
 /// `(F x, F P Fᵀ + Q(|dt|))`, symmetrised. Computed by blocks (`F` is
 /// identity plus `dt` in the upper right), which costs 72 multiply-adds
 /// instead of 432 for the two dense products.
+#[inline]
 pub fn predict(
     state: &Vector6<f64>,
     covariance: &Matrix6<f64>,
@@ -96,7 +110,14 @@ pub fn predict(
             p[(i, j)] += dt_s * fp[(i, j + 3)];
         }
     }
-    p += process_noise(dt_s, psd_m2ps3);
+    // + Q(|dt|), its twelve non-zero entries only.
+    let [position, cross, velocity] = process_noise_entries(dt_s, psd_m2ps3);
+    for i in 0..3 {
+        p[(i, i)] += position;
+        p[(i, i + 3)] += cross;
+        p[(i + 3, i)] += cross;
+        p[(i + 3, i + 3)] += velocity;
+    }
     (x, symmetrise(&p))
 }
 
@@ -132,12 +153,15 @@ pub const PIVOT_MARGIN: f64 = 1e-10;
 /// ```
 pub fn is_positive_definite(matrix: &Matrix6<f64>) -> bool {
     // A sum of finite numbers times zero is zero; any NaN or infinity
-    // (or an overflowing sum, refused too) makes it NaN.
-    let mut sum = 0.0;
-    for v in matrix.as_slice() {
-        sum += v;
+    // (or an overflowing sum, refused too) makes it NaN. Four partial
+    // sums, not one chain of 36 dependent additions.
+    let mut sums = [0.0f64; 4];
+    for chunk in matrix.as_slice().chunks_exact(4) {
+        for (sum, v) in sums.iter_mut().zip(chunk) {
+            *sum += v;
+        }
     }
-    if sum * 0.0 != 0.0 {
+    if (sums[0] + sums[1] + sums[2] + sums[3]) * 0.0 != 0.0 {
         return false;
     }
     // L (unit diagonal not stored) and D, filled column by column; each
@@ -304,6 +328,9 @@ impl<const D: usize> Linear<D> {
     /// Applies [`Self::update`] to `state` and `covariance` in place;
     /// `false`, leaving them unchanged, where it returns `None`.
     fn update_in_place(&self, state: &mut Vector6<f64>, covariance: &mut Matrix6<f64>) -> bool {
+        if self.position_only {
+            return self.update_of_position_in_place::<false>(state, covariance);
+        }
         match self.update(state, covariance) {
             Some(updated) => {
                 *state = updated.state;
@@ -344,36 +371,77 @@ impl<const D: usize> Linear<D> {
     /// over plain arrays with constant bounds: the compiler unrolls every
     /// loop, which makes this update about twice as fast as the same
     /// products through nalgebra's generic ones.
-    #[allow(
-        clippy::needless_range_loop,
-        reason = "index loops over the matrices read like the formulas"
-    )]
     fn update_of_position(
         &self,
         state: &Vector6<f64>,
         covariance: &Matrix6<f64>,
     ) -> Option<Updated> {
+        let mut updated = Updated {
+            state: *state,
+            covariance: *covariance,
+        };
+        self.update_of_position_in_place::<false>(&mut updated.state, &mut updated.covariance)
+            .then_some(updated)
+    }
+
+    /// [`Self::update_of_position`] in place: `false`, leaving `state` and
+    /// `covariance` unchanged, where it returns `None` (no 300-byte result
+    /// to copy back). `IDENTITY` says that `H_p` is the identity and `R`
+    /// diagonal (a measured position): the products by `H` and by the
+    /// zeros of `R` are left out, which changes no bit of the result (each
+    /// multiplies by one or adds a zero).
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops over the matrices read like the formulas"
+    )]
+    fn update_of_position_in_place<const IDENTITY: bool>(
+        &self,
+        state: &mut Vector6<f64>,
+        covariance: &mut Matrix6<f64>,
+    ) -> bool {
+        debug_assert!(self.position_only);
+        debug_assert!(
+            !IDENTITY
+                || (0..D).all(|r| (0..D).all(|c| {
+                    let one = if r == c { 1.0 } else { 0.0 };
+                    self.h[(r, c)] == one && (r == c || self.r[(r, c)] == 0.0)
+                }))
+        );
         let h = &self.h;
-        let p = covariance;
+        let p = &*covariance;
         // H P (D × 6).
         let mut hp = [[0.0f64; 6]; D];
         for (r, row) in hp.iter_mut().enumerate() {
             for (c, entry) in row.iter_mut().enumerate() {
-                *entry = h[(r, 0)] * p[(0, c)] + h[(r, 1)] * p[(1, c)] + h[(r, 2)] * p[(2, c)];
+                *entry = if IDENTITY {
+                    p[(r, c)]
+                } else {
+                    h[(r, 0)] * p[(0, c)] + h[(r, 1)] * p[(1, c)] + h[(r, 2)] * p[(2, c)]
+                };
             }
         }
         // S = (H P) Hᵀ + R, symmetrised.
         let mut s = SMatrix::<f64, D, D>::zeros();
         for r in 0..D {
             for c in 0..D {
-                s[(r, c)] = hp[r][0] * h[(c, 0)]
-                    + hp[r][1] * h[(c, 1)]
-                    + hp[r][2] * h[(c, 2)]
-                    + self.r[(r, c)];
+                s[(r, c)] = if IDENTITY {
+                    if r == c {
+                        hp[r][c] + self.r[(r, c)]
+                    } else {
+                        hp[r][c]
+                    }
+                } else {
+                    hp[r][0] * h[(c, 0)]
+                        + hp[r][1] * h[(c, 1)]
+                        + hp[r][2] * h[(c, 2)]
+                        + self.r[(r, c)]
+                };
             }
         }
         // Kᵀ = S⁻¹ H P, then K (6 × D).
-        let gain_t = solve_spd(&symmetrise(&s), &hp)?;
+        let Some(gain_t) = solve_spd(&symmetrise(&s), &hp) else {
+            return false;
+        };
         let mut gain = [[0.0f64; D]; 6];
         for (i, row) in gain.iter_mut().enumerate() {
             for (r, entry) in row.iter_mut().enumerate() {
@@ -387,41 +455,54 @@ impl<const D: usize> Linear<D> {
             }
         }
         // A = P − K H P; M = K R − A Hᵀ; P' = A + M Kᵀ (see `update`).
+        // Every loop over `j` runs along rows in memory (SIMD), each entry
+        // summing its terms in the order of `r` as the formulas do.
         let mut a = [[0.0f64; 6]; 6];
         for (i, row) in a.iter_mut().enumerate() {
             for (j, entry) in row.iter_mut().enumerate() {
-                let mut v = p[(i, j)];
-                for r in 0..D {
-                    v -= gain[i][r] * hp[r][j];
+                *entry = p[(i, j)];
+            }
+            for r in 0..D {
+                for j in 0..6 {
+                    row[j] -= gain[i][r] * hp[r][j];
                 }
-                *entry = v;
             }
         }
         let mut m = [[0.0f64; D]; 6];
         for (i, row) in m.iter_mut().enumerate() {
             for (r, entry) in row.iter_mut().enumerate() {
-                let mut v = -(a[i][0] * h[(r, 0)] + a[i][1] * h[(r, 1)] + a[i][2] * h[(r, 2)]);
-                for q in 0..D {
-                    v += gain[i][q] * self.r[(q, r)];
-                }
-                *entry = v;
+                *entry = if IDENTITY {
+                    -a[i][r] + gain[i][r] * self.r[(r, r)]
+                } else {
+                    let mut v = -(a[i][0] * h[(r, 0)] + a[i][1] * h[(r, 1)] + a[i][2] * h[(r, 2)]);
+                    for q in 0..D {
+                        v += gain[i][q] * self.r[(q, r)];
+                    }
+                    v
+                };
             }
         }
+        let mut joseph = a;
+        for (i, row) in joseph.iter_mut().enumerate() {
+            for r in 0..D {
+                for j in 0..6 {
+                    row[j] += m[i][r] * gain_t[r][j];
+                }
+            }
+        }
+        // Symmetrised as `symmetrise` does, straight into the result.
         let mut updated = Matrix6::zeros();
         for i in 0..6 {
             for j in 0..6 {
-                let mut v = a[i][j];
-                for r in 0..D {
-                    v += m[i][r] * gain[j][r];
-                }
-                updated[(i, j)] = v;
+                updated[(i, j)] = (joseph[i][j] + joseph[j][i]) * 0.5;
             }
         }
-        let updated = symmetrise(&updated);
-        (x.iter().all(|v| v.is_finite()) && is_positive_definite(&updated)).then_some(Updated {
-            state: x,
-            covariance: updated,
-        })
+        if !(x.iter().all(|v| v.is_finite()) && is_positive_definite(&updated)) {
+            return false;
+        }
+        *state = x;
+        *covariance = updated;
+        true
     }
 }
 
@@ -607,9 +688,13 @@ pub(crate) fn update_position_only(
         MeasurementValue::Position {
             position_ned_m,
             sigma_m,
-        } => Some(
-            position_model(position_ned_m, sigma_m, &position).update_in_place(state, covariance),
-        ),
+        } => Some(if decoupled::is_decoupled(covariance) {
+            decoupled::update_position(&position_ned_m.coords, sigma_m, state, covariance)
+        } else {
+            // `H_p = I`, `R` diagonal.
+            position_model(position_ned_m, sigma_m, &position)
+                .update_of_position_in_place::<true>(state, covariance)
+        }),
         MeasurementValue::Angles(angles) => {
             let geometry = AnglesGeometry::try_new(angles, &position)?;
             Some(match &angles.range {
@@ -621,6 +706,21 @@ pub(crate) fn update_position_only(
         }
         MeasurementValue::PositionVelocity { .. } => None,
     }
+}
+
+/// The general (6 × 6) update of a measured position, in place, as
+/// [`update_position_only`] would apply it to a coupled covariance: for
+/// the tests of [`decoupled`].
+#[cfg(test)]
+pub(crate) fn update_position_in_general(
+    position_ned_m: &Point3<f64>,
+    sigma_m: &Vector3<f64>,
+    state: &mut Vector6<f64>,
+    covariance: &mut Matrix6<f64>,
+) -> bool {
+    let position = state.fixed_rows::<3>(0).into_owned();
+    position_model(position_ned_m, sigma_m, &position)
+        .update_of_position_in_place::<true>(state, covariance)
 }
 
 /// The squared Mahalanobis distance and dimension of a measurement of the

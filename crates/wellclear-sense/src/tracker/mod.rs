@@ -37,6 +37,7 @@
 
 pub(crate) mod association;
 pub mod chi2;
+pub(crate) mod decoupled;
 pub mod filter;
 mod initiation;
 mod track;

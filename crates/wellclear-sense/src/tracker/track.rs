@@ -5,6 +5,7 @@ use std::fmt;
 
 use nalgebra::{Matrix6, Vector6};
 
+use super::decoupled;
 use super::filter::{self, effective_model};
 use crate::config::TrackerConfig;
 use crate::measurement::{Measurement, MeasurementValue};
@@ -232,13 +233,18 @@ impl Track {
         if !(dt_s > 0.0 && dt_s.is_finite()) {
             return true;
         }
-        let (x, mut p) = filter::predict(
-            &self.state,
-            &self.covariance,
-            dt_s,
-            config.acceleration_psd_m2ps3,
-        );
-        if !(x.iter().all(|v| v.is_finite()) && filter::regularise(&mut p)) {
+        let psd = config.acceleration_psd_m2ps3;
+        // The common case of uncorrelated axes axis by axis (the same
+        // result, see `decoupled`); a prediction to regularise goes to
+        // `regularise`, which tests it again.
+        let decoupled = decoupled::is_decoupled(&self.covariance);
+        let (x, mut p) = if decoupled {
+            decoupled::predict(&self.state, &self.covariance, dt_s, psd)
+        } else {
+            filter::predict(&self.state, &self.covariance, dt_s, psd)
+        };
+        let definite = decoupled && decoupled::is_positive_definite(&p);
+        if !(x.iter().all(|v| v.is_finite()) && (definite || filter::regularise(&mut p))) {
             return false;
         }
         self.state = x;
