@@ -27,7 +27,8 @@
 //!
 //! While a track's axes are uncorrelated (started from positions, updated
 //! with positions), its prediction, position updates and checks run axis
-//! by axis in [`super::decoupled`], with the same results.
+//! by axis (the crate-private module `tracker::decoupled`), with the same
+//! results.
 
 use nalgebra::{Matrix6, Point3, SMatrix, SVector, Vector3, Vector6};
 
