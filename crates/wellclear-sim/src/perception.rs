@@ -445,6 +445,9 @@ fn paper_update(
             if measurement.is_some() {
                 stats[i].first_detection_time_s.get_or_insert(time_s);
                 paper.last[i] = measurement;
+                // Constant: set with the first measurement, not copied
+                // (288 bytes) at every step.
+                estimate.covariance = paper.covariance;
             }
         }
         let Some(Measurement {
@@ -466,7 +469,6 @@ fn paper_update(
             position_ned_m
         };
         estimate.velocity_ned_mps = velocity_ned_mps;
-        estimate.covariance = paper.covariance;
         let view = ObstacleView {
             track_id: None,
             position_ned_m: estimate.position_ned_m,
