@@ -88,10 +88,18 @@ pub(crate) fn all_finite(v: &Vector3<f64>) -> bool {
 }
 
 /// Whether every value is finite, without a branch per value (this runs
-/// several times per guidance step): `x · 0` is ±0 for a finite `x` and NaN
-/// for an infinity or a NaN, and a NaN survives the sum.
+/// several times per guidance step, and on every measurement of the
+/// sensors): `x · 0` is ±0 for a finite `x` and NaN for an infinity or a
+/// NaN, and a NaN survives the sum.
+///
+/// ```
+/// use wellclear_core::all_finite_values;
+/// assert!(all_finite_values([1.0, -2.5e300, 0.0]));
+/// assert!(!all_finite_values([1.0, f64::INFINITY, 0.0]));
+/// assert!(!all_finite_values([f64::NAN]));
+/// ```
 #[inline]
-pub(crate) fn all_finite_values<const N: usize>(values: [f64; N]) -> bool {
+pub fn all_finite_values<const N: usize>(values: [f64; N]) -> bool {
     values.iter().fold(0.0, |sum, x| sum + x * 0.0) == 0.0
 }
 

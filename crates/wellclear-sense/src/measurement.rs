@@ -1,6 +1,7 @@
 //! What sensors report, and the truth they observe.
 
 use nalgebra::{Point3, Vector3};
+use wellclear_core::all_finite_values;
 
 /// The true state of one target at one instant, as a sensor model sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -86,37 +87,49 @@ pub struct Measurement {
 
 impl Measurement {
     /// Whether every number in it is finite and every σ finite and ≥ 0.
+    /// Checked on every measurement, so without a branch per number.
     pub fn is_valid(&self) -> bool {
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        let sigma = |v: &[f64]| v.iter().all(|x| x.is_finite() && *x >= 0.0);
-        finite(&[self.time_s])
-            && match &self.value {
-                MeasurementValue::Position {
-                    position_ned_m,
-                    sigma_m,
-                } => finite(position_ned_m.coords.as_slice()) && sigma(sigma_m.as_slice()),
-                MeasurementValue::PositionVelocity {
-                    position_ned_m,
-                    position_sigma_m,
-                    velocity_ned_mps,
-                    velocity_sigma_mps,
-                    ..
-                } => {
-                    finite(position_ned_m.coords.as_slice())
-                        && finite(velocity_ned_mps.as_slice())
-                        && sigma(position_sigma_m.as_slice())
-                        && sigma(velocity_sigma_mps.as_slice())
-                }
-                MeasurementValue::Angles(a) => {
-                    finite(a.own_position_ned_m.coords.as_slice())
-                        && finite(&[a.azimuth_rad, a.elevation_rad])
-                        && sigma(&[a.sigma_rad])
-                        && a.range.is_none_or(|r| {
-                            r.range_m.is_finite() && r.range_m > 0.0 && sigma(&[r.sigma_m])
-                        })
-                }
+        let value_is_valid = match &self.value {
+            MeasurementValue::Position {
+                position_ned_m: p,
+                sigma_m,
+            } => {
+                all_finite_values([p.x, p.y, p.z]) & sigmas_valid([sigma_m.x, sigma_m.y, sigma_m.z])
             }
+            MeasurementValue::PositionVelocity {
+                position_ned_m: p,
+                position_sigma_m,
+                velocity_ned_mps: v,
+                velocity_sigma_mps,
+                ..
+            } => {
+                all_finite_values([p.x, p.y, p.z, v.x, v.y, v.z])
+                    & sigmas_valid([
+                        position_sigma_m.x,
+                        position_sigma_m.y,
+                        position_sigma_m.z,
+                        velocity_sigma_mps.x,
+                        velocity_sigma_mps.y,
+                        velocity_sigma_mps.z,
+                    ])
+            }
+            MeasurementValue::Angles(a) => {
+                let o = &a.own_position_ned_m;
+                all_finite_values([o.x, o.y, o.z, a.azimuth_rad, a.elevation_rad])
+                    & sigmas_valid([a.sigma_rad])
+                    & a.range.is_none_or(|r| {
+                        r.range_m.is_finite() & (r.range_m > 0.0) & sigmas_valid([r.sigma_m])
+                    })
+            }
+        };
+        self.time_s.is_finite() & value_is_valid
     }
+}
+
+/// Whether every σ is finite and ≥ 0, without a branch per value (a NaN
+/// compares false).
+fn sigmas_valid<const N: usize>(sigmas: [f64; N]) -> bool {
+    all_finite_values(sigmas) & sigmas.iter().fold(true, |ok, x| ok & (*x >= 0.0))
 }
 
 /// Azimuth (from north towards east) and elevation (above the horizontal)
@@ -151,4 +164,109 @@ pub fn line_of_sight(azimuth_rad: f64, elevation_rad: f64) -> Vector3<f64> {
     let (sa, ca) = azimuth_rad.sin_cos();
     let (se, ce) = elevation_rad.sin_cos();
     Vector3::new(ce * ca, ce * sa, -se)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn measurement(value: MeasurementValue) -> Measurement {
+        Measurement {
+            time_s: 2.5,
+            sensor: 0,
+            value,
+            truth_index: None,
+        }
+    }
+
+    fn examples() -> Vec<Measurement> {
+        let angles = |range| {
+            MeasurementValue::Angles(Angles {
+                own_position_ned_m: Point3::new(1.0, -2.0, -300.0),
+                azimuth_rad: -0.4,
+                elevation_rad: 0.1,
+                sigma_rad: 5e-4,
+                range,
+            })
+        };
+        vec![
+            measurement(MeasurementValue::Position {
+                position_ned_m: Point3::new(100.0, -50.0, -300.0),
+                sigma_m: Vector3::repeat(5.0),
+            }),
+            measurement(MeasurementValue::PositionVelocity {
+                position_ned_m: Point3::new(100.0, -50.0, -300.0),
+                position_sigma_m: Vector3::new(10.0, 10.0, 4.0),
+                velocity_ned_mps: Vector3::new(-40.0, 3.0, 0.5),
+                velocity_sigma_mps: Vector3::new(1.0, 1.0, 0.5),
+                icao: Some(0xABC123),
+            }),
+            measurement(angles(None)),
+            measurement(angles(Some(Range {
+                range_m: 1200.0,
+                sigma_m: 30.0,
+            }))),
+        ]
+    }
+
+    /// Every number of `m`, each with whether it must also be ≥ 0 (a σ, or
+    /// the range, which must be > 0).
+    fn numbers(m: &mut Measurement) -> Vec<(&mut f64, bool)> {
+        let mut out: Vec<(&mut f64, bool)> = vec![(&mut m.time_s, false)];
+        match &mut m.value {
+            MeasurementValue::Position {
+                position_ned_m,
+                sigma_m,
+            } => {
+                out.extend(position_ned_m.coords.iter_mut().map(|v| (v, false)));
+                out.extend(sigma_m.iter_mut().map(|v| (v, true)));
+            }
+            MeasurementValue::PositionVelocity {
+                position_ned_m,
+                position_sigma_m,
+                velocity_ned_mps,
+                velocity_sigma_mps,
+                ..
+            } => {
+                out.extend(position_ned_m.coords.iter_mut().map(|v| (v, false)));
+                out.extend(velocity_ned_mps.iter_mut().map(|v| (v, false)));
+                out.extend(position_sigma_m.iter_mut().map(|v| (v, true)));
+                out.extend(velocity_sigma_mps.iter_mut().map(|v| (v, true)));
+            }
+            MeasurementValue::Angles(a) => {
+                out.extend(a.own_position_ned_m.coords.iter_mut().map(|v| (v, false)));
+                out.push((&mut a.azimuth_rad, false));
+                out.push((&mut a.elevation_rad, false));
+                out.push((&mut a.sigma_rad, true));
+                if let Some(r) = &mut a.range {
+                    out.push((&mut r.range_m, true));
+                    out.push((&mut r.sigma_m, true));
+                }
+            }
+        }
+        out
+    }
+
+    /// A NaN or an infinity in any number, or a negative σ or range, makes
+    /// a measurement invalid; a negative coordinate or angle does not.
+    #[test]
+    fn every_number_is_checked() {
+        for example in examples() {
+            assert!(example.is_valid(), "{example:?}");
+            let count = numbers(&mut { example }).len();
+            for k in 0..count {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0] {
+                    let mut m = example;
+                    let signed = {
+                        let mut fields = numbers(&mut m);
+                        let (field, non_negative) = &mut fields[k];
+                        **field = bad;
+                        *non_negative
+                    };
+                    let expected = bad == -1.0 && !signed;
+                    assert_eq!(m.is_valid(), expected, "number {k} = {bad} in {example:?}");
+                }
+            }
+        }
+    }
 }

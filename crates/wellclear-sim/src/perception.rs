@@ -223,6 +223,9 @@ impl Perception {
 
     /// Senses and tracks at simulation step `step` (time `time_s`), given
     /// the ownship's state and the obstacles' true states at that time.
+    // Inline: at every step, and the paper sensor's work is short (the
+    // call's prologue and epilogue cost about as much).
+    #[inline]
     pub fn update(
         &mut self,
         step: u64,

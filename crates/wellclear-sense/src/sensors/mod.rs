@@ -47,7 +47,7 @@ use nalgebra::Point3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal, StandardUniform};
-use wellclear_core::OwnshipState;
+use wellclear_core::{OwnshipState, all_finite_values};
 
 use crate::config::SensorConfig;
 use crate::measurement::{Measurement, MeasurementValue, TargetTruth};
@@ -215,7 +215,7 @@ impl SensorModel {
             Model::Camera(m) => m.measure(channel, own, target),
             Model::Radar(m) => m.measure(channel, own, target),
         };
-        if !(time_s.is_finite() && ownship_is_finite(own) && truth_is_finite(target)) {
+        if !inputs_are_finite(time_s, own, target) {
             return None;
         }
         let measurement = Measurement {
@@ -234,7 +234,8 @@ impl SensorModel {
     /// falls with range but has no hard limit); in the field of regard and
     /// the maximum range for the radar. False for non-finite positions.
     pub fn can_see(&self, own: &OwnshipState, target_position_ned_m: &Point3<f64>) -> bool {
-        if !(ownship_is_finite(own) && is_finite(target_position_ned_m.coords.as_slice())) {
+        let p = target_position_ned_m;
+        if !(own.is_finite() && all_finite_values([p.x, p.y, p.z])) {
             return false;
         }
         let relative_ned_m = target_position_ned_m - own.position_ned_m;
@@ -247,18 +248,27 @@ impl SensorModel {
     }
 }
 
-fn is_finite(values: &[f64]) -> bool {
-    values.iter().all(|x| x.is_finite())
-}
-
-fn ownship_is_finite(own: &OwnshipState) -> bool {
-    is_finite(own.position_ned_m.coords.as_slice()) && is_finite(own.velocity_ned_mps.as_slice())
-}
-
-fn truth_is_finite(target: &TargetTruth) -> bool {
-    is_finite(target.position_ned_m.coords.as_slice())
-        && is_finite(target.velocity_ned_mps.as_slice())
-        && target.wingspan_m.is_finite()
+/// Whether the time, the ownship's state and the target's truth are all
+/// finite: one test of 14 numbers (it runs on every measurement).
+fn inputs_are_finite(time_s: f64, own: &OwnshipState, target: &TargetTruth) -> bool {
+    let (o, u) = (&own.position_ned_m, &own.velocity_ned_mps);
+    let (p, v) = (&target.position_ned_m, &target.velocity_ned_mps);
+    all_finite_values([
+        time_s,
+        o.x,
+        o.y,
+        o.z,
+        u.x,
+        u.y,
+        u.z,
+        p.x,
+        p.y,
+        p.z,
+        v.x,
+        v.y,
+        v.z,
+        target.wingspan_m,
+    ])
 }
 
 /// Helpers shared by the models' tests.
