@@ -427,31 +427,25 @@ fn paper_update(
     views: &mut [Option<ObstacleView>],
     stats: &mut [SensingStats],
 ) {
-    let measure = paper.schedule.is_due(step);
+    if paper.schedule.is_due(step) {
+        paper_measure(
+            paper,
+            time_s,
+            ownship,
+            obstacles,
+            (positions, velocities),
+            estimates,
+            stats,
+        );
+    }
+    // Obstacle by obstacle the same order as measuring each then
+    // extrapolating it (the obstacles do not interact); apart, the common
+    // step's loop makes no call and keeps its values in registers.
     for (i, obstacle) in obstacles.iter().enumerate() {
         let estimate = &mut estimates[i];
         if obstacle.known {
             (estimate.position_ned_m, estimate.velocity_ned_mps) = (positions[i], velocities[i]);
             continue;
-        }
-        if measure {
-            let truth = TargetTruth {
-                position_ned_m: positions[i],
-                velocity_ned_mps: velocities[i],
-                wingspan_m: obstacle.wingspan_m,
-                adsb_equipped: obstacle.adsb_equipped,
-            };
-            let measurement =
-                paper
-                    .model
-                    .measure(&mut paper.channels[i], time_s, ownship, &truth, i);
-            if measurement.is_some() {
-                stats[i].first_detection_time_s.get_or_insert(time_s);
-                paper.last[i] = measurement;
-                // Constant: set with the first measurement, not copied
-                // (288 bytes) at every step.
-                estimate.covariance = paper.covariance;
-            }
         }
         let Some(Measurement {
             time_s: measured_s,
@@ -481,6 +475,43 @@ fn paper_update(
         };
         stats[i].add(time_s, &view, (&positions[i], &velocities[i]));
         views[i] = Some(view);
+    }
+}
+
+/// The paper sensor's measurement of every sensed obstacle, when one is
+/// due (one step in five at the paper's rates).
+#[inline(never)]
+fn paper_measure(
+    paper: &mut PaperPerception,
+    time_s: f64,
+    ownship: &OwnshipState,
+    obstacles: &[ObstacleConfig],
+    (positions, velocities): (&[Point3<f64>], &[Vector3<f64>]),
+    estimates: &mut [Obstacle],
+    stats: &mut [SensingStats],
+) {
+    for (i, obstacle) in obstacles.iter().enumerate() {
+        if obstacle.known {
+            continue;
+        }
+        let truth = TargetTruth {
+            position_ned_m: positions[i],
+            velocity_ned_mps: velocities[i],
+            wingspan_m: obstacle.wingspan_m,
+            adsb_equipped: obstacle.adsb_equipped,
+        };
+        let measurement = paper
+            .model
+            .measure(&mut paper.channels[i], time_s, ownship, &truth, i);
+        if measurement.is_some() {
+            stats[i].first_detection_time_s.get_or_insert(time_s);
+            if paper.last[i].is_none() {
+                // Constant: set with the first measurement, not copied
+                // (288 bytes) at every step or measurement.
+                estimates[i].covariance = paper.covariance;
+            }
+            paper.last[i] = measurement;
+        }
     }
 }
 
