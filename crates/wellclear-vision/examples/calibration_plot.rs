@@ -225,6 +225,13 @@ where
         BLACK.stroke_width(2),
         true,
     )?;
+    draw_key(&mut chart)
+}
+
+/// The key of a panel, upper right.
+fn draw_key<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+) -> Result<(), Box<dyn Error>> {
     chart
         .configure_series_labels()
         .label_font((FONT, 15))
@@ -337,13 +344,5 @@ where
             .label(format!("{b:.0} m span: measured"))
             .legend(move |(x, y)| Circle::new((x + 12, y), 5, color.filled()));
     }
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 15))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    Ok(())
+    draw_key(&mut chart)
 }

@@ -21,7 +21,9 @@
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 
-use super::filter::{PIVOT_MARGIN, POSITION_VARIANCE_FLOOR_M2, process_noise_entries};
+use super::filter::{
+    PIVOT_MARGIN, POSITION_VARIANCE_FLOOR_M2, predict_state, process_noise_entries,
+};
 
 /// Whether every entry of `covariance` between two different axes (north,
 /// east, down; position or velocity) is zero.
@@ -66,10 +68,7 @@ pub(crate) fn predict(
     dt_s: f64,
     psd_m2ps3: f64,
 ) -> (Vector6<f64>, Matrix6<f64>) {
-    let mut x = *state;
-    for i in 0..3 {
-        x[i] += dt_s * state[i + 3];
-    }
+    let x = predict_state(state, dt_s);
     let [position, cross, velocity] = process_noise_entries(dt_s, psd_m2ps3);
     let mut blocks = [[0.0; 4]; 3];
     for (a, predicted) in blocks.iter_mut().enumerate() {

@@ -83,6 +83,16 @@ pub(crate) fn process_noise_entries(dt_s: f64, psd_m2ps3: f64) -> [f64; 3] {
     ]
 }
 
+/// `F(dt) x`: the position advanced by `dt` × the velocity.
+#[inline]
+pub(crate) fn predict_state(state: &Vector6<f64>, dt_s: f64) -> Vector6<f64> {
+    let mut x = *state;
+    for i in 0..3 {
+        x[i] += dt_s * state[i + 3];
+    }
+    x
+}
+
 /// `(F x, F P Fᵀ + Q(|dt|))`, symmetrised. Computed by blocks (`F` is
 /// identity plus `dt` in the upper right), which costs 72 multiply-adds
 /// instead of 432 for the two dense products.
@@ -93,10 +103,7 @@ pub fn predict(
     dt_s: f64,
     psd_m2ps3: f64,
 ) -> (Vector6<f64>, Matrix6<f64>) {
-    let mut x = *state;
-    for i in 0..3 {
-        x[i] += dt_s * state[i + 3];
-    }
+    let x = predict_state(state, dt_s);
     // F P: add dt × the velocity row to each position row.
     let mut fp = *covariance;
     for i in 0..3 {

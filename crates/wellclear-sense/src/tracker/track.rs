@@ -191,10 +191,7 @@ impl Track {
         if !dt_s.is_finite() {
             return self.state;
         }
-        let mut x = self.state;
-        for i in 0..3 {
-            x[i] += dt_s * self.state[i + 3];
-        }
+        let x = filter::predict_state(&self.state, dt_s);
         if x.iter().all(|v| v.is_finite()) {
             x
         } else {
