@@ -26,9 +26,9 @@ use wellclear_core::assessment::{Obstacle, ObstacleId};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::uncertainty::UncertaintyMode;
 use wellclear_sense::config::{PaperSensor, SensorConfig};
-use wellclear_sense::sensors::{SensorChannel, SensorModel};
+use wellclear_sense::sensors::{PaperModel, SensorChannel, SensorModel};
 use wellclear_sense::tracker::{Track, TrackStatus, Tracker};
-use wellclear_sense::{FrameSensor, Measurement, MeasurementValue, TargetTruth};
+use wellclear_sense::{FrameSensor, Measurement, TargetTruth};
 
 use crate::scenario::{ObstacleConfig, Scenario};
 use crate::schedule::MeasurementSchedule;
@@ -91,12 +91,22 @@ impl SensingStats {
 /// The paper's sensor: one channel and last measurement per obstacle.
 #[derive(Clone, Debug)]
 struct PaperPerception {
-    model: SensorModel,
+    model: PaperModel,
     settings: PaperSensor,
     schedule: MeasurementSchedule,
     channels: Vec<SensorChannel>,
-    last: Vec<Option<Measurement>>,
+    last: Vec<Option<PaperFix>>,
     covariance: Matrix6<f64>,
+}
+
+/// The paper sensor's last measurement of one obstacle: what the
+/// extrapolation at every step reads (a [`Measurement`] without its
+/// sensor, σ and truth fields, which the planner does not need).
+#[derive(Clone, Copy, Debug)]
+struct PaperFix {
+    time_s: f64,
+    position_ned_m: Point3<f64>,
+    velocity_ned_mps: Vector3<f64>,
 }
 
 /// Sensors and a tracker.
@@ -120,6 +130,9 @@ struct TrackedPerception {
     predict_covariance: bool,
 }
 
+// One per run, built once and never moved in the step: boxing the larger
+// variant would only add an indirection to every tracked step.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 enum Mode {
     Paper(PaperPerception),
@@ -161,7 +174,7 @@ impl Perception {
                 settings.velocity_sigma_mps.powi(2),
             );
             Mode::Paper(PaperPerception {
-                model: SensorModel::new(SensorConfig::Paper(*settings), 0),
+                model: PaperModel::new(settings),
                 settings: *settings,
                 schedule: MeasurementSchedule::new(rate_hz, settings.rate_hz),
                 channels: channels_of(0),
@@ -239,7 +252,6 @@ impl Perception {
                 paper,
                 step,
                 time_s,
-                ownship,
                 obstacles,
                 truth,
                 &mut self.estimates,
@@ -420,7 +432,6 @@ fn paper_update(
     paper: &mut PaperPerception,
     step: u64,
     time_s: f64,
-    ownship: &OwnshipState,
     obstacles: &[ObstacleConfig],
     (positions, velocities): (&[Point3<f64>], &[Vector3<f64>]),
     estimates: &mut [Obstacle],
@@ -431,7 +442,6 @@ fn paper_update(
         paper_measure(
             paper,
             time_s,
-            ownship,
             obstacles,
             (positions, velocities),
             estimates,
@@ -440,41 +450,38 @@ fn paper_update(
     }
     // Obstacle by obstacle the same order as measuring each then
     // extrapolating it (the obstacles do not interact); apart, the common
-    // step's loop makes no call and keeps its values in registers.
-    for (i, obstacle) in obstacles.iter().enumerate() {
-        let estimate = &mut estimates[i];
+    // step's loop makes no call and keeps its values in registers. Zipped,
+    // not indexed: all have one entry per obstacle, and the loop runs at
+    // every step, where bounds checks cost as much as the arithmetic.
+    let truth = positions.iter().zip(velocities);
+    let rows = obstacles
+        .iter()
+        .zip(&paper.last)
+        .zip(estimates.iter_mut().zip(views.iter_mut()))
+        .zip(stats.iter_mut().zip(truth));
+    for (((obstacle, last), (estimate, view)), (stats, (position, velocity))) in rows {
         if obstacle.known {
-            (estimate.position_ned_m, estimate.velocity_ned_mps) = (positions[i], velocities[i]);
+            (estimate.position_ned_m, estimate.velocity_ned_mps) = (*position, *velocity);
             continue;
         }
-        let Some(Measurement {
-            time_s: measured_s,
-            value:
-                MeasurementValue::PositionVelocity {
-                    position_ned_m,
-                    velocity_ned_mps,
-                    ..
-                },
-            ..
-        }) = paper.last[i]
-        else {
+        let Some(fix) = last else {
             continue;
         };
         estimate.position_ned_m = if paper.settings.extrapolate {
-            position_ned_m + velocity_ned_mps * (time_s - measured_s)
+            fix.position_ned_m + fix.velocity_ned_mps * (time_s - fix.time_s)
         } else {
-            position_ned_m
+            fix.position_ned_m
         };
-        estimate.velocity_ned_mps = velocity_ned_mps;
-        let view = ObstacleView {
+        estimate.velocity_ned_mps = fix.velocity_ned_mps;
+        let seen = ObstacleView {
             track_id: None,
             position_ned_m: estimate.position_ned_m,
-            velocity_ned_mps,
+            velocity_ned_mps: fix.velocity_ned_mps,
             position_sigma_m: paper.settings.position_sigma_m,
             velocity_sigma_mps: paper.settings.velocity_sigma_mps,
         };
-        stats[i].add(time_s, &view, (&positions[i], &velocities[i]));
-        views[i] = Some(view);
+        stats.add(time_s, &seen, (position, velocity));
+        *view = Some(seen);
     }
 }
 
@@ -484,7 +491,6 @@ fn paper_update(
 fn paper_measure(
     paper: &mut PaperPerception,
     time_s: f64,
-    ownship: &OwnshipState,
     obstacles: &[ObstacleConfig],
     (positions, velocities): (&[Point3<f64>], &[Vector3<f64>]),
     estimates: &mut [Obstacle],
@@ -494,24 +500,24 @@ fn paper_measure(
         if obstacle.known {
             continue;
         }
-        let truth = TargetTruth {
-            position_ned_m: positions[i],
-            velocity_ned_mps: velocities[i],
-            wingspan_m: obstacle.wingspan_m,
-            adsb_equipped: obstacle.adsb_equipped,
+        let Some((position_ned_m, velocity_ned_mps)) =
+            paper
+                .model
+                .measure_state(&mut paper.channels[i], positions[i], velocities[i])
+        else {
+            continue;
         };
-        let measurement = paper
-            .model
-            .measure(&mut paper.channels[i], time_s, ownship, &truth, i);
-        if measurement.is_some() {
-            stats[i].first_detection_time_s.get_or_insert(time_s);
-            if paper.last[i].is_none() {
-                // Constant: set with the first measurement, not copied
-                // (288 bytes) at every step or measurement.
-                estimates[i].covariance = paper.covariance;
-            }
-            paper.last[i] = measurement;
+        stats[i].first_detection_time_s.get_or_insert(time_s);
+        if paper.last[i].is_none() {
+            // Constant: set with the first measurement, not copied
+            // (288 bytes) at every step or measurement.
+            estimates[i].covariance = paper.covariance;
         }
+        paper.last[i] = Some(PaperFix {
+            time_s,
+            position_ned_m,
+            velocity_ned_mps,
+        });
     }
 }
 

@@ -58,6 +58,7 @@ pub use adsb::{
 };
 pub use camera::{MIN_CLASS_FACTOR, camera_detection_probability, camera_range_sigma_m};
 pub use frame::{heading_rad, wrap_angle_rad};
+pub use paper::PaperModel;
 
 /// Smallest range an angle sensor reports, m: noisy ranges are clamped to it.
 pub const MIN_RANGE_M: f64 = 1.0;

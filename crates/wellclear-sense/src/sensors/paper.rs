@@ -9,25 +9,70 @@
 //! if σ_v > 0, three × σ_v added to the velocity. A zero σ draws nothing.
 //! The reported σ are σ_p and σ_v per axis; no ICAO address.
 
-use nalgebra::Vector3;
+use nalgebra::{Point3, Vector3};
+use wellclear_core::all_finite_values;
 
 use super::SensorChannel;
 use crate::config::PaperSensor;
 use crate::measurement::{MeasurementValue, TargetTruth};
 
 /// The paper's sensor with its σ.
+///
+/// [`measure_state`](Self::measure_state) is its attempt without the
+/// [`Measurement`](crate::Measurement) record, for a caller that measures
+/// with this sensor alone (the simulator's reproduction of §4.1, which
+/// measures every obstacle at 15 Hz and so makes this the Monte Carlo's
+/// most frequent sensor call); [`SensorModel::measure`](super::SensorModel::measure)
+/// with a `paper` sensor draws the same numbers and reports the same
+/// position and velocity.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct PaperModel {
+pub struct PaperModel {
     position_sigma_m: f64,
     velocity_sigma_mps: f64,
 }
 
 impl PaperModel {
-    pub(super) fn new(config: &PaperSensor) -> Self {
+    /// The model of `config` (checked with
+    /// [`SensorConfig::validate`](crate::SensorConfig::validate)).
+    pub fn new(config: &PaperSensor) -> Self {
         Self {
             position_sigma_m: config.position_sigma_m,
             velocity_sigma_mps: config.velocity_sigma_mps,
         }
+    }
+
+    /// One attempt on a target at `position_ned_m` moving at
+    /// `velocity_ned_mps`: the measured position and velocity, or `None`
+    /// when either is not finite (a non-finite truth, or one so huge that
+    /// the noise overflows). The draws are made in every case.
+    ///
+    /// ```
+    /// use nalgebra::{Point3, Vector3};
+    /// use wellclear_sense::config::PaperSensor;
+    /// use wellclear_sense::sensors::{PaperModel, SensorChannel};
+    ///
+    /// let exact = PaperModel::new(&PaperSensor { position_sigma_m: 0.0, ..PaperSensor::default() });
+    /// let mut channel = SensorChannel::new(1, 0, 0);
+    /// let (p, v) = exact
+    ///     .measure_state(&mut channel, Point3::new(900.0, 20.0, -5.0), Vector3::new(-40.0, 0.0, 0.0))
+    ///     .unwrap();
+    /// assert_eq!((p, v), (Point3::new(900.0, 20.0, -5.0), Vector3::new(-40.0, 0.0, 0.0)));
+    /// assert!(exact.measure_state(&mut channel, Point3::new(f64::NAN, 0.0, 0.0), v).is_none());
+    /// ```
+    #[inline]
+    pub fn measure_state(
+        &self,
+        channel: &mut SensorChannel,
+        position_ned_m: Point3<f64>,
+        velocity_ned_mps: Vector3<f64>,
+    ) -> Option<(Point3<f64>, Vector3<f64>)> {
+        let position_noise = noise(channel, self.position_sigma_m);
+        let velocity_noise = noise(channel, self.velocity_sigma_mps);
+        let (p, v) = (
+            position_ned_m + position_noise,
+            velocity_ned_mps + velocity_noise,
+        );
+        all_finite_values([p.x, p.y, p.z, v.x, v.y, v.z]).then_some((p, v))
     }
 
     /// One attempt: always a measurement (see the module docs).
@@ -155,6 +200,43 @@ mod tests {
                     );
                     assert_eq!(icao, None);
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn measure_state_is_the_measurement_without_its_record() {
+        for (position_sigma_m, velocity_sigma_mps) in [(5.0, 0.0), (5.0, 1.5), (0.0, 2.0)] {
+            let config = PaperSensor {
+                position_sigma_m,
+                velocity_sigma_mps,
+                ..PaperSensor::default()
+            };
+            let model = SensorModel::new(SensorConfig::Paper(config), 0);
+            let lean = super::PaperModel::new(&config);
+            let (mut a, mut b) = (SensorChannel::new(9, 0, 2), SensorChannel::new(9, 0, 2));
+            for k in 0..200 {
+                let mut truth = truth(k);
+                if k % 50 == 7 {
+                    // A non-finite truth: no state, the same draws.
+                    truth.position_ned_m.y = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][k % 3];
+                }
+                let record = model.measure(&mut a, 0.0, &own_north(), &truth, 2);
+                let state =
+                    lean.measure_state(&mut b, truth.position_ned_m, truth.velocity_ned_mps);
+                let record = record.map(|m| match m.value {
+                    MeasurementValue::PositionVelocity {
+                        position_ned_m,
+                        velocity_ned_mps,
+                        ..
+                    } => (position_ned_m, velocity_ned_mps),
+                    _ => panic!("not a position-velocity"),
+                });
+                let bits = |s: Option<(Point3<f64>, Vector3<f64>)>| {
+                    s.map(|(p, v)| (p.coords.map(f64::to_bits), v.map(f64::to_bits)))
+                };
+                assert_eq!(bits(state), bits(record), "attempt {k}");
+                assert_eq!(state.is_none(), k % 50 == 7, "attempt {k}");
             }
         }
     }
