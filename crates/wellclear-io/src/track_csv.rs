@@ -11,8 +11,8 @@
 //! |------------|-------------------------------------------------------------|-------------------------------------|
 //! | `position` | `n_m, e_m, d_m`                                             | `sigma_m`                           |
 //! | `adsb`     | `n_m, e_m, d_m, vn_mps, ve_mps, vd_mps`                     | `nacp, nacv, icao` or `sigma_m` for `nacp` |
-//! | `camera`   | `own_n_m, own_e_m, own_d_m, azimuth_rad, elevation_rad`     | `range_m, sigma_rad, sigma_range_m` |
-//! | `radar`    | `own_n_m, own_e_m, own_d_m, azimuth_rad, elevation_rad, range_m` | `sigma_rad, sigma_range_m`     |
+//! | `camera`   | `own_n_m, own_e_m, own_d_m, azimuth_rad, elevation_rad`     | `range_m, sigma_rad, sigma_range_m, range_scale_sigma` |
+//! | `radar`    | `own_n_m, own_e_m, own_d_m, azimuth_rad, elevation_rad, range_m` | `sigma_rad, sigma_range_m, range_scale_sigma` |
 //!
 //! Positions are local NED (north, east, down), m; the `own_*` columns are
 //! the ownship's position when the angles were measured. Azimuth is from
@@ -28,15 +28,20 @@
 //! (the uniform error of 25 ft altitude quantisation), vertical velocity σ
 //! = 95 % bound / 1.96; `sigma_m` replaces the NACp σ on all three axes;
 //! `camera` 0.5 mrad per angle and, for a `range_m` (from apparent size),
-//! the camera model's σ = r √(0.2² + (0.5 mrad · r / 10 m)²) (a 20 %
-//! wingspan prior and a 0.5 mrad size error; the log does not tell the
-//! target's size, so it is the model's 10 m reference target); `radar` 1°
-//! per angle, 5 m in range.
+//! the camera model's errors: per measurement `sigma_range_m` = 0.5 mrad ·
+//! r² / 10 m (the size error; the log does not tell the target's size, so
+//! it is the model's 10 m reference target) and a bias common to the
+//! target's ranges of `range_scale_sigma` = 0.25 (relative to the range:
+//! the 20 % wingspan prior, see `wellclear_sense::Range` and
+//! `camera_range_bias_sigma`); `radar` 1° per angle,
+//! 5 m in range, no bias. A `range_scale_sigma` given replaces the
+//! default (0 for none).
 //!
 //! **Checks.** Numbers finite; positions within ±10⁷ m and speeds within
 //! ±10⁴ m/s (the scenario limits of `wellclear-sim`); azimuth within ±2π
 //! (wrapped to (−π, π]; a larger value is most likely degrees) and elevation
-//! within ±π/2; range in (0, 10⁶] m; σ ≥ 0 and at most 10⁴ m or 1 rad;
+//! within ±π/2; range in (0, 10⁶] m; σ ≥ 0 and at most 10⁴ m or 1 rad,
+//! `range_scale_sigma` at most [`MAX_RANGE_SCALE_SIGMA`];
 //! `nacp` an integer 8–11, `nacv` 1–4; `icao` a 24-bit address in
 //! hexadecimal as ADS-B decoders print it (`A1B2C3`, `a1b2c3` or
 //! `0xA1B2C3`). Rows come in time order, except that a row may be up to
@@ -66,13 +71,13 @@ use wellclear_sense::config::{
 };
 use wellclear_sense::sensors::{
     ADSB_ALTITUDE_QUANTUM_M, HORIZONTAL_95_PERCENT_SIGMAS, VERTICAL_95_PERCENT_SIGMAS,
-    camera_range_sigma_m, wrap_angle_rad,
+    camera_range_bias_sigma, camera_size_range_sigma_m, wrap_angle_rad,
 };
 use wellclear_sense::{Angles, Measurement, MeasurementValue, Range, SensorKind};
 use wellclear_sim::scenario::{MAX_POSITION_M, MAX_SPEED_MPS};
 
 /// Input column names, in the documented order.
-pub const INPUT_COLUMNS: [&str; 20] = [
+pub const INPUT_COLUMNS: [&str; 21] = [
     "time_s",
     "kind",
     "n_m",
@@ -93,7 +98,12 @@ pub const INPUT_COLUMNS: [&str; 20] = [
     "sigma_m",
     "sigma_rad",
     "sigma_range_m",
+    "range_scale_sigma",
 ];
+
+/// Largest `range_scale_sigma`: a relative range bias of σ 10 (1000 %)
+/// means no range at all.
+pub const MAX_RANGE_SCALE_SIGMA: f64 = 10.0;
 
 // Indices into `INPUT_COLUMNS`.
 const TIME_S: usize = 0;
@@ -116,6 +126,7 @@ const RANGE_M: usize = 16;
 const SIGMA_M: usize = 17;
 const SIGMA_RAD: usize = 18;
 const SIGMA_RANGE_M: usize = 19;
+const RANGE_SCALE_SIGMA: usize = 20;
 
 /// How much earlier than the latest row before it a row may be, s: the
 /// largest ADS-B latency the sensor settings accept (`latency_s` ≤ 10 s).
@@ -374,7 +385,7 @@ fn columns_of(kind: SensorKind) -> (&'static [usize], &'static [usize]) {
         ),
         SensorKind::Camera => (
             &[OWN_N_M, OWN_E_M, OWN_D_M, AZIMUTH_RAD, ELEVATION_RAD],
-            &[RANGE_M, SIGMA_RAD, SIGMA_RANGE_M],
+            &[RANGE_M, SIGMA_RAD, SIGMA_RANGE_M, RANGE_SCALE_SIGMA],
         ),
         SensorKind::Radar => (
             &[
@@ -385,7 +396,7 @@ fn columns_of(kind: SensorKind) -> (&'static [usize], &'static [usize]) {
                 ELEVATION_RAD,
                 RANGE_M,
             ],
-            &[SIGMA_RAD, SIGMA_RANGE_M],
+            &[SIGMA_RAD, SIGMA_RANGE_M, RANGE_SCALE_SIGMA],
         ),
         // `Paper` never gets here (refused with the kind).
         SensorKind::Position | SensorKind::Paper => (&[N_M, E_M, D_M], &[SIGMA_M]),
@@ -496,7 +507,11 @@ impl Row<'_> {
         if !(0.0..=max).contains(&value) {
             return Err(self.error(
                 column,
-                format!("{} must be in [0, {max}] {unit}", self.shown(column, value)),
+                format!(
+                    "{} must be in [0, {max}]{}{unit}",
+                    self.shown(column, value),
+                    if unit.is_empty() { "" } else { " " }
+                ),
             ));
         }
         Ok(Some(value))
@@ -688,21 +703,31 @@ impl Row<'_> {
         if sigma_range_m.is_some() && range_m.is_none() {
             return Err(self.error(SIGMA_RANGE_M, "given without range_m".to_owned()));
         }
-        let (default_sigma_rad, default_range_sigma_m) = if kind == SensorKind::Radar {
-            let radar = RadarSensor::default();
-            (radar.azimuth_sigma_deg.to_radians(), radar.range_sigma_m)
-        } else {
-            // The camera's range comes from apparent size: its σ grows with
-            // it. The log does not say the target's size: that of the
-            // camera model's reference target.
-            let camera = CameraSensor::default();
-            (
-                camera.sigma_rad,
-                range_m.map_or(0.0, |range_m| {
-                    camera_range_sigma_m(&camera, range_m, REFERENCE_WINGSPAN_M)
-                }),
-            )
-        };
+        let range_scale_sigma = self.sigma(RANGE_SCALE_SIGMA, MAX_RANGE_SCALE_SIGMA, "")?;
+        if range_scale_sigma.is_some() && range_m.is_none() {
+            return Err(self.error(RANGE_SCALE_SIGMA, "given without range_m".to_owned()));
+        }
+        let (default_sigma_rad, default_range_sigma_m, default_scale_sigma) =
+            if kind == SensorKind::Radar {
+                let radar = RadarSensor::default();
+                (
+                    radar.azimuth_sigma_deg.to_radians(),
+                    radar.range_sigma_m,
+                    0.0,
+                )
+            } else {
+                // The camera's range comes from apparent size: its σ grows
+                // with it. The log does not say the target's size: that of
+                // the camera model's reference target.
+                let camera = CameraSensor::default();
+                (
+                    camera.sigma_rad,
+                    range_m.map_or(0.0, |range_m| {
+                        camera_size_range_sigma_m(&camera, range_m, REFERENCE_WINGSPAN_M)
+                    }),
+                    camera_range_bias_sigma(camera.size_prior_sigma),
+                )
+            };
         let sigma_rad = self
             .sigma(SIGMA_RAD, MAX_SIGMA_RAD, "rad")?
             .unwrap_or(default_sigma_rad);
@@ -714,6 +739,7 @@ impl Row<'_> {
             range: range_m.map(|range_m| Range {
                 range_m,
                 sigma_m: sigma_range_m.unwrap_or(default_range_sigma_m),
+                scale_sigma: range_scale_sigma.unwrap_or(default_scale_sigma),
             }),
         }))
     }
@@ -866,19 +892,31 @@ mod tests {
         let MeasurementValue::Angles(camera) = m[3].value else {
             panic!("{:?}", m[3]);
         };
-        // 2000 √(0.2² + (0.5 mrad · 2000 / 10)²)
-        assert_relative_eq!(camera.range.unwrap().sigma_m, 2000.0 * 0.05f64.sqrt());
+        // Per frame 0.5 mrad · 2000² / 10 m; the 20 % prior as a bias.
+        let range = camera.range.unwrap();
+        assert_relative_eq!(range.sigma_m, 200.0);
+        assert_eq!(range.scale_sigma, camera_range_bias_sigma(0.2));
         let MeasurementValue::Angles(radar) = m[4].value else {
             panic!("{:?}", m[4]);
         };
         assert_relative_eq!(radar.sigma_rad, 1f64.to_radians());
-        assert_eq!(
-            radar.range,
-            Some(Range {
-                range_m: 1500.0,
-                sigma_m: 5.0
+        assert_eq!(radar.range, Some(Range::unbiased(1500.0, 5.0)));
+    }
+
+    #[test]
+    fn range_scale_sigma_replaces_the_default_bias() {
+        let input = "time_s,kind,own_n_m,own_e_m,own_d_m,azimuth_rad,elevation_rad,range_m,range_scale_sigma\n\
+             0,camera,0,0,0,0.1,0,900,0\n\
+             0,radar,0,0,0,0.1,0,900,0.05\n";
+        let m = read(input).unwrap();
+        let scales: Vec<f64> = m
+            .iter()
+            .map(|m| match m.value {
+                MeasurementValue::Angles(a) => a.range.unwrap().scale_sigma,
+                _ => panic!("{m:?}"),
             })
-        );
+            .collect();
+        assert_eq!(scales, [0.0, 0.05]);
     }
 
     #[test]
@@ -1052,7 +1090,11 @@ mod tests {
             for (column, value) in fields {
                 values[*column] = value;
             }
-            error(&format!("{FULL}\n{}\n", values.join(",")))
+            error(&format!(
+                "{}\n{}\n",
+                INPUT_COLUMNS.join(","),
+                values.join(",")
+            ))
         };
         let camera = [
             (TIME_S, "1"),
@@ -1097,6 +1139,14 @@ mod tests {
             (
                 with(&camera, &[(SIGMA_RANGE_M, "3")]),
                 "line 2: sigma_range_m: given without range_m",
+            ),
+            (
+                with(&camera, &[(RANGE_SCALE_SIGMA, "0.2")]),
+                "line 2: range_scale_sigma: given without range_m",
+            ),
+            (
+                with(&camera, &[(RANGE_M, "900"), (RANGE_SCALE_SIGMA, "11")]),
+                "line 2: range_scale_sigma: 11 must be in [0, 10]",
             ),
             (
                 with(&camera, &[(SIGMA_RAD, "2")]),

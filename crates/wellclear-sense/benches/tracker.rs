@@ -44,7 +44,9 @@ fn position_at(k: u64) -> Measurement {
     }
 }
 
-fn angles_at(time_s: f64) -> Measurement {
+/// A camera's angles and range at `time_s`, the range's bias of relative σ
+/// `scale_sigma` (0: none).
+fn angles_at(time_s: f64, scale_sigma: f64) -> Measurement {
     let own = Vector3::new(30.0 * time_s, 0.0, -300.0);
     let relative = truth_m(time_s) - own;
     let (azimuth_rad, elevation_rad) = azimuth_elevation(&relative);
@@ -59,6 +61,7 @@ fn angles_at(time_s: f64) -> Measurement {
             range: Some(Range {
                 range_m: relative.norm() + 20.0,
                 sigma_m: 50.0,
+                scale_sigma,
             }),
         }),
         truth_index: Some(0),
@@ -130,7 +133,9 @@ fn benches(c: &mut Criterion) {
     // updates), so the track is restarted every 4 s (60 measurements) as
     // if the camera updated it again.
     let mut coupled = track.clone();
-    coupled.update(&angles_at(track.time_s), &config).unwrap();
+    coupled
+        .update(&angles_at(track.time_s, 0.0), &config)
+        .unwrap();
     bench_stream(
         c,
         "tracker/predict_update_position_coupled",
@@ -153,12 +158,26 @@ fn benches(c: &mut Criterion) {
         )
     });
 
-    // Update only, at the track's own time (no prediction).
-    let camera = angles_at(track.time_s);
+    // Update only, at the track's own time (no prediction): a range of
+    // white error (a radar's) ...
+    let camera = angles_at(track.time_s, 0.0);
     c.bench_function("tracker/update_camera_angles_range", |b| {
         b.iter_batched_ref(
             || track.clone(),
             |t| t.update(black_box(&camera), &config).unwrap(),
+            BatchSize::SmallInput,
+        )
+    });
+    // ... and the default camera's size-based range, whose bias the track
+    // already considers (the camera's every update after its first).
+    let biased = angles_at(track.time_s, 0.25);
+    let mut considering = track.clone();
+    considering.update(&biased, &config).unwrap();
+    assert!(considering.range_bias.is_some());
+    c.bench_function("tracker/update_camera_angles_biased_range", |b| {
+        b.iter_batched_ref(
+            || considering.clone(),
+            |t| t.update(black_box(&biased), &config).unwrap(),
             BatchSize::SmallInput,
         )
     });

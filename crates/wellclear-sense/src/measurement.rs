@@ -16,13 +16,50 @@ pub struct TargetTruth {
     pub adsb_equipped: bool,
 }
 
-/// A range measurement with its standard deviation.
+/// A range measurement with its errors: `r̂ = r (1 + b) + w`, with `w ~
+/// N(0, sigma_m²)` new at every measurement and `b ~ N(0, scale_sigma²)`
+/// one **bias** shared by every range this sensor reports of this target
+/// (a camera's size-based range: its guess of the target's wingspan is
+/// wrong by the same factor in every frame). Averaging many ranges
+/// reduces `w`, never `b`: the tracker considers `b` (a track's covariance
+/// keeps the bias's share, [`crate::tracker::RangeScaleBias`]) instead of
+/// treating it as noise.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Range {
     /// Range from the ownship, m.
     pub range_m: f64,
-    /// Its standard deviation, m.
+    /// Standard deviation of the error new at each measurement, m.
     pub sigma_m: f64,
+    /// Standard deviation of the relative bias `b` common to this
+    /// sensor's ranges of this target (dimensionless; 0: none).
+    pub scale_sigma: f64,
+}
+
+impl Range {
+    /// A range with per-measurement noise only (no bias).
+    ///
+    /// ```
+    /// let r = wellclear_sense::Range::unbiased(1500.0, 5.0);
+    /// assert_eq!((r.range_m, r.sigma_m, r.scale_sigma), (1500.0, 5.0, 0.0));
+    /// ```
+    pub fn unbiased(range_m: f64, sigma_m: f64) -> Self {
+        Self {
+            range_m,
+            sigma_m,
+            scale_sigma: 0.0,
+        }
+    }
+
+    /// The standard deviation of one range's whole error, `√(sigma_m² +
+    /// (scale_sigma · range_m)²)`, m.
+    ///
+    /// ```
+    /// let r = wellclear_sense::Range { range_m: 1000.0, sigma_m: 50.0, scale_sigma: 0.2 };
+    /// assert!((r.total_sigma_m() - 50.0f64.hypot(200.0)).abs() < 1e-9);
+    /// ```
+    pub fn total_sigma_m(&self) -> f64 {
+        self.sigma_m.hypot(self.scale_sigma * self.range_m)
+    }
 }
 
 /// A bearing (and optional range) measurement from the ownship.
@@ -118,7 +155,9 @@ impl Measurement {
                 all_finite_values([o.x, o.y, o.z, a.azimuth_rad, a.elevation_rad])
                     & sigmas_valid([a.sigma_rad])
                     & a.range.is_none_or(|r| {
-                        r.range_m.is_finite() & (r.range_m > 0.0) & sigmas_valid([r.sigma_m])
+                        r.range_m.is_finite()
+                            & (r.range_m > 0.0)
+                            & sigmas_valid([r.sigma_m, r.scale_sigma])
                     })
             }
         };
@@ -205,6 +244,7 @@ mod tests {
             measurement(angles(Some(Range {
                 range_m: 1200.0,
                 sigma_m: 30.0,
+                scale_sigma: 0.2,
             }))),
         ]
     }
@@ -241,6 +281,7 @@ mod tests {
                 if let Some(r) = &mut a.range {
                     out.push((&mut r.range_m, true));
                     out.push((&mut r.sigma_m, true));
+                    out.push((&mut r.scale_sigma, true));
                 }
             }
         }

@@ -6,6 +6,7 @@ use imageproc::rect::Rect;
 use rand_chacha::ChaCha8Rng;
 use wellclear_core::OwnshipState;
 use wellclear_sense::config::{CameraSensor, REFERENCE_WINGSPAN_M};
+use wellclear_sense::sensors::camera_range_bias_sigma;
 use wellclear_sense::{Angles, Measurement, MeasurementValue, Range, TargetTruth};
 
 use crate::camera::{ImageCamera, heading_rad};
@@ -116,9 +117,11 @@ impl ImageCameraSensor {
             .max(self.camera.boresight_ifov_rad() / 12f64.sqrt())
     }
 
-    /// The size-based range of a detection `extent_px` across, with its σ:
-    /// `r = b / θ`, `θ = extent / F` for the assumed wingspan `b`, and
-    /// `σ_r = r √(σ_b² + (σ_θ r / b)²)` as in the probabilistic model.
+    /// The size-based range of a detection `extent_px` across, with its
+    /// errors: `r = b / θ`, `θ = extent / F` for the assumed wingspan `b`,
+    /// the per-frame `σ_w = σ_θ r² / b` and the wingspan prior's relative
+    /// bias, common to a target's frames (`camera_range_bias_sigma` of
+    /// `size_prior_sigma`), as in the probabilistic model.
     ///
     /// The model reads the detection's extent ([`Detection::extent_px`]:
     /// the thresholded blob extended over the faint columns along its axes,
@@ -149,13 +152,10 @@ impl ImageCameraSensor {
         }
         let b = self.assumed_wingspan_m;
         let range_m = b / angle_rad;
-        let relative = self
-            .settings
-            .size_prior_sigma
-            .hypot(self.settings.size_sigma_rad * range_m / b);
         Some(Range {
             range_m,
-            sigma_m: range_m * relative,
+            sigma_m: self.settings.size_sigma_rad * range_m * range_m / b,
+            scale_sigma: camera_range_bias_sigma(self.settings.size_prior_sigma),
         })
     }
 
@@ -326,11 +326,12 @@ mod tests {
         assert_eq!(a.sigma_rad, 0.5e-3);
         assert_eq!(a.own_position_ned_m, own.position_ned_m);
         // Seen from the side the blob is the 8 m fuselage: the 10 m
-        // assumption reads it 25 % far; within the reported σ.
+        // assumption reads it 25 % far; within the reported σ (the whole:
+        // the wingspan prior's bias dominates).
         let range = a.range.unwrap();
         let true_range = (position - own.position_ned_m).norm();
         assert!(
-            (range.range_m - true_range).abs() < 2.0 * range.sigma_m,
+            (range.range_m - true_range).abs() < 2.0 * range.total_sigma_m(),
             "{range:?} vs {true_range}"
         );
         assert!(
@@ -366,8 +367,9 @@ mod tests {
         let f = sensor.camera.focal_length_px();
         let r = sensor.range_from_extent(11.085_127).unwrap();
         assert!((r.range_m - 10.0 * f / 11.085_127).abs() < 1e-9);
-        let rel: f64 = 0.2f64.hypot(0.5e-3 * r.range_m / 10.0);
-        assert!((r.sigma_m - r.range_m * rel).abs() < 1e-9);
+        // Per frame σ_θ r² / b; the 20 % prior as the bias of r̂.
+        assert!((r.sigma_m - 0.5e-3 * r.range_m * r.range_m / 10.0).abs() < 1e-9);
+        assert_eq!(r.scale_sigma, camera_range_bias_sigma(0.2));
         assert!(sensor.range_from_extent(0.0).is_none());
         assert!((sensor.bearing_sigma_rad() - 0.5e-3).abs() < 1e-15);
         let mut fine = sensor.clone();

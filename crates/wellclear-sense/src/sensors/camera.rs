@@ -20,10 +20,15 @@
 //! ≥ [`MIN_CLASS_FACTOR`]). It measures the angular size `w / r` with a
 //! relative error `e_size ~ N(0, size_sigma_rad · r / w)` per frame, so
 //! `r̂ = r (1 + e_prior)(1 + e_size)` (the first order of `ŵ / θ̂`), clamped
-//! to ≥ [`MIN_RANGE_M`](super::MIN_RANGE_M). The reported σ is
-//! [`camera_range_sigma_m`] evaluated at what the camera knows, its own
-//! `r̂` and `ŵ` (`r̂ / ŵ` is its measured angular size); evaluated at the truth
-//! it would leak the true range to the tracker.
+//! to ≥ [`MIN_RANGE_M`](super::MIN_RANGE_M). The reported error is
+//! split as the tracker needs it ([`Range`]): the per-frame σ
+//! [`camera_size_range_sigma_m`] and the class prior's relative bias,
+//! common to the channel's frames, `scale_sigma` =
+//! [`camera_range_bias_sigma`]`(size_prior_sigma)` (relative to `r̂`; 0.25
+//! for the default 20 % prior). Both are
+//! evaluated at what the camera knows, its own `r̂` and `ŵ` (`r̂ / ŵ` is
+//! its measured angular size); evaluated at the truth they would leak the
+//! true range to the tracker.
 //!
 //! Draw order: the class-prior error (a standard normal, at the channel's
 //! first attempt only), then per attempt, always all four: one uniform for
@@ -89,11 +94,69 @@ pub fn camera_range_sigma_m(config: &CameraSensor, range_m: f64, wingspan_m: f64
             .hypot(config.size_sigma_rad * range_m / wingspan_m)
 }
 
+/// The per-frame σ of the camera's size-based range, m: `size_sigma_rad ·
+/// r² / wingspan` (the error of the angular size alone; infinite for a
+/// wingspan ≤ 0). The class prior adds a bias of `size_prior_sigma · r`
+/// common to all frames of a target (see the module docs).
+///
+/// ```
+/// use wellclear_sense::config::CameraSensor;
+/// use wellclear_sense::sensors::camera_size_range_sigma_m;
+/// let camera = CameraSensor::default(); // 0.5 mrad size error
+/// // 1 km, 10 m: 0.5e-3 × 1000² / 10 = 50 m.
+/// assert!((camera_size_range_sigma_m(&camera, 1000.0, 10.0) - 50.0).abs() < 1e-9);
+/// ```
+pub fn camera_size_range_sigma_m(config: &CameraSensor, range_m: f64, wingspan_m: f64) -> f64 {
+    if !(wingspan_m > 0.0) {
+        return f64::INFINITY;
+    }
+    config.size_sigma_rad * range_m * range_m / wingspan_m
+}
+
+/// The σ of the class prior's bias relative to the *size-based* range, the
+/// `scale_sigma` the camera reports: `√E[(b / (1 + b))²]` for the class
+/// factor `1 + b`, `b ~ N(0, size_prior_sigma²)`, kept ≥
+/// [`MIN_CLASS_FACTOR`]. The range the camera reports is `r̂ = r (1 + b)`
+/// (less per-frame noise), so its error `r̂ − r` is `r̂ b / (1 + b)`: as a
+/// fraction of what the camera and the tracker know, `r̂`, the error is
+/// `b / (1 + b)`, whose spread is wider than `b`'s (a short guess of the
+/// wingspan shrinks `r̂` and the error with it less than a long one grows
+/// them). By the trapezoidal rule over ±10 σ of `b` in 4000 steps.
+///
+/// ```
+/// use wellclear_sense::sensors::camera_range_bias_sigma;
+/// assert_eq!(camera_range_bias_sigma(0.0), 0.0);
+/// // Small priors: ≈ σ √(1 + 9σ²).
+/// assert!((camera_range_bias_sigma(0.01) - 0.01 * (1.0f64 + 9e-4).sqrt()).abs() < 1e-7);
+/// // The default 20 % prior: 25 %.
+/// assert!((camera_range_bias_sigma(0.2) - 0.25).abs() < 0.01);
+/// ```
+pub fn camera_range_bias_sigma(size_prior_sigma: f64) -> f64 {
+    if !(size_prior_sigma > 0.0 && size_prior_sigma.is_finite()) {
+        return 0.0;
+    }
+    const STEPS: u32 = 4_000;
+    const HALF_WIDTH: f64 = 10.0;
+    let step = 2.0 * HALF_WIDTH / f64::from(STEPS);
+    let mut sum = 0.0;
+    for k in 0..=STEPS {
+        let n = -HALF_WIDTH + f64::from(k) * step;
+        let b = size_prior_sigma * n;
+        let factor = (1.0 + b).max(MIN_CLASS_FACTOR);
+        let relative = (factor - 1.0) / factor;
+        let weight = if k == 0 || k == STEPS { 0.5 } else { 1.0 };
+        sum += weight * relative * relative * (-0.5 * n * n).exp();
+    }
+    (sum * step / (2.0 * std::f64::consts::PI).sqrt()).sqrt()
+}
+
 /// The camera model with its field of regard.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct CameraModel {
     config: CameraSensor,
     field: FieldOfRegard,
+    /// [`camera_range_bias_sigma`] of the settings' prior.
+    range_bias_sigma: f64,
 }
 
 impl CameraModel {
@@ -101,6 +164,7 @@ impl CameraModel {
         Self {
             config: *config,
             field: FieldOfRegard::new(config.azimuth_field_deg, config.elevation_field_deg),
+            range_bias_sigma: camera_range_bias_sigma(config.size_prior_sigma),
         }
     }
 
@@ -162,7 +226,8 @@ impl CameraModel {
         let estimate_m = (range_m * class_factor * size_factor).max(MIN_RANGE_M);
         Range {
             range_m: estimate_m,
-            sigma_m: camera_range_sigma_m(&self.config, estimate_m, wingspan_m * class_factor),
+            sigma_m: camera_size_range_sigma_m(&self.config, estimate_m, wingspan_m * class_factor),
+            scale_sigma: self.range_bias_sigma,
         }
     }
 }
@@ -356,7 +421,7 @@ mod tests {
     }
 
     #[test]
-    fn size_range_sigma_is_the_formula_at_the_estimate() {
+    fn size_range_sigmas_are_the_formulas_at_the_estimate() {
         let target = target_at(2000.0, 0.0, 0.0);
         let config = CameraSensor {
             size_prior_sigma: 0.0,
@@ -367,8 +432,21 @@ mod tests {
             .flatten()
         {
             let range = angles(m).range.unwrap();
-            let expected = camera_range_sigma_m(&config, range.range_m, 10.0);
+            let expected = camera_size_range_sigma_m(&config, range.range_m, 10.0);
             assert!((range.sigma_m - expected).abs() < 1e-9 * expected);
+            assert_eq!(range.scale_sigma, 0.0);
+            let total = camera_range_sigma_m(&config, range.range_m, 10.0);
+            assert!((range.total_sigma_m() - total).abs() < 1e-9 * total);
+        }
+        // The class prior is reported as the bias common to the frames.
+        for m in attempts(camera(sure()), &own_north(), &target, 5)
+            .iter()
+            .flatten()
+        {
+            assert_eq!(
+                angles(m).range.unwrap().scale_sigma,
+                camera_range_bias_sigma(0.2)
+            );
         }
         let without = CameraSensor {
             range_from_size: false,

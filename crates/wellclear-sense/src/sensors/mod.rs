@@ -56,7 +56,10 @@ pub use adsb::{
     ADSB_ALTITUDE_QUANTUM_M, ADSB_ICAO_BASE, HORIZONTAL_95_PERCENT_SIGMAS,
     VERTICAL_95_PERCENT_SIGMAS, adsb_icao, adsb_reception_probability,
 };
-pub use camera::{MIN_CLASS_FACTOR, camera_detection_probability, camera_range_sigma_m};
+pub use camera::{
+    MIN_CLASS_FACTOR, camera_detection_probability, camera_range_bias_sigma, camera_range_sigma_m,
+    camera_size_range_sigma_m,
+};
 pub use frame::{heading_rad, wrap_angle_rad};
 pub use paper::PaperModel;
 

@@ -82,10 +82,7 @@ impl RadarModel {
             azimuth_rad,
             elevation_rad,
             sigma_rad: self.azimuth_sigma_rad.max(self.elevation_sigma_rad),
-            range: Some(Range {
-                range_m,
-                sigma_m: self.config.range_sigma_m,
-            }),
+            range: Some(Range::unbiased(range_m, self.config.range_sigma_m)),
         }))
     }
 }

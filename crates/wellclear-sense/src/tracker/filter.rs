@@ -32,6 +32,7 @@
 
 use nalgebra::{Matrix6, Point3, SMatrix, SVector, Vector3, Vector6};
 
+use super::consider::{self, RangeScaleBias};
 use super::decoupled;
 use crate::measurement::{Angles, Measurement, MeasurementValue, Range, azimuth_elevation};
 
@@ -270,13 +271,13 @@ pub fn wrap_angle_rad(angle_rad: f64) -> f64 {
 /// `H` and noise covariance `R`, of dimension `D`.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Linear<const D: usize> {
-    innovation: SVector<f64, D>,
-    h: SMatrix<f64, D, 6>,
-    r: SMatrix<f64, D, D>,
+    pub(super) innovation: SVector<f64, D>,
+    pub(super) h: SMatrix<f64, D, 6>,
+    pub(super) r: SMatrix<f64, D, D>,
     /// `H`'s velocity columns are zero (a position, angles or range
     /// measured at the state's time): the update reads only the position
     /// rows of `P`, which halves its products.
-    position_only: bool,
+    pub(super) position_only: bool,
 }
 
 /// A linearised measurement of any of the dimensions sensors produce:
@@ -352,7 +353,11 @@ impl<const D: usize> Linear<D> {
     /// The Joseph-form update `P' = (I − KH) P (I − KH)ᵀ + K R Kᵀ`, or
     /// `None` if `S` or `P'` is not positive definite or anything is not
     /// finite.
-    fn update(&self, state: &Vector6<f64>, covariance: &Matrix6<f64>) -> Option<Updated> {
+    pub(super) fn update(
+        &self,
+        state: &Vector6<f64>,
+        covariance: &Matrix6<f64>,
+    ) -> Option<Updated> {
         if self.position_only {
             return self.update_of_position(state, covariance);
         }
@@ -406,6 +411,23 @@ impl<const D: usize> Linear<D> {
         &self,
         state: &mut Vector6<f64>,
         covariance: &mut Matrix6<f64>,
+    ) -> bool {
+        self.update_of_position_in_place_and::<IDENTITY>(state, covariance, None)
+    }
+
+    /// [`Self::update_of_position_in_place`], and, when it succeeds, also
+    /// `v ← v − K y` for `also = Some((v, y))`: the gain applied to another
+    /// vector (the range bias's cross-covariance, `tracker::consider`).
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops over the matrices read like the formulas"
+    )]
+    #[inline(always)]
+    pub(super) fn update_of_position_in_place_and<const IDENTITY: bool>(
+        &self,
+        state: &mut Vector6<f64>,
+        covariance: &mut Matrix6<f64>,
+        also: Option<(&mut Vector6<f64>, SVector<f64, D>)>,
     ) -> bool {
         debug_assert!(self.position_only);
         debug_assert!(
@@ -507,6 +529,13 @@ impl<const D: usize> Linear<D> {
         }
         if !(x.iter().all(|v| v.is_finite()) && is_positive_definite(&updated)) {
             return false;
+        }
+        if let Some((v, y)) = also {
+            for (i, row) in gain.iter().enumerate() {
+                for r in 0..D {
+                    v[i] -= row[r] * y[r];
+                }
+            }
         }
         *state = x;
         *covariance = updated;
@@ -714,6 +743,34 @@ pub(crate) fn update_position_only(
         }
         MeasurementValue::PositionVelocity { .. } => None,
     }
+}
+
+/// [`update_position_only`] for a track that considers a range bias
+/// ([`RangeScaleBias`]): an angles measurement made at the state's own
+/// time, its range carrying the bias if `scaled` (∂z/∂b the predicted
+/// range). `None` for another kind of measurement or a degenerate geometry
+/// (unchanged); `Some(false)` when refused numerically; `Some(true)` when
+/// applied. Without the [`Model`] enum, as [`update_position_only`].
+pub(crate) fn update_angles_considering(
+    value: &MeasurementValue,
+    scaled: bool,
+    state: &mut Vector6<f64>,
+    covariance: &mut Matrix6<f64>,
+    bias: &mut RangeScaleBias,
+) -> Option<bool> {
+    let MeasurementValue::Angles(angles) = value else {
+        return None;
+    };
+    let position = state.fixed_rows::<3>(0).into_owned();
+    let geometry = AnglesGeometry::try_new(angles, &position)?;
+    Some(match &angles.range {
+        None => consider::update_of(&geometry.bearing_model(), 0.0, state, covariance, bias),
+        Some(range) => {
+            let range_scale_m = if scaled { geometry.range_m } else { 0.0 };
+            let model = geometry.bearing_range_model(range);
+            consider::update_of(&model, range_scale_m, state, covariance, bias)
+        }
+    })
 }
 
 /// The general (6 × 6) update of a measured position, in place, as
@@ -1060,13 +1117,7 @@ mod tests {
             panic!("expected a 3-D model");
         };
         check(&model, &x, &p);
-        for range in [
-            None,
-            Some(Range {
-                range_m: 1000.0,
-                sigma_m: 30.0,
-            }),
-        ] {
+        for range in [None, Some(Range::unbiased(1000.0, 30.0))] {
             let value = MeasurementValue::Angles(Angles {
                 own_position_ned_m: Point3::new(0.0, 0.0, -300.0),
                 azimuth_rad: -0.41,
@@ -1113,10 +1164,7 @@ mod tests {
             azimuth_rad: 0.0,
             elevation_rad: 0.0,
             sigma_rad: 1e-3,
-            range: Some(Range {
-                range_m: 0.0,
-                sigma_m: 5.0,
-            }),
+            range: Some(Range::unbiased(0.0, 5.0)),
         };
         let value = MeasurementValue::Angles(angles);
         let Some(Model::Three(base)) = linearise(&value, &state) else {

@@ -7,7 +7,11 @@
 //! - Position and velocity: the measurement itself.
 //! - Angles with range: `p = own + r u` (`u` the line of sight), position
 //!   covariance `σ_r² u uᵀ + (r σ_θ)² (I − u uᵀ)`: the range error along
-//!   the line of sight, the angular error across it.
+//!   the line of sight, the angular error across it. A range with a bias
+//!   ([`crate::Range`]: `σ_r² = σ_w² + (σ_b r)²`) also starts the track's
+//!   [`RangeScaleBias`], correlated with the start's error along the line
+//!   of sight: the error (truth minus estimate) is `−(r b + w) u`, so `c =
+//!   −σ_b² r u`.
 //! - Angles alone (a camera without range): the same with the range prior
 //!   `bearing_range_prior_m ± bearing_range_prior_sigma_m` along the line of
 //!   sight. The prior is wide and the across-line σ uses the prior range;
@@ -19,17 +23,19 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
+use super::consider::RangeScaleBias;
 use super::filter::{
     POSITION_VARIANCE_FLOOR_M2, VELOCITY_VARIANCE_FLOOR_M2PS2, is_positive_definite,
 };
 use crate::config::TrackerConfig;
 use crate::measurement::{Measurement, MeasurementValue, line_of_sight};
 
-/// State and covariance of a track started from `measurement`.
+/// State, covariance and range bias of a track started from `measurement`.
 pub(crate) fn initial_estimate(
     measurement: &Measurement,
     config: &TrackerConfig,
-) -> Option<(Vector6<f64>, Matrix6<f64>)> {
+) -> Option<(Vector6<f64>, Matrix6<f64>, Option<RangeScaleBias>)> {
+    let mut range_bias = None;
     let velocity_variance = config.initial_velocity_sigma_mps.powi(2);
     let (position, position_covariance, velocity, velocity_covariance) = match &measurement.value {
         MeasurementValue::Position {
@@ -55,13 +61,20 @@ pub(crate) fn initial_estimate(
         ),
         MeasurementValue::Angles(angles) => {
             let (range_m, range_sigma_m) = match angles.range {
-                Some(range) => (range.range_m, range.sigma_m),
+                Some(range) => (range.range_m, range.total_sigma_m()),
                 None => (
                     config.bearing_range_prior_m,
                     config.bearing_range_prior_sigma_m,
                 ),
             };
             let u = line_of_sight(angles.azimuth_rad, angles.elevation_rad);
+            if let Some(range) = angles.range.filter(|r| r.scale_sigma > 0.0) {
+                let mut bias = RangeScaleBias::new(measurement.sensor, range.scale_sigma.powi(2));
+                bias.cross_covariance
+                    .fixed_rows_mut::<3>(0)
+                    .copy_from(&(u * (-bias.variance * range.range_m)));
+                range_bias = Some(bias);
+            }
             let along = u * u.transpose();
             let across = Matrix3::identity() - along;
             (
@@ -83,8 +96,10 @@ pub(crate) fn initial_estimate(
         &(velocity_covariance + Matrix3::from_diagonal_element(VELOCITY_VARIANCE_FLOOR_M2PS2)),
     );
     let covariance = super::filter::symmetrise(&covariance);
-    (state.iter().all(|v| v.is_finite()) && is_positive_definite(&covariance))
-        .then_some((state, covariance))
+    let bias_finite =
+        range_bias.is_none_or(|b: RangeScaleBias| b.cross_covariance.iter().all(|v| v.is_finite()));
+    (state.iter().all(|v| v.is_finite()) && bias_finite && is_positive_definite(&covariance))
+        .then_some((state, covariance, range_bias))
 }
 
 #[cfg(test)]
@@ -112,11 +127,9 @@ mod tests {
     #[test]
     fn range_and_bearing_start_on_the_line_of_sight() {
         let config = TrackerConfig::default();
-        let m = angles(Some(Range {
-            range_m: 2000.0,
-            sigma_m: 50.0,
-        }));
-        let (x, p) = initial_estimate(&m, &config).unwrap();
+        let m = angles(Some(Range::unbiased(2000.0, 50.0)));
+        let (x, p, bias) = initial_estimate(&m, &config).unwrap();
+        assert_eq!(bias, None);
         // Due east, level.
         assert_relative_eq!(
             x.fixed_rows::<3>(0).into_owned(),
@@ -131,9 +144,28 @@ mod tests {
     }
 
     #[test]
+    fn a_biased_range_starts_the_bias_along_the_line_of_sight() {
+        let m = angles(Some(Range {
+            range_m: 2000.0,
+            sigma_m: 50.0,
+            scale_sigma: 0.2,
+        }));
+        let (_, p, bias) = initial_estimate(&m, &TrackerConfig::default()).unwrap();
+        let bias = bias.unwrap();
+        // σ along the line of sight (east): √(50² + (0.2 × 2000)²).
+        assert_relative_eq!(p[(1, 1)].sqrt(), 50.0f64.hypot(400.0), epsilon = 1e-6);
+        assert_eq!((bias.sensor, bias.variance), (0, 0.2f64.powi(2)));
+        // c = −σ_b² r u, u = east.
+        let c = bias.cross_covariance;
+        assert_relative_eq!(c[1], -0.04 * 2000.0, epsilon = 1e-9);
+        assert!(c[0].abs() < 1e-9 && c[2].abs() < 1e-9);
+        assert_eq!(c.fixed_rows::<3>(3).into_owned(), Vector3::zeros());
+    }
+
+    #[test]
     fn bearing_alone_uses_the_range_prior() {
         let config = TrackerConfig::default();
-        let (x, p) = initial_estimate(&angles(None), &config).unwrap();
+        let (x, p, _) = initial_estimate(&angles(None), &config).unwrap();
         assert_relative_eq!(x[1], config.bearing_range_prior_m, epsilon = 1e-9);
         assert_relative_eq!(
             p[(1, 1)].sqrt(),
@@ -157,7 +189,7 @@ mod tests {
             },
             truth_index: None,
         };
-        let (x, p) = initial_estimate(&m, &TrackerConfig::default()).unwrap();
+        let (x, p, _) = initial_estimate(&m, &TrackerConfig::default()).unwrap();
         assert_eq!(x[4], 2.0);
         assert!(is_positive_definite(&p));
         // A σ whose square overflows is refused rather than stored.

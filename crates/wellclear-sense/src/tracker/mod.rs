@@ -18,7 +18,9 @@
 //!    measurements left (a duplicate track cannot starve the track it
 //!    duplicates);
 //! 5. updates each associated track (Joseph-form Kalman update, EKF for
-//!    angles, retrodiction for measurements older than the track);
+//!    angles, retrodiction for measurements older than the track; the
+//!    bias that a camera's size-based ranges share kept in the track's
+//!    covariance: [`RangeScaleBias`]);
 //! 6. applies M-of-N confirmation over a track's first `confirm_window`
 //!    scans (its creation counts as a hit; a scan is a call in which the
 //!    track already existed) and deletes the tentative tracks that can no
@@ -37,6 +39,7 @@
 
 pub(crate) mod association;
 pub mod chi2;
+mod consider;
 pub(crate) mod decoupled;
 pub mod filter;
 mod initiation;
@@ -45,6 +48,7 @@ mod track;
 #[cfg(test)]
 mod tests;
 
+pub use consider::RangeScaleBias;
 pub use track::{Track, TrackId, TrackStatus, UpdateError};
 
 use association::{Assigner, Candidate};
@@ -424,12 +428,14 @@ impl Tracker {
     /// A new tentative track (confirmed at once if M = 1) from
     /// `measurement`, with the next identifier.
     fn start_track(&mut self, measurement: &Measurement) {
-        let Some((state, covariance)) = initiation::initial_estimate(measurement, &self.config)
+        let Some((state, covariance, range_bias)) =
+            initiation::initial_estimate(measurement, &self.config)
         else {
             self.counters.rejected_initiations += 1;
             return;
         };
         let mut track = Track::new(TrackId(self.next_id), measurement, state, covariance);
+        track.range_bias = range_bias;
         self.next_id += 1;
         // Its creation is its first hit.
         track.apply_confirmation(&self.config);

@@ -5,10 +5,11 @@ use std::fmt;
 
 use nalgebra::{Matrix6, Vector6};
 
+use super::consider::{self, RangeScaleBias};
 use super::decoupled;
 use super::filter::{self, effective_model};
 use crate::config::TrackerConfig;
-use crate::measurement::{Measurement, MeasurementValue};
+use crate::measurement::{Angles, Measurement, MeasurementValue, Range};
 
 /// A track's identifier: assigned in increasing order from 1 by a
 /// [`super::Tracker`], never reused while it lives (until
@@ -58,8 +59,12 @@ pub struct Track {
     pub time_s: f64,
     /// `[n, e, d, vn, ve, vd]`, NED, m and m/s.
     pub state: Vector6<f64>,
-    /// Covariance of the state (symmetric positive definite), m², m²/s, m²/s².
+    /// Covariance of the state's error (symmetric positive definite), m²,
+    /// m²/s, m²/s²: the whole error, the share of a range bias included.
     pub covariance: Matrix6<f64>,
+    /// The bias of its size-based ranges (a camera's), considered: see
+    /// [`RangeScaleBias`]. `None` until a range with a bias measures it.
+    pub range_bias: Option<RangeScaleBias>,
     /// Time of the latest measurement it was updated with, s.
     pub last_update_s: f64,
     /// Time of the measurement that started it, s.
@@ -99,6 +104,7 @@ impl Track {
             time_s: measurement.time_s,
             state,
             covariance,
+            range_bias: None,
             last_update_s: measurement.time_s,
             first_update_s: measurement.time_s,
             confirmed_at_s: None,
@@ -247,7 +253,49 @@ impl Track {
         self.state = x;
         self.covariance = p;
         self.time_s = time_s;
+        if let Some(bias) = &mut self.range_bias {
+            bias.predict(dt_s);
+        }
         true
+    }
+
+    /// How this track takes `measurement` with a range bias, or `None`
+    /// when neither has one (the ordinary update): the measurement, whether
+    /// its range carries the bias (a biased range of the bias's sensor:
+    /// see [`range_scale_m`]) and the bias to use — the track's, or a new one,
+    /// uncorrelated with the track so far, at a first biased range. A
+    /// biased range from another sensor than the track's bias (a second
+    /// camera) has its bias folded into its noise: one bias is considered
+    /// per track.
+    fn considering(
+        &self,
+        measurement: &Measurement,
+    ) -> Option<(Measurement, bool, RangeScaleBias)> {
+        let biased = match &measurement.value {
+            MeasurementValue::Angles(Angles {
+                range: Some(range), ..
+            }) if range.scale_sigma > 0.0 => Some(*range),
+            _ => None,
+        };
+        match (self.range_bias, biased) {
+            (None, None) => None,
+            (Some(bias), None) => Some((*measurement, false, bias)),
+            (None, Some(range)) => Some((
+                *measurement,
+                true,
+                RangeScaleBias::new(measurement.sensor, range.scale_sigma.powi(2)),
+            )),
+            (Some(bias), Some(_)) if bias.sensor == measurement.sensor => {
+                Some((*measurement, true, bias))
+            }
+            (Some(bias), Some(range)) => {
+                let mut folded = *measurement;
+                if let MeasurementValue::Angles(angles) = &mut folded.value {
+                    angles.range = Some(Range::unbiased(range.range_m, range.total_sigma_m()));
+                }
+                Some((folded, false, bias))
+            }
+        }
     }
 
     /// The squared Mahalanobis distance `νᵀ S⁻¹ ν` of `measurement` and the
@@ -262,6 +310,9 @@ impl Track {
     ) -> Option<(f64, usize)> {
         if !measurement.is_valid() {
             return None;
+        }
+        if let Some(considered) = self.considering(measurement) {
+            return self.distance_squared_considering(considered, config);
         }
         let position_only = !matches!(measurement.value, MeasurementValue::PositionVelocity { .. });
         if position_only && measurement.time_s == self.time_s {
@@ -284,6 +335,25 @@ impl Track {
         Some((model.distance_squared(&p)?, model.dimension()))
     }
 
+    /// [`Self::distance_squared`] with a range bias ([`Self::considering`]).
+    fn distance_squared_considering(
+        &self,
+        (measurement, scaled, mut bias): (Measurement, bool, RangeScaleBias),
+        config: &TrackerConfig,
+    ) -> Option<(f64, usize)> {
+        let (x, p, time_s) = if measurement.time_s > self.time_s {
+            let (x, p) = self.predicted(measurement.time_s, config);
+            bias.predict(measurement.time_s - self.time_s);
+            (x, p, measurement.time_s)
+        } else {
+            (self.state, self.covariance, self.time_s)
+        };
+        let model = effective_model(&x, time_s, &measurement, config.acceleration_psd_m2ps3)?;
+        let range_scale_m = range_scale_m(&measurement, scaled, &x, time_s);
+        let d2 = consider::distance_squared(&model, range_scale_m, &p, &bias)?;
+        Some((d2, model.dimension()))
+    }
+
     /// Updates the track with `measurement` (the routine
     /// [`super::Tracker::process_scan`] applies to an associated pair):
     /// predicts first if the measurement is later, uses the retrodicted
@@ -301,8 +371,35 @@ impl Track {
         if !self.predict_to(measurement.time_s, config) {
             return Err(UpdateError::Numerical);
         }
+        let applied = match self.considering(measurement) {
+            Some(considered) => self.update_considering(considered, config),
+            None => self.update_ordinary(measurement, config),
+        };
+        match applied {
+            None => return Err(UpdateError::Degenerate),
+            Some(false) => return Err(UpdateError::Numerical),
+            Some(true) => {}
+        }
+        self.last_update_s = self.last_update_s.max(measurement.time_s);
+        self.truth_index = measurement.truth_index;
+        if let MeasurementValue::PositionVelocity {
+            icao: Some(icao), ..
+        } = measurement.value
+        {
+            self.icao = Some(icao);
+        }
+        Ok(())
+    }
+
+    /// The (E)KF update of [`Self::update`] at the track's time: `None`
+    /// for a degenerate geometry, `Some(false)` when refused numerically.
+    fn update_ordinary(
+        &mut self,
+        measurement: &Measurement,
+        config: &TrackerConfig,
+    ) -> Option<bool> {
         let in_sequence = measurement.time_s == self.time_s;
-        let applied = match measurement.value {
+        match measurement.value {
             MeasurementValue::Position { .. } | MeasurementValue::Angles(_) if in_sequence => {
                 filter::update_position_only(
                     &measurement.value,
@@ -324,21 +421,49 @@ impl Track {
                 }
                 None => false,
             }),
-        };
-        match applied {
-            None => return Err(UpdateError::Degenerate),
-            Some(false) => return Err(UpdateError::Numerical),
-            Some(true) => {}
         }
-        self.last_update_s = self.last_update_s.max(measurement.time_s);
-        self.truth_index = measurement.truth_index;
-        if let MeasurementValue::PositionVelocity {
-            icao: Some(icao), ..
-        } = measurement.value
+    }
+
+    /// [`Self::update_ordinary`] with a range bias: the consider update
+    /// ([`Self::considering`]), which keeps the bias it used.
+    fn update_considering(
+        &mut self,
+        (measurement, scaled, mut bias): (Measurement, bool, RangeScaleBias),
+        config: &TrackerConfig,
+    ) -> Option<bool> {
+        if measurement.time_s == self.time_s
+            && let Some(applied) = filter::update_angles_considering(
+                &measurement.value,
+                scaled,
+                &mut self.state,
+                &mut self.covariance,
+                &mut bias,
+            )
         {
-            self.icao = Some(icao);
+            // The common case (a camera's frame), without the general model.
+            if applied {
+                self.range_bias = Some(bias);
+            }
+            return Some(applied);
         }
-        Ok(())
+        let model = effective_model(
+            &self.state,
+            self.time_s,
+            &measurement,
+            config.acceleration_psd_m2ps3,
+        )?;
+        let range_scale_m = range_scale_m(&measurement, scaled, &self.state, self.time_s);
+        let applied = consider::update(
+            &model,
+            range_scale_m,
+            &mut self.state,
+            &mut self.covariance,
+            &mut bias,
+        );
+        if applied {
+            self.range_bias = Some(bias);
+        }
+        Some(applied)
     }
 
     /// `√(trace(P_pp) / 3)`, m: the RMS position σ per axis.
@@ -381,6 +506,28 @@ impl Track {
         let remaining = window.saturating_sub(self.scans);
         hits + remaining >= config.confirm_hits
     }
+}
+
+/// `∂z/∂b` of the range of `measurement` (if `scaled`) about a state
+/// `state` at `state_time_s`: the predicted range `‖p − own‖` at the
+/// measurement's time (`z = ‖p − own‖ (1 + b)` at `b = 0`), 0 otherwise.
+/// The EKF's Jacobian, as `H` is; the measured range in its place would
+/// add the range's noise to the model.
+fn range_scale_m(
+    measurement: &Measurement,
+    scaled: bool,
+    state: &Vector6<f64>,
+    state_time_s: f64,
+) -> f64 {
+    let MeasurementValue::Angles(angles) = &measurement.value else {
+        return 0.0;
+    };
+    if !scaled {
+        return 0.0;
+    }
+    let back_s = state_time_s - measurement.time_s;
+    let position = state.fixed_rows::<3>(0) - state.fixed_rows::<3>(3) * back_s;
+    (position - angles.own_position_ned_m.coords).norm()
 }
 
 /// `√(trace(P_pp) / 3)` of a state covariance, m.

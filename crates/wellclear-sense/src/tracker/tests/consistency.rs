@@ -5,8 +5,12 @@ use nalgebra::{Vector3, Vector6};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{angles, assert_healthy, average_band, nees, normal3, position, propagate_truth};
+use super::{
+    angles, assert_healthy, average_band, nees, normal, normal3, position, propagate_truth,
+};
 use crate::config::TrackerConfig;
+use crate::measurement::{Angles, MeasurementValue, Range};
+use crate::sensors::camera_range_bias_sigma;
 use crate::tracker::Tracker;
 
 const RUNS: u32 = 100;
@@ -35,9 +39,24 @@ fn initial_truth(rng: &mut ChaCha8Rng, velocity_sigma_mps: f64) -> Vector6<f64> 
     Vector6::new(p.x, p.y, p.z, v.x, v.y, v.z)
 }
 
-/// Averages over the runs of (NEES, NIS) at each of [`CHECKS`], for a
-/// Position sensor (σ = 5 m, 15 Hz) or a camera with range.
-fn averages(filter_psd: f64, camera: bool) -> (Vec<f64>, Vec<f64>) {
+/// What measures the target.
+#[derive(Clone, Copy, PartialEq)]
+enum Sensor {
+    /// Positions, σ = 5 m.
+    Position,
+    /// A camera with a range of white error, σ = 30 m.
+    Camera,
+    /// A camera whose ranges also share a bias `b ~ N(0, 0.2²)` drawn per
+    /// run (a wrong wingspan guess), reported as such (`considered`) or
+    /// folded into a white σ, as if each range's error were new.
+    BiasedCamera { considered: bool },
+}
+
+/// The relative σ of [`Sensor::BiasedCamera`]'s bias.
+const RANGE_SCALE_SIGMA: f64 = 0.2;
+
+/// Averages over the runs of (NEES, NIS) at each of [`CHECKS`] (15 Hz).
+fn averages(filter_psd: f64, sensor: Sensor) -> (Vec<f64>, Vec<f64>) {
     let config = config(filter_psd);
     let (mut nees_sum, mut nis_sum) = (vec![0.0; CHECKS.len()], vec![0.0; CHECKS.len()]);
     let last = CHECKS[CHECKS.len() - 1];
@@ -45,6 +64,7 @@ fn averages(filter_psd: f64, camera: bool) -> (Vec<f64>, Vec<f64>) {
         let mut rng = ChaCha8Rng::seed_from_u64(u64::from(run));
         let mut tracker = Tracker::try_new(config).unwrap();
         let mut truth = initial_truth(&mut rng, config.initial_velocity_sigma_mps);
+        let bias = RANGE_SCALE_SIGMA * normal(&mut rng);
         let dt = 1.0 / RATE_HZ;
         for step in 0..=last {
             let time_s = step as f64 * dt;
@@ -53,10 +73,33 @@ fn averages(filter_psd: f64, camera: bool) -> (Vec<f64>, Vec<f64>) {
             }
             // The ownship flies north at 30 m/s (only the camera uses it).
             let own = Vector3::new(30.0 * time_s, 0.0, -300.0);
-            let m = if camera {
-                angles(&mut rng, time_s, &own, &truth, 0.5e-3, Some(30.0))
-            } else {
-                position(&mut rng, time_s, &truth, 5.0, 0)
+            let m = match sensor {
+                Sensor::Position => position(&mut rng, time_s, &truth, 5.0, 0),
+                Sensor::Camera => angles(&mut rng, time_s, &own, &truth, 0.5e-3, Some(30.0)),
+                Sensor::BiasedCamera { considered } => {
+                    let mut m = angles(&mut rng, time_s, &own, &truth, 0.5e-3, Some(30.0));
+                    if let MeasurementValue::Angles(Angles {
+                        range: Some(range), ..
+                    }) = &mut m.value
+                    {
+                        let true_range_m = (truth.fixed_rows::<3>(0) - own).norm();
+                        range.range_m += true_range_m * bias;
+                        *range = if considered {
+                            Range {
+                                scale_sigma: camera_range_bias_sigma(RANGE_SCALE_SIGMA),
+                                ..*range
+                            }
+                        } else {
+                            Range::unbiased(
+                                range.range_m,
+                                range
+                                    .total_sigma_m()
+                                    .hypot(RANGE_SCALE_SIGMA * range.range_m),
+                            )
+                        };
+                    }
+                    m
+                }
             };
             let nis = tracker
                 .tracks()
@@ -108,7 +151,7 @@ fn assert_consistent(name: &str, values: &[f64], dof: u32) {
 
 #[test]
 fn position_filter_nees_and_nis_are_consistent() {
-    let (nees, nis) = averages(TRUTH_PSD, false);
+    let (nees, nis) = averages(TRUTH_PSD, Sensor::Position);
     assert_consistent("NEES", &nees, 6);
     assert_consistent("NIS", &nis, 3);
 }
@@ -117,7 +160,7 @@ fn position_filter_nees_and_nis_are_consistent() {
 /// small: its covariance is too optimistic.
 #[test]
 fn mistuned_filter_fails_the_nees_check() {
-    let (nees, _) = averages(TRUTH_PSD / 100.0, false);
+    let (nees, _) = averages(TRUTH_PSD / 100.0, Sensor::Position);
     let (count, mean_inside) = inside(&nees, average_band(6, RUNS));
     assert!(count < nees.len() / 2 && !mean_inside, "{nees:?}");
     assert!(nees.iter().all(|v| *v > 6.0));
@@ -125,9 +168,29 @@ fn mistuned_filter_fails_the_nees_check() {
 
 #[test]
 fn camera_ekf_with_range_nis_is_consistent() {
-    let (nees, nis) = averages(TRUTH_PSD, true);
+    let (nees, nis) = averages(TRUTH_PSD, Sensor::Camera);
     assert_consistent("camera NIS", &nis, 3);
     // The EKF's linearisation is excellent at 2 km and 0.5 mrad: the NEES
     // is consistent too.
     assert_consistent("camera NEES", &nees, 6);
+}
+
+/// A camera whose size-based ranges share a bias: the filter that
+/// considers it is consistent (the regression test of the overconfident
+/// camera tracks of runs A and H)...
+#[test]
+fn camera_with_a_range_bias_is_consistent() {
+    let (nees, nis) = averages(TRUTH_PSD, Sensor::BiasedCamera { considered: true });
+    assert_consistent("biased camera NIS", &nis, 3);
+    assert_consistent("biased camera NEES", &nees, 6);
+}
+
+/// ... where the same ranges taken as white noise (each with the bias's
+/// share in its σ) average the bias away and make the filter
+/// overconfident.
+#[test]
+fn a_range_bias_taken_as_noise_fails_the_nees_check() {
+    let (nees, _) = averages(TRUTH_PSD, Sensor::BiasedCamera { considered: false });
+    let (count, mean_inside) = inside(&nees, average_band(6, RUNS));
+    assert!(count < nees.len() / 2 && !mean_inside, "{nees:?}");
 }

@@ -58,10 +58,8 @@ fn angles(
 ) -> Measurement {
     let relative = truth.fixed_rows::<3>(0) - own_m;
     let (azimuth, elevation) = crate::measurement::azimuth_elevation(&relative);
-    let range = range_sigma_m.map(|sigma_m| Range {
-        range_m: relative.norm() + sigma_m * normal(rng),
-        sigma_m,
-    });
+    let range = range_sigma_m
+        .map(|sigma_m| Range::unbiased(relative.norm() + sigma_m * normal(rng), sigma_m));
     Measurement {
         time_s,
         sensor: 1,

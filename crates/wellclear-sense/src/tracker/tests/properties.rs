@@ -68,7 +68,11 @@ fn measurement() -> impl Strategy<Value = Measurement> {
         -4.0..4.0f64,
         -1.6..1.6f64,
         prop_oneof![Just(0.0), 0.0..0.05f64, Just(f64::NAN)],
-        proptest::option::of((prop_oneof![Just(0.0), 0.5..1e4f64, Just(1e12)], sigma())),
+        proptest::option::of((
+            prop_oneof![Just(0.0), 0.5..1e4f64, Just(1e12)],
+            sigma(),
+            prop_oneof![Just(0.0), 0.0..0.5f64, Just(1e6), Just(f64::NAN)],
+        )),
     )
         .prop_map(|(own, azimuth_rad, elevation_rad, sigma_rad, range)| {
             MeasurementValue::Angles(Angles {
@@ -76,17 +80,24 @@ fn measurement() -> impl Strategy<Value = Measurement> {
                 azimuth_rad,
                 elevation_rad,
                 sigma_rad,
-                range: range.map(|(range_m, sigma_m)| Range { range_m, sigma_m }),
+                range: range.map(|(range_m, sigma_m, scale_sigma)| Range {
+                    range_m,
+                    sigma_m,
+                    scale_sigma,
+                }),
             })
         });
     (
         time(),
         prop_oneof![position, position_velocity, angles],
         proptest::option::of(0usize..3),
+        // Two sensors: a second camera's biased ranges meet a track whose
+        // bias is the first's.
+        0usize..2,
     )
-        .prop_map(|(time_s, value, truth_index)| Measurement {
+        .prop_map(|(time_s, value, truth_index, sensor)| Measurement {
             time_s,
-            sensor: 0,
+            sensor,
             value,
             truth_index,
         })
