@@ -1,6 +1,7 @@
 //! `wellclear track` through the real binary: tracks from position rows
-//! and from a mixed ADS-B and camera log, stdin, bad rows (exit 2, one
-//! line, nothing written), a closed stdout, and the documented example.
+//! and from a mixed ADS-B and camera log, a camera's biased ranges, stdin,
+//! bad rows (exit 2, one line, nothing written), a closed stdout, and the
+//! documented example.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod common;
@@ -234,10 +235,7 @@ fn adsb_and_camera_rows_of_one_target_make_one_track() {
             .unwrap();
         }
         let o = own(time_s);
-        let p = truth_at(time_s);
-        let r = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
-        let azimuth = r[1].atan2(r[0]) + 0.5e-3 * noise.normal();
-        let elevation = (-r[2]).atan2(r[0].hypot(r[1])) + 0.5e-3 * noise.normal();
+        let (azimuth, elevation, _) = camera_angles(&mut noise, o, truth_at(time_s));
         writeln!(
             csv,
             "{time_s},camera,,,,,,,,,,{},{},{},{azimuth},{elevation}",
@@ -266,6 +264,61 @@ fn adsb_and_camera_rows_of_one_target_make_one_track() {
         error_mps < 4.0 * track.velocity_sigma_mps,
         "velocity error {error_mps} m/s: {track:?}"
     );
+}
+
+/// A camera at `own` seeing `target`: azimuth and elevation with 0.5 mrad
+/// of noise, and the true range.
+fn camera_angles(noise: &mut Noise, own: [f64; 3], target: [f64; 3]) -> (f64, f64, f64) {
+    let r = [0, 1, 2].map(|i| target[i] - own[i]);
+    let azimuth = r[1].atan2(r[0]) + 0.5e-3 * noise.normal();
+    let elevation = (-r[2]).atan2(r[0].hypot(r[1])) + 0.5e-3 * noise.normal();
+    (azimuth, elevation, distance(target, own))
+}
+
+/// 20 s of a camera's bearings and size-based ranges that all read 20 %
+/// long (one wrong wingspan guess), 20 m of noise per frame, with
+/// `range_scale_sigma` given as `scale` (empty: the camera's default).
+fn biased_camera_log(scale: &str) -> String {
+    let mut noise = Noise(5);
+    let own = |time_s: f64| [30.0 * time_s, 0.0, -150.0];
+    let mut csv = String::from(
+        "time_s,kind,own_n_m,own_e_m,own_d_m,azimuth_rad,elevation_rad,range_m,sigma_range_m,range_scale_sigma\n",
+    );
+    for k in 0..300 {
+        let time_s = f64::from(k) / 15.0;
+        let o = own(time_s);
+        let (azimuth, elevation, range_m) = camera_angles(&mut noise, o, truth_at(time_s));
+        let measured_m = 1.2 * range_m + 20.0 * noise.normal();
+        writeln!(
+            csv,
+            "{time_s},camera,{},{},{},{azimuth},{elevation},{measured_m},20,{scale}",
+            o[0], o[1], o[2]
+        )
+        .unwrap();
+    }
+    csv
+}
+
+/// Regression test of the overconfident camera tracks: ranges that share
+/// a bias leave the track's σ as wide as the bias (the error, 20 % of the
+/// range, within 3 σ of the track), unless the log says they have none,
+/// when the track believes their average (error beyond 10 σ).
+#[test]
+fn a_shared_range_bias_stays_in_the_track_sigma() {
+    let dir = scratch("track-bias");
+    for (scale, consistent) in [("", true), ("0", false)] {
+        let input = dir.join("camera.csv");
+        std::fs::write(&input, biased_camera_log(scale)).unwrap();
+        let (track, _) = final_track(&input, &[]);
+        let error_m = distance(track.position_ned_m, truth_at(track.time_s));
+        assert!(error_m > 300.0, "the ranges read long: {error_m} m");
+        let ratio = error_m / track.position_sigma_m;
+        if consistent {
+            assert!(ratio < 3.0, "error {error_m} m, {ratio} σ: {track:?}");
+        } else {
+            assert!(ratio > 10.0, "error {error_m} m, {ratio} σ: {track:?}");
+        }
+    }
 }
 
 #[test]

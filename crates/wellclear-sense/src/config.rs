@@ -278,7 +278,8 @@ pub struct CameraSensor {
     pub max_detection_probability: f64,
     /// Estimate range from the apparent size.
     pub range_from_size: bool,
-    /// Relative error of the assumed wingspan (1σ).
+    /// Relative error of the assumed wingspan (1σ), drawn once per target:
+    /// a bias of the size-based ranges, which the tracker considers.
     pub size_prior_sigma: f64,
     /// Error of the measured angular size (1σ), rad.
     pub size_sigma_rad: f64,

@@ -111,8 +111,20 @@ fn innovation_covariance<const D: usize>(
     bias: &RangeScaleBias,
 ) -> SMatrix<f64, D, D> {
     let h_b = bias_column::<D>(range_scale_m);
-    let hc = model.h * bias.cross_covariance;
-    let s = model.h * covariance * model.h.transpose()
+    // With `H = [H_p 0]` on the position block alone.
+    let (hc, hph) = if model.position_only {
+        let h_p = model.h.fixed_columns::<3>(0);
+        (
+            h_p * bias.cross_covariance.fixed_rows::<3>(0),
+            h_p * covariance.fixed_view::<3, 3>(0, 0) * h_p.transpose(),
+        )
+    } else {
+        (
+            model.h * bias.cross_covariance,
+            model.h * covariance * model.h.transpose(),
+        )
+    };
+    let s = hph
         + hc * h_b.transpose()
         + h_b * hc.transpose()
         + h_b * h_b.transpose() * bias.variance
@@ -120,7 +132,8 @@ fn innovation_covariance<const D: usize>(
     symmetrise(&s)
 }
 
-fn distance_squared_of<const D: usize>(
+/// [`distance_squared`] of one linearised model.
+pub(super) fn distance_squared_of<const D: usize>(
     model: &Linear<D>,
     range_scale_m: f64,
     covariance: &Matrix6<f64>,
@@ -145,11 +158,16 @@ pub(super) fn update_of<const D: usize>(
     }
     let h_b = bias_column::<D>(range_scale_m);
     let c = bias.cross_covariance;
-    // The error the noise leaves, the bias's share `c cᵀ / σ_b²` set apart.
-    let mut noise = symmetrise(&(*covariance - c * c.transpose() / bias.variance));
+    // The error the noise leaves, the bias's share `c cᵀ / σ_b²` set apart
+    // (exactly symmetric: `P` is, and `cᵢ cⱼ = cⱼ cᵢ` in floating point).
+    let mut noise = *covariance - c * c.transpose() / bias.variance;
     // `c ← c − K (H c + σ_b² h_b)`, with the filter's own update of `x`
     // and `P_w` (the unrolled one for `H = [H_p 0]`).
-    let y = model.h * c + h_b * bias.variance;
+    let y = if model.position_only {
+        model.h.fixed_columns::<3>(0) * c.fixed_rows::<3>(0) + h_b * bias.variance
+    } else {
+        model.h * c + h_b * bias.variance
+    };
     let mut x = *state;
     let mut cross = c;
     let applied = if model.position_only {
@@ -176,8 +194,9 @@ pub(super) fn update_of<const D: usize>(
         return false;
     }
     // Positive definite with `P_w` in exact arithmetic (a positive
-    // semi-definite term added), not always in rounding: checked.
-    let p = symmetrise(&(noise + cross * cross.transpose() / bias.variance));
+    // semi-definite term added), not always in rounding: checked. Exactly
+    // symmetric, as `P_w` above.
+    let p = noise + cross * cross.transpose() / bias.variance;
     if !(cross.iter().all(|v| v.is_finite()) && is_positive_definite(&p)) {
         return false;
     }

@@ -773,6 +773,37 @@ pub(crate) fn update_angles_considering(
     })
 }
 
+/// [`distance_squared_position_only`] for a track that considers a range
+/// bias, as [`update_angles_considering`]: `None` for another kind of
+/// measurement, a degenerate geometry or a failure.
+pub(crate) fn distance_squared_angles_considering(
+    value: &MeasurementValue,
+    scaled: bool,
+    state: &Vector6<f64>,
+    covariance: &Matrix6<f64>,
+    bias: &RangeScaleBias,
+) -> Option<(f64, usize)> {
+    let MeasurementValue::Angles(angles) = value else {
+        return None;
+    };
+    let position = state.fixed_rows::<3>(0).into_owned();
+    let geometry = AnglesGeometry::try_new(angles, &position)?;
+    match &angles.range {
+        None => Some((
+            consider::distance_squared_of(&geometry.bearing_model(), 0.0, covariance, bias)?,
+            2,
+        )),
+        Some(range) => {
+            let range_scale_m = if scaled { geometry.range_m } else { 0.0 };
+            let model = geometry.bearing_range_model(range);
+            Some((
+                consider::distance_squared_of(&model, range_scale_m, covariance, bias)?,
+                3,
+            ))
+        }
+    }
+}
+
 /// The general (6 × 6) update of a measured position, in place, as
 /// [`update_position_only`] would apply it to a coupled covariance: for
 /// the tests of [`decoupled`].

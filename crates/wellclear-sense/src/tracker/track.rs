@@ -341,6 +341,18 @@ impl Track {
         (measurement, scaled, mut bias): (Measurement, bool, RangeScaleBias),
         config: &TrackerConfig,
     ) -> Option<(f64, usize)> {
+        if measurement.time_s == self.time_s
+            && matches!(measurement.value, MeasurementValue::Angles(_))
+        {
+            // The common case (a camera's frame), without the general model.
+            return filter::distance_squared_angles_considering(
+                &measurement.value,
+                scaled,
+                &self.state,
+                &self.covariance,
+                &bias,
+            );
+        }
         let (x, p, time_s) = if measurement.time_s > self.time_s {
             let (x, p) = self.predicted(measurement.time_s, config);
             bias.predict(measurement.time_s - self.time_s);
