@@ -253,7 +253,10 @@ pub fn nacv_bounds_mps(nacv: u8) -> Option<(f64, f64)> {
 /// size is wingspan over range, so a target twice the size is seen twice as
 /// far) and `p_max = 0.98`; range from apparent size with the relative
 /// error of a wingspan guessed within 20 % and a size measured to 0.5 mrad:
-/// `σ_r = r √(0.2² + (0.5 mrad · r / wingspan)²)`.
+/// in all `σ_r = r √(0.2² + (0.5 mrad · r / wingspan)²)`, reported as its
+/// two parts (see `sensors::camera`): the size error, new in every frame,
+/// and the wingspan guess's, drawn once per target, a bias of all its
+/// ranges that the tracker considers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(
     feature = "serde",
