@@ -13,8 +13,8 @@
 //! Estimating `b` as a seventh state does not help: bearings and ranges
 //! that share one scale cannot tell `b` from the range it multiplies
 //! unless the ownship manoeuvres. So `b` is *considered* (consider
-//! covariance analysis; Simon, *Optimal State Estimation*, §7.5): the
-//! filter runs on the per-frame noise alone, and the track keeps the
+//! covariance analysis, as orbit determination treats its unestimated
+//! parameters): the filter runs on the per-frame noise alone, and the track keeps the
 //! variance `σ_b²` (fixed) and the cross-covariance `c = E[e b]` of its
 //! error `e = x − x̂` with `b`, so that its covariance is that of the whole
 //! error, `P = P_w + c cᵀ / σ_b²` (`P_w`: the error the noise leaves, `c /
