@@ -173,19 +173,10 @@ pub(super) fn update_of<const D: usize>(
     let applied = if model.position_only {
         model.update_of_position_in_place_and::<false>(&mut x, &mut noise, Some((&mut cross, y)))
     } else {
-        match model.update(&x, &noise) {
+        match model.update_general_and(&x, &noise, Some((&mut cross, y))) {
             Some(updated) => {
-                let hp = model.h * noise;
-                let s = symmetrise(&(hp * model.h.transpose() + model.r));
-                match s.cholesky() {
-                    Some(cholesky) => {
-                        // K y = P_w Hᵀ S⁻¹ y.
-                        cross -= hp.transpose() * cholesky.solve(&y);
-                        (x, noise) = (updated.state, updated.covariance);
-                        true
-                    }
-                    None => false,
-                }
+                (x, noise) = (updated.state, updated.covariance);
+                true
             }
             None => false,
         }

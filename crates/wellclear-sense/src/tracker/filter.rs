@@ -361,6 +361,18 @@ impl<const D: usize> Linear<D> {
         if self.position_only {
             return self.update_of_position(state, covariance);
         }
+        self.update_general_and(state, covariance, None)
+    }
+
+    /// [`Self::update`] by the general products, and, when it succeeds,
+    /// also `v ← v − K y` for `also = Some((v, y))`, as
+    /// [`Self::update_of_position_in_place_and`].
+    pub(super) fn update_general_and(
+        &self,
+        state: &Vector6<f64>,
+        covariance: &Matrix6<f64>,
+        also: Option<(&mut Vector6<f64>, SVector<f64, D>)>,
+    ) -> Option<Updated> {
         let hp = self.h * covariance;
         let s = symmetrise(&(hp * self.h.transpose() + self.r));
         let cholesky = s.cholesky()?;
@@ -372,7 +384,14 @@ impl<const D: usize> Linear<D> {
         // A (I − KH)ᵀ + K R Kᵀ = A + (K R − A Hᵀ) Kᵀ (half the work).
         let a = covariance - gain * hp;
         let p = symmetrise(&(a + (gain * self.r - a * self.h.transpose()) * gain_t));
-        (x.iter().all(|v| v.is_finite()) && is_positive_definite(&p)).then_some(Updated {
+        if !(x.iter().all(|v| v.is_finite()) && is_positive_definite(&p)) {
+            return None;
+        }
+        if let Some((v, y)) = also {
+            // K y = (H P)ᵀ S⁻¹ y.
+            *v -= hp.transpose() * cholesky.solve(&y);
+        }
+        Some(Updated {
             state: x,
             covariance: p,
         })
@@ -403,10 +422,6 @@ impl<const D: usize> Linear<D> {
     /// diagonal (a measured position): the products by `H` and by the
     /// zeros of `R` are left out, which changes no bit of the result (each
     /// multiplies by one or adds a zero).
-    #[allow(
-        clippy::needless_range_loop,
-        reason = "index loops over the matrices read like the formulas"
-    )]
     fn update_of_position_in_place<const IDENTITY: bool>(
         &self,
         state: &mut Vector6<f64>,

@@ -443,35 +443,37 @@ impl Track {
         (measurement, scaled, mut bias): (Measurement, bool, RangeScaleBias),
         config: &TrackerConfig,
     ) -> Option<bool> {
-        if measurement.time_s == self.time_s
-            && let Some(applied) = filter::update_angles_considering(
+        // The common case (a camera's frame) without the general model.
+        let in_sequence = if measurement.time_s == self.time_s {
+            filter::update_angles_considering(
                 &measurement.value,
                 scaled,
                 &mut self.state,
                 &mut self.covariance,
                 &mut bias,
             )
-        {
-            // The common case (a camera's frame), without the general model.
-            if applied {
-                self.range_bias = Some(bias);
+        } else {
+            None
+        };
+        let applied = match in_sequence {
+            Some(applied) => applied,
+            None => {
+                let model = effective_model(
+                    &self.state,
+                    self.time_s,
+                    &measurement,
+                    config.acceleration_psd_m2ps3,
+                )?;
+                let range_scale_m = range_scale_m(&measurement, scaled, &self.state, self.time_s);
+                consider::update(
+                    &model,
+                    range_scale_m,
+                    &mut self.state,
+                    &mut self.covariance,
+                    &mut bias,
+                )
             }
-            return Some(applied);
-        }
-        let model = effective_model(
-            &self.state,
-            self.time_s,
-            &measurement,
-            config.acceleration_psd_m2ps3,
-        )?;
-        let range_scale_m = range_scale_m(&measurement, scaled, &self.state, self.time_s);
-        let applied = consider::update(
-            &model,
-            range_scale_m,
-            &mut self.state,
-            &mut self.covariance,
-            &mut bias,
-        );
+        };
         if applied {
             self.range_bias = Some(bias);
         }
