@@ -226,6 +226,13 @@ fn bad_input_is_one_line_and_exit_code_2() {
             "must be ahead of the ownship in x",
         ),
         (
+            "leg.toml",
+            valid
+                .replacen("frame = \"world\"", "frame = \"leg\"", 1)
+                .replacen("[8000.0, 250.0, -10.0]", "[0.0, 0.0, 0.0]", 1),
+            "destination.position_m: leg of 0 m has no direction",
+        ),
+        (
             "rate.toml",
             valid.replacen("rate_hz = 75.0", "rate_hz = -75.0", 1),
             "simulation.rate_hz: must be finite and > 0",

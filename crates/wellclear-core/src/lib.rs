@@ -8,7 +8,9 @@
 //! computer.
 //!
 //! Frame and units everywhere: the paper's NED frame — x forward (north),
-//! y right (east), z down — in metres, seconds, m/s and m/s².
+//! y right (east), z down — in metres, seconds, m/s and m/s². The planner
+//! may work in a frame along the leg instead ([`frame`]); what it takes and
+//! gives is still NED.
 //!
 //! Relative states are always those of the obstacle (or intruder, or
 //! waypoint) relative to the ownship: `relative_position_m = p_obs − p_own`
@@ -26,6 +28,7 @@ pub mod ellipsoid;
 pub mod enum_map;
 #[cfg(feature = "serde")]
 pub mod exact_array;
+pub mod frame;
 pub mod geodetic;
 pub mod guidance;
 pub mod named;
@@ -43,7 +46,9 @@ use nalgebra::{Point3, Vector3};
 pub struct OwnshipState {
     /// Position, NED, m.
     pub position_ned_m: Point3<f64>,
-    /// Velocity, NED, m/s. `x` is the constant, uncontrolled forward speed.
+    /// Velocity, NED, m/s. Its component along the planner's x (north, or
+    /// the leg: [`frame`]) is the constant, uncontrolled forward speed of
+    /// the paper's method.
     pub velocity_ned_mps: Vector3<f64>,
 }
 

@@ -15,6 +15,7 @@ use nalgebra::{Point3, Vector3};
 use crate::assessment::{
     AssessmentError, AssessmentOptions, Obstacle, ObstacleId, Threat, ThreatKind, assess_nominal,
 };
+use crate::frame::{FrameError, GuidanceFrame, MissionFrame};
 use crate::guidance::{
     GuidanceError, GuidanceLaw, GuidanceOptions, command_with_time_to_go, compute_command,
     time_to_go_s,
@@ -65,6 +66,9 @@ pub struct PlannerOptions {
     pub assessment: AssessmentOptions,
     /// Switching policy.
     pub switching: Switching,
+    /// The frame the planner works in ([`crate::frame`]): the world's NED
+    /// (the paper's, the default) or one along the leg.
+    pub frame: GuidanceFrame,
 }
 
 impl PlannerOptions {
@@ -85,6 +89,7 @@ impl Default for PlannerOptions {
             guidance: GuidanceOptions::default(),
             assessment: AssessmentOptions::default(),
             switching: Switching::default(),
+            frame: GuidanceFrame::default(),
         }
     }
 }
@@ -106,7 +111,9 @@ pub enum Target {
 /// The output of one guidance step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plan {
-    /// Commanded acceleration, NED, m/s²; always finite, x component 0.
+    /// Commanded acceleration, NED, m/s²; always finite, with no component
+    /// along the planner's x (north in the world frame, the leg in the leg
+    /// frame).
     pub acceleration_ned_mps2: Vector3<f64>,
     /// What is being steered to.
     pub target: Target,
@@ -123,7 +130,8 @@ pub enum PlanError {
     /// The ownship state or destination holds a NaN or an infinity.
     #[error("non-finite ownship state or destination")]
     NonFinite,
-    /// The forward speed must be positive: the method flies forward (§2.3).
+    /// The forward speed (along the planner's x: north, or the leg) must be
+    /// positive: the method flies forward (§2.3).
     #[error("forward speed {0} m/s must be > 0")]
     ForwardSpeedNotPositive(f64),
     /// An obstacle could not be assessed.
@@ -143,6 +151,10 @@ pub enum PlanError {
     /// The guidance law failed (should not happen for validated inputs).
     #[error(transparent)]
     Guidance(#[from] GuidanceError),
+    /// The leg to the destination has no frame (the destination is where
+    /// the ownship is).
+    #[error(transparent)]
+    Frame(#[from] FrameError),
 }
 
 /// The aiming point held under [`Switching::Latched`]: fixed relative to
@@ -154,13 +166,25 @@ struct Latch {
     offset_from_obstacle_m: Vector3<f64>,
 }
 
-/// The sequential (SPN/SOR) planner. Holds only the latch of
-/// [`Switching::Latched`]; with [`Switching::EveryStep`] it is stateless.
+/// The leg the planner flies under [`GuidanceFrame::Leg`]: its destination
+/// and its frame (`None`: the identity).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Leg {
+    destination_ned_m: Point3<f64>,
+    frame: Option<MissionFrame>,
+}
+
+/// The sequential (SPN/SOR) planner. Holds the latch of
+/// [`Switching::Latched`] and, under [`GuidanceFrame::Leg`], the current
+/// leg and a buffer of the obstacles in its frame; with
+/// [`Switching::EveryStep`] in the world frame it is stateless.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SequentialPlanner {
     options: PlannerOptions,
     metric_scale: f64,
     latch: Option<Latch>,
+    leg: Option<Leg>,
+    obstacles_in_mission: Vec<Obstacle>,
 }
 
 impl SequentialPlanner {
@@ -182,6 +206,8 @@ impl SequentialPlanner {
             metric_scale: options.assessment.metric_scale(),
             options,
             latch: None,
+            leg: None,
+            obstacles_in_mission: Vec::new(),
         })
     }
 
@@ -190,14 +216,27 @@ impl SequentialPlanner {
         &self.options
     }
 
-    /// Forgets any latched aiming point.
+    /// Forgets any latched aiming point and the current leg.
     pub fn reset(&mut self) {
         self.latch = None;
+        self.leg = None;
+    }
+
+    /// The frame of the current leg: `None` in the world frame, before the
+    /// first step, or when the leg's frame is the identity.
+    pub fn mission_frame(&self) -> Option<&MissionFrame> {
+        self.leg.as_ref().and_then(|leg| leg.frame.as_ref())
     }
 
     /// One guidance step for `ownship` flying to `destination_ned_m` among
-    /// `obstacles` (current estimates, in any order; identifiers unique).
-    /// Does not allocate.
+    /// `obstacles` (current estimates, in any order; identifiers unique),
+    /// all in world NED, as is the plan.
+    ///
+    /// Under [`GuidanceFrame::Leg`] a destination other than the last one
+    /// starts a new leg from where the ownship is (forgetting any latched
+    /// aiming point), and the step works in that leg's frame. Does not
+    /// allocate, except that the leg frame's buffer of obstacles grows the
+    /// first time it is handed more obstacles than ever before.
     ///
     /// ```
     /// use nalgebra::{Point3, Vector3};
@@ -217,8 +256,87 @@ impl SequentialPlanner {
     /// assert!((plan.waypoint.position_ned_m.x - 2472.046).abs() < 1e-3);
     /// assert!((plan.time_to_go_s - 46.001).abs() < 1e-3);
     /// assert!(plan.acceleration_ned_mps2.iter().all(|a| a.is_finite()));
+    ///
+    /// // The same geometry flown east along a leg: the same aiming point,
+    /// // 2472.046 m along the leg, and the same time to go.
+    /// use wellclear_core::frame::GuidanceFrame;
+    /// let options = PlannerOptions { frame: GuidanceFrame::Leg, ..Default::default() };
+    /// let mut planner = SequentialPlanner::try_new(options).unwrap();
+    /// let own = OwnshipState::new(Point3::new(0.0, 1000.0, 0.0), Vector3::new(-0.5, 32.0, 0.5));
+    /// let obstacle = Obstacle {
+    ///     position_ned_m: Point3::new(-100.0, 2500.0, -100.0),
+    ///     ..obstacle
+    /// };
+    /// let plan = planner.plan(&own, &Point3::new(0.0, 8000.0, 0.0), &[obstacle]).unwrap();
+    /// assert!((plan.waypoint.position_ned_m.y - 2472.046).abs() < 1e-3);
+    /// assert!((plan.time_to_go_s - 46.001).abs() < 1e-3);
+    /// // No acceleration along the leg (east): the forward speed is kept.
+    /// assert!(plan.acceleration_ned_mps2.y.abs() < 1e-12);
     /// ```
     pub fn plan(
+        &mut self,
+        ownship: &OwnshipState,
+        destination_ned_m: &Point3<f64>,
+        obstacles: &[Obstacle],
+    ) -> Result<Plan, PlanError> {
+        if self.options.frame == GuidanceFrame::World {
+            return self.plan_in_frame(ownship, destination_ned_m, obstacles);
+        }
+        if !(ownship.is_finite() && crate::all_finite(&destination_ned_m.coords)) {
+            return Err(PlanError::NonFinite);
+        }
+        let Some(frame) = self.leg_frame(ownship, destination_ned_m)? else {
+            return self.plan_in_frame(ownship, destination_ned_m, obstacles);
+        };
+        let with_covariance = self.options.assessment.uncertainty.mode != UncertaintyMode::None;
+        let mut in_mission = std::mem::take(&mut self.obstacles_in_mission);
+        in_mission.clear();
+        in_mission.extend(
+            obstacles
+                .iter()
+                .map(|o| frame.obstacle_in_mission(o, with_covariance)),
+        );
+        let plan = self.plan_in_frame(
+            &frame.ownship_in_mission(ownship),
+            &frame.mission_from_ned_point(destination_ned_m),
+            &in_mission,
+        );
+        self.obstacles_in_mission = in_mission;
+        let plan = plan?;
+        Ok(Plan {
+            acceleration_ned_mps2: frame.ned_from_mission_vector(&plan.acceleration_ned_mps2),
+            waypoint: frame.waypoint_in_ned(&plan.waypoint),
+            ..plan
+        })
+    }
+
+    /// The frame of the leg to `destination_ned_m`, started from where
+    /// `ownship` is when the destination is new.
+    fn leg_frame(
+        &mut self,
+        ownship: &OwnshipState,
+        destination_ned_m: &Point3<f64>,
+    ) -> Result<Option<MissionFrame>, PlanError> {
+        if let Some(leg) = self.leg
+            && leg.destination_ned_m == *destination_ned_m
+        {
+            return Ok(leg.frame);
+        }
+        let frame = MissionFrame::try_for(
+            GuidanceFrame::Leg,
+            &ownship.position_ned_m,
+            destination_ned_m,
+        )?;
+        self.latch = None;
+        self.leg = Some(Leg {
+            destination_ned_m: *destination_ned_m,
+            frame,
+        });
+        Ok(frame)
+    }
+
+    /// [`Self::plan`] in the planner's frame, whose x is forward.
+    fn plan_in_frame(
         &mut self,
         ownship: &OwnshipState,
         destination_ned_m: &Point3<f64>,
@@ -621,6 +739,141 @@ mod tests {
                     "{mode}"
                 );
                 assert!(matches!(second.target, Target::Obstacle { .. }), "{mode}");
+            }
+        }
+    }
+
+    /// Rotates NED about the vertical by `angle_rad`.
+    fn yaw(angle_rad: f64) -> nalgebra::Rotation3<f64> {
+        nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), angle_rad)
+    }
+
+    #[test]
+    fn a_new_destination_starts_a_new_leg() {
+        let options = PlannerOptions {
+            frame: GuidanceFrame::Leg,
+            switching: Switching::Latched,
+            ..PlannerOptions::default()
+        };
+        let mut planner = SequentialPlanner::try_new(options).unwrap();
+        let own = OwnshipState::new(Point3::origin(), Vector3::new(0.0, 20.0, 0.0));
+        planner
+            .plan(&own, &Point3::new(0.0, 3000.0, 0.0), &[])
+            .unwrap();
+        let east = *planner.mission_frame().unwrap();
+        assert!((east.mission_from_ned_vector(&Vector3::y()) - Vector3::x()).norm() < 1e-12);
+        // Further along, the same destination keeps the leg.
+        let later = OwnshipState::new(Point3::new(40.0, 500.0, 0.0), own.velocity_ned_mps);
+        planner
+            .plan(&later, &Point3::new(0.0, 3000.0, 0.0), &[])
+            .unwrap();
+        assert_eq!(planner.mission_frame(), Some(&east));
+        // A new destination: a leg from where the ownship is now.
+        let north_east = Point3::new(2540.0, 3000.0, 0.0);
+        planner.plan(&later, &north_east, &[]).unwrap();
+        let leg = planner.mission_frame().unwrap();
+        let along = leg.ned_from_mission_vector(&Vector3::x());
+        assert!((along - Vector3::new(1.0, 1.0, 0.0).normalize()).norm() < 1e-12);
+        // Flying along +x from the origin is the world frame.
+        planner.reset();
+        let north = OwnshipState::new(Point3::origin(), Vector3::new(20.0, 0.0, 0.0));
+        planner
+            .plan(&north, &Point3::new(900.0, 0.0, 0.0), &[])
+            .unwrap();
+        assert_eq!(planner.mission_frame(), None);
+        // A leg the ownship is on is refused.
+        planner.reset();
+        assert!(matches!(
+            planner.plan(&north, &Point3::origin(), &[]),
+            Err(PlanError::Frame(_))
+        ));
+    }
+
+    proptest::proptest! {
+        /// The leg frame's plan of a geometry rotated about the vertical is
+        /// the rotated plan of the geometry flown north.
+        #[test]
+        fn the_leg_frame_plan_turns_with_the_geometry(
+            angle_deg in -180.0f64..180.0,
+            obstacle_x in 500.0f64..3000.0,
+            obstacle_yz in proptest::array::uniform2(-300.0f64..300.0),
+            obstacle_velocity in proptest::array::uniform3(-30.0f64..30.0),
+            lateral in proptest::array::uniform2(-3.0f64..3.0),
+            law in proptest::sample::select(vec![
+                GuidanceLaw::ProportionalNavigation,
+                GuidanceLaw::OptimalRendezvous,
+            ]),
+            mode in proptest::sample::select(UncertaintyMode::ALL.to_vec()),
+        ) {
+            let options = PlannerOptions {
+                frame: GuidanceFrame::Leg,
+                law,
+                assessment: AssessmentOptions {
+                    uncertainty: crate::uncertainty::UncertaintyOptions {
+                        mode,
+                        ..Default::default()
+                    },
+                    ..AssessmentOptions::default()
+                },
+                ..PlannerOptions::default()
+            };
+            let own = OwnshipState::new(
+                Point3::new(0.0, 0.0, -100.0),
+                Vector3::new(30.0, lateral[0], lateral[1]),
+            );
+            let destination = Point3::new(6000.0, 0.0, -100.0);
+            let mut covariance = nalgebra::Matrix6::<f64>::identity() * 25.0;
+            covariance[(0, 0)] = 400.0;
+            covariance[(0, 1)] = 30.0;
+            covariance[(1, 0)] = 30.0;
+            let obstacle = Obstacle {
+                covariance,
+                ..Obstacle::exact(
+                    ObstacleId(2),
+                    Point3::new(obstacle_x, obstacle_yz[0], -100.0 + obstacle_yz[1]),
+                    Vector3::from(obstacle_velocity),
+                    SafetyEllipsoid::try_new(Vector3::new(300.0, 300.0, 100.0)).unwrap(),
+                )
+            };
+            let north = SequentialPlanner::try_new(options)
+                .unwrap()
+                .plan(&own, &destination, &[obstacle]);
+            let r = yaw(angle_deg.to_radians());
+            let turned_own = OwnshipState::new(r * own.position_ned_m, r * own.velocity_ned_mps);
+            let turned_obstacle = Obstacle {
+                position_ned_m: r * obstacle.position_ned_m,
+                velocity_ned_mps: r * obstacle.velocity_ned_mps,
+                covariance: {
+                    let mut c = nalgebra::Matrix6::zeros();
+                    let m = r.matrix();
+                    for (i, j) in [(0, 0), (0, 3), (3, 0), (3, 3)] {
+                        let block = covariance.fixed_view::<3, 3>(i, j);
+                        c.fixed_view_mut::<3, 3>(i, j).copy_from(&(m * block * m.transpose()));
+                    }
+                    c
+                },
+                ..obstacle
+            };
+            let turned = SequentialPlanner::try_new(options)
+                .unwrap()
+                .plan(&turned_own, &(r * destination), &[turned_obstacle]);
+            match (north, turned) {
+                (Ok(north), Ok(turned)) => {
+                    proptest::prop_assert_eq!(north.target, turned.target);
+                    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs());
+                    proptest::prop_assert!(close(north.time_to_go_s, turned.time_to_go_s));
+                    let a = r * north.acceleration_ned_mps2;
+                    proptest::prop_assert!(
+                        (a - turned.acceleration_ned_mps2).norm()
+                            <= 1e-9 * (1.0 + a.norm()),
+                        "{} vs {}", a, turned.acceleration_ned_mps2
+                    );
+                    let w = r * north.waypoint.position_ned_m;
+                    proptest::prop_assert!(
+                        (w - turned.waypoint.position_ned_m).norm() <= 1e-9 * (1.0 + w.coords.norm())
+                    );
+                }
+                (north, turned) => proptest::prop_assert_eq!(north.is_err(), turned.is_err()),
             }
         }
     }

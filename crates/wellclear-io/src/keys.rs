@@ -203,7 +203,7 @@ mod tests {
         let keys = keys_of::<crate::ScenarioFile>();
         assert_eq!(
             keys.join(" "),
-            "name description guidance.law guidance.m guidance.n guidance.min_time_to_go_s \
+            "name description guidance.law guidance.m guidance.n guidance.min_time_to_go_s guidance.frame \
              avoidance.t_safe_s avoidance.inflation avoidance.shape avoidance.moving_obstacles \
              avoidance.switching avoidance.escape_lead_time_s avoidance.uncertainty \
              avoidance.confidence_sigmas avoidance.probability_threshold simulation.rate_hz \

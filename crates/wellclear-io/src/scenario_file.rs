@@ -61,6 +61,7 @@ use wellclear_core::assessment::{
     AssessmentError, AssessmentOptions, AvoidanceShape, MovingObstacleModel,
 };
 use wellclear_core::ellipsoid::SafetyEllipsoid;
+use wellclear_core::frame::GuidanceFrame;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions, TerminalWeights};
 use wellclear_core::planner::{PlannerOptions, Switching};
 use wellclear_core::uncertainty::{UncertaintyMode, UncertaintyOptions};
@@ -163,6 +164,9 @@ pub struct GuidanceSection {
     pub n: Option<f64>,
     /// Floor on the time to go in the gains, s (default 2).
     pub min_time_to_go_s: Option<f64>,
+    /// `leg` (default: x along the leg, any heading) or `world` (x north,
+    /// the paper's; the built-ins S and D).
+    pub frame: Option<GuidanceFrame>,
 }
 
 /// `[avoidance]`.
@@ -369,7 +373,8 @@ pub struct OwnshipSection {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DestinationSection {
-    /// Position, NED, m; ahead of the ownship in x.
+    /// Position, NED, m: anywhere in the leg frame (at least 1 µm from
+    /// the ownship), ahead of it in x in the world frame.
     #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub position_m: [f64; 3],
     /// Arrival tolerance, m (default 5).
@@ -1040,6 +1045,8 @@ impl ScenarioFile {
             },
             assessment,
             switching: avoidance.switching.unwrap_or_default(),
+            // Files fly any heading unless they ask for the paper's frame.
+            frame: self.guidance.frame.unwrap_or(GuidanceFrame::Leg),
         };
         let sim_defaults = SimulationConfig::default();
         let (tables, sensing) = self.sensing(origin)?;
@@ -1541,8 +1548,14 @@ safe_distance_m = [300.0, 250.0, 250.0]
             ("id = \"obstacle-1\"\n", "", ""),
             (
                 "velocity_mps = [32.0, 0.5, 0.5]",
-                "velocity_mps = [0.0, 0.5, 0.5]",
-                "f.toml: ownship.velocity_mps: forward (x) speed must be > 0, got 0",
+                "velocity_mps = [-32.0, 0.5, 0.5]",
+                "f.toml: ownship.velocity_mps: speed along the leg to the destination must be > 0, got -31.9",
+            ),
+            ("[guidance]\n", "[guidance]\nframe = \"world\"\n", ""),
+            (
+                "[guidance]\n",
+                "[guidance]\nframe = \"north\"\n",
+                "f.toml:5:9: guidance.frame: invalid guidance frame \"north\": expected leg or world",
             ),
             (
                 "safe_distance_m = [300.0, 250.0, 250.0]",
@@ -1576,8 +1589,8 @@ safe_distance_m = [300.0, 250.0, 250.0]
             ),
             (
                 "position_m = [8000.0, 250.0, -10.0]",
-                "position_m = [-8000.0, 250.0, -10.0]",
-                "f.toml: destination.position_m: must be ahead of the ownship in x",
+                "position_m = [0.0, 0.0, 0.0]",
+                "f.toml: destination.position_m: leg of 0 m has no direction",
             ),
             (
                 "t_safe_s = 60.0",

@@ -2,6 +2,7 @@
 
 use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
+use wellclear_core::frame::{MissionFrame, planner_from_ned_vector};
 use wellclear_core::planner::{Plan, Target};
 
 use crate::perception::SensingStats;
@@ -62,13 +63,16 @@ impl RunMetrics {
     pub(crate) fn record_separation(
         &mut self,
         time_s: f64,
+        mission: Option<&MissionFrame>,
         own: &OwnshipState,
         obstacles: &[ObstacleConfig],
         truth: &[Point3<f64>],
         separation: &mut [f64],
     ) {
         for (i, obstacle) in obstacles.iter().enumerate() {
-            let relative_position_m = truth[i] - own.position_ned_m;
+            // Along the planner's axes, as the planner reads `safety`.
+            let relative_position_m =
+                planner_from_ned_vector(mission, &(truth[i] - own.position_ned_m));
             // Squares here; roots once, at the end.
             let normalized_squared = obstacle
                 .safety

@@ -18,6 +18,7 @@
 
 use crate::run::{RunSummary, StepObserver, StepRecord};
 use crate::scenario::Scenario;
+use wellclear_core::frame::{MissionFrame, planner_from_ned_vector};
 
 /// Standard gravity, m/s².
 pub const STANDARD_GRAVITY_MPS2: f64 = 9.806_65;
@@ -64,6 +65,8 @@ impl Peak {
 /// ```
 #[derive(Clone, Debug)]
 pub struct PlausibilityCheck {
+    /// The planner's frame, in which forward and lateral are read.
+    mission: Option<MissionFrame>,
     forward_speed_mps: f64,
     acceleration: Peak,
     lateral_speed: Peak,
@@ -73,7 +76,10 @@ impl PlausibilityCheck {
     /// A check of a run of `scenario`.
     pub fn new(scenario: &Scenario) -> Self {
         Self {
-            forward_speed_mps: scenario.ownship.velocity_ned_mps.x,
+            mission: scenario.mission_frame().ok().flatten(),
+            forward_speed_mps: scenario
+                .planner_from_ned_vector(&scenario.ownship.velocity_ned_mps)
+                .x,
             acceleration: Peak::default(),
             lateral_speed: Peak::default(),
         }
@@ -114,7 +120,7 @@ impl StepObserver for PlausibilityCheck {
         let own = record.ownship;
         self.acceleration
             .update(record.plan.acceleration_ned_mps2.norm(), t);
-        let v = own.velocity_ned_mps;
+        let v = planner_from_ned_vector(self.mission.as_ref(), &own.velocity_ned_mps);
         self.lateral_speed.update(v.y.hypot(v.z), t);
     }
 }

@@ -4,6 +4,7 @@
 use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
 use wellclear_core::ellipsoid::SafetyEllipsoid;
+use wellclear_core::frame::{FrameError, MissionFrame, planner_from_ned_vector};
 use wellclear_core::planner::PlannerOptions;
 use wellclear_core::vehicle::VehicleConfig;
 
@@ -408,10 +409,33 @@ pub use crate::validation::{
 };
 
 impl Scenario {
-    /// Nominal flight time to the destination at constant forward speed, s.
+    /// The planner's frame for the scenario's leg, from the ownship's
+    /// initial position to the destination ([`MissionFrame::try_for`]):
+    /// `None` when the planner works in NED itself.
+    pub fn mission_frame(&self) -> Result<Option<MissionFrame>, FrameError> {
+        MissionFrame::try_for(
+            self.planner.frame,
+            &self.ownship.position_ned_m,
+            &self.destination.position_ned_m,
+        )
+    }
+
+    /// A NED vector in the planner's frame (NED itself for a scenario that
+    /// has no valid leg, which validation refuses).
+    pub fn planner_from_ned_vector(&self, vector_ned: &Vector3<f64>) -> Vector3<f64> {
+        planner_from_ned_vector(self.mission_frame().ok().flatten().as_ref(), vector_ned)
+    }
+
+    /// Nominal flight time to the destination at constant forward speed
+    /// (along the planner's x), s.
     pub fn nominal_flight_time_s(&self) -> f64 {
-        (self.destination.position_ned_m.x - self.ownship.position_ned_m.x)
-            / self.ownship.velocity_ned_mps.x
+        let leg_m = self.planner_from_ned_vector(
+            &(self.destination.position_ned_m - self.ownship.position_ned_m),
+        );
+        leg_m.x
+            / self
+                .planner_from_ned_vector(&self.ownship.velocity_ned_mps)
+                .x
     }
 
     /// The time at which the run stops if the destination is not reached, s.

@@ -11,14 +11,17 @@
 //!    Eq. 22 exactly with the command held (`p ← p + v dt + ½ u dt²`,
 //!    `v ← v + u dt`), a multirotor or fixed-wing within its limits.
 //!
-//! The run ends when the ownship passes the destination in x (the crossing is
+//! The run ends when the ownship passes the destination along the planner's
+//! x (north in the world frame, the leg in the leg frame; the crossing is
 //! solved inside the step: exactly for the double integrator, whose forward
 //! speed is constant, by linear interpolation for the others) or at the
-//! maximum time.
+//! maximum time. Normalized separations are measured along the planner's
+//! axes, as the planner reads the safe distances.
 
 use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::Obstacle;
+use wellclear_core::frame::{MissionFrame, planner_from_ned_vector};
 use wellclear_core::planner::{SequentialPlanner, Target};
 
 use crate::metrics::RunMetrics;
@@ -36,7 +39,8 @@ const STILL_AIR: Vector3<f64> = Vector3::new(0.0, 0.0, 0.0);
 pub enum StepOutcome {
     /// More steps to fly.
     Continue,
-    /// The ownship passed the destination in x during the step.
+    /// The ownship passed the destination (along the planner's x) during
+    /// the step.
     Arrived,
     /// The maximum time was reached.
     TimedOut,
@@ -55,6 +59,8 @@ pub struct Simulation<'a> {
     vehicle: Vehicle,
     /// The wind, unless the air is still.
     wind: Option<Wind>,
+    /// The planner's frame, unless it is NED itself.
+    mission: Option<MissionFrame>,
     own: OwnshipState,
     step: u64,
     time_s: f64,
@@ -87,6 +93,13 @@ impl<'a> Simulation<'a> {
                 e.to_string(),
             ))
         })?;
+        // Validated with the scenario: an error here is a bug.
+        let mission = scenario.mission_frame().map_err(|e| {
+            SimError::Scenario(crate::scenario::ScenarioError::new(
+                crate::scenario::ScenarioField::DestinationPosition,
+                e.to_string(),
+            ))
+        })?;
         let count = scenario.obstacles.len();
         let wind =
             (!scenario.wind.is_still()).then(|| Wind::new(scenario.wind, scenario.sensing.seed));
@@ -100,6 +113,7 @@ impl<'a> Simulation<'a> {
             own: vehicle.ownship(&wind.as_ref().map_or(STILL_AIR, Wind::now_ned_mps)),
             vehicle,
             wind,
+            mission,
             step: 0,
             time_s: 0.0,
             truth: scenario
@@ -192,6 +206,7 @@ impl<'a> Simulation<'a> {
             .map_err(|source| SimError::Plan { time_s, source })?;
         self.metrics.record_separation(
             time_s,
+            self.mission.as_ref(),
             &self.own,
             &scenario.obstacles,
             &self.truth,
@@ -239,15 +254,24 @@ impl<'a> Simulation<'a> {
             }
         };
         self.step += 1;
-        if next.position_ned_m.x >= destination.x {
+        // Positions along the planner's x (rotated about the origin, so in
+        // the world frame the NED x itself).
+        let mission = self.mission.as_ref();
+        let along = |p: &Point3<f64>| planner_from_ned_vector(mission, &p.coords).x;
+        let (own_m, next_m, destination_m) = (
+            along(&self.own.position_ned_m),
+            along(&next.position_ned_m),
+            along(&destination),
+        );
+        if next_m >= destination_m {
             let own = &self.own;
             let (tau, crossing) = if exact {
                 // Constant forward speed: the crossing inside the step is exact.
-                let tau = (destination.x - own.position_ned_m.x) / own.velocity_ned_mps.x;
+                let forward_mps = planner_from_ned_vector(mission, &own.velocity_ned_mps).x;
+                let tau = (destination_m - own_m) / forward_mps;
                 (tau, propagate(own, &u, tau).position_ned_m)
             } else {
-                let fraction = (destination.x - own.position_ned_m.x)
-                    / (next.position_ned_m.x - own.position_ned_m.x);
+                let fraction = (destination_m - own_m) / (next_m - own_m);
                 let fraction = if fraction.is_finite() {
                     fraction.clamp(0.0, 1.0)
                 } else {

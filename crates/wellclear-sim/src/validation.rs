@@ -5,6 +5,7 @@
 //! `wellclear-mc`).
 
 use wellclear_core::assessment::AssessmentError;
+use wellclear_core::frame::GuidanceFrame;
 use wellclear_core::guidance::GuidanceError;
 use wellclear_core::planner::PlanError;
 use wellclear_core::vehicle::{Vehicle, VehicleError};
@@ -514,28 +515,45 @@ impl Scenario {
             own.velocity_ned_mps.as_slice(),
             MAX_SPEED_MPS,
         )?;
-        if !(own.velocity_ned_mps.x > 0.0) {
-            return Err(ScenarioError::new(
-                OwnshipVelocity,
-                format!(
-                    "forward (x) speed must be > 0, got {}",
-                    own.velocity_ned_mps.x
-                ),
-            ));
-        }
         check_bounded(
             DestinationPosition,
             destination.position_ned_m.coords.as_slice(),
             MAX_POSITION_M,
         )?;
-        if !(destination.position_ned_m.x > own.position_ned_m.x) {
-            return Err(ScenarioError::new(
-                DestinationPosition,
-                format!(
-                    "must be ahead of the ownship in x ({} m is not > {} m)",
-                    destination.position_ned_m.x, own.position_ned_m.x
-                ),
-            ));
+        match self.planner.frame {
+            GuidanceFrame::World => {
+                if !(own.velocity_ned_mps.x > 0.0) {
+                    return Err(ScenarioError::new(
+                        OwnshipVelocity,
+                        format!(
+                            "forward (x) speed must be > 0 in the world frame, got {}",
+                            own.velocity_ned_mps.x
+                        ),
+                    ));
+                }
+                if !(destination.position_ned_m.x > own.position_ned_m.x) {
+                    return Err(ScenarioError::new(
+                        DestinationPosition,
+                        format!(
+                            "must be ahead of the ownship in x in the world frame ({} m is not > {} m; frame = \"leg\" flies any heading)",
+                            destination.position_ned_m.x, own.position_ned_m.x
+                        ),
+                    ));
+                }
+            }
+            GuidanceFrame::Leg => {
+                self.mission_frame()
+                    .map_err(|e| ScenarioError::new(DestinationPosition, e.to_string()))?;
+                let forward_mps = self.planner_from_ned_vector(&own.velocity_ned_mps).x;
+                if !(forward_mps > 0.0) {
+                    return Err(ScenarioError::new(
+                        OwnshipVelocity,
+                        format!(
+                            "speed along the leg to the destination must be > 0, got {forward_mps}"
+                        ),
+                    ));
+                }
+            }
         }
         check_positive(ArrivalTolerance, destination.arrival_tolerance_m)?;
         check_within(
@@ -631,7 +649,8 @@ impl Scenario {
     /// The warning for obstacle `i` if the ownship starts inside its
     /// ellipsoid.
     fn starts_inside(&self, i: usize, obstacle: &ObstacleConfig) -> Option<ScenarioWarning> {
-        let relative_position_m = obstacle.position_at(0.0) - self.ownship.position_ned_m;
+        let relative_position_m = self
+            .planner_from_ned_vector(&(obstacle.position_at(0.0) - self.ownship.position_ned_m));
         let normalized = obstacle.safety.normalized_distance(&relative_position_m);
         (normalized < 1.0).then(|| ScenarioWarning {
             field: ScenarioField::Obstacle(i),
@@ -648,7 +667,9 @@ impl Scenario {
     /// both reach the destination and stay clear.
     fn arrives_inside(&self, i: usize, obstacle: &ObstacleConfig) -> Option<ScenarioWarning> {
         let arrival_s = self.nominal_flight_time_s();
-        let relative_position_m = obstacle.position_at(arrival_s) - self.destination.position_ned_m;
+        let relative_position_m = self.planner_from_ned_vector(
+            &(obstacle.position_at(arrival_s) - self.destination.position_ned_m),
+        );
         let normalized = obstacle.safety.normalized_distance(&relative_position_m);
         let when = if obstacle.is_moving() {
             format!(" when the ownship nominally arrives (t = {arrival_s:.1} s)")

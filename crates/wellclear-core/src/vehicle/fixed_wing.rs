@@ -33,6 +33,11 @@ use crate::OwnshipState;
 /// 5 m/s, sink 5 m/s, time constant 5 s) and its pitch controller's time
 /// constant (`PTCH2SRV_TCONST`, 0.5 s), a small fixed-wing UAV.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct FixedWingConfig {
     /// Largest bank angle, degrees, in (0, 90). Default 65.
     pub max_bank_deg: f64,

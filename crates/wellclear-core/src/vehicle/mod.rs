@@ -215,8 +215,15 @@ impl DoubleIntegrator {
     }
 }
 
-/// The settings of a vehicle, one variant per [`VehicleModel`].
+/// The settings of a vehicle, one variant per [`VehicleModel`]. With the
+/// `serde` feature: a table of `model` (the model's name) and that model's
+/// settings, each defaulted, a key of another model refused.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(tag = "model", rename_all = "kebab-case", deny_unknown_fields)
+)]
 pub enum VehicleConfig {
     /// [`DoubleIntegrator`] (no settings).
     DoubleIntegrator,
@@ -363,6 +370,36 @@ impl Vehicle {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    #[cfg(feature = "serde")]
+    #[test]
+    fn settings_read_as_a_table_of_model_and_keys() {
+        let read = |text: &str| serde_json::from_str::<VehicleConfig>(text);
+        let fixed_wing = read(r#"{"model": "fixed-wing", "max_bank_deg": 45.0}"#).unwrap();
+        assert_eq!(
+            fixed_wing,
+            VehicleConfig::FixedWing(FixedWingConfig {
+                max_bank_deg: 45.0,
+                ..FixedWingConfig::default()
+            })
+        );
+        assert_eq!(
+            read(r#"{"model": "double-integrator"}"#).unwrap(),
+            VehicleConfig::DoubleIntegrator
+        );
+        let error = read(r#"{"model": "multirotor", "max_bank_deg": 45.0}"#).unwrap_err();
+        assert!(
+            error.to_string().contains("unknown field `max_bank_deg`"),
+            "{error}"
+        );
+        assert!(read(r#"{"model": "blimp"}"#).is_err());
+        for model in VehicleModel::ALL {
+            let config = VehicleConfig::default_of(*model);
+            let text = serde_json::to_string(&config).unwrap();
+            assert!(text.contains(&format!("\"model\":\"{model}\"")), "{text}");
+            assert_eq!(read(&text).unwrap(), config);
+        }
+    }
 
     #[test]
     fn models_have_one_name_each() {

@@ -11,6 +11,11 @@ use crate::OwnshipState;
 /// position-controller defaults (`src/modules/mc_pos_control`, parameter
 /// files `multicopter_*_params.yaml`), a typical quadcopter.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct MultirotorConfig {
     /// Time constant of the acceleration's response to a command, s.
     /// Default 0.67 s: `(1 + D)/P` of PX4's horizontal velocity loop
