@@ -165,6 +165,23 @@ impl MissionFrame {
         &self.mission_from_ned
     }
 
+    /// The leg's direction (mission x) in NED, a unit vector.
+    #[inline]
+    pub fn leg_direction_ned(&self) -> Vector3<f64> {
+        self.mission_from_ned.matrix().row(0).transpose()
+    }
+
+    /// A NED vector's component along the leg (its mission x), without
+    /// rotating the rest.
+    #[inline]
+    pub fn along_leg(&self, vector_ned: &Vector3<f64>) -> f64 {
+        self.mission_from_ned
+            .matrix()
+            .row(0)
+            .transpose()
+            .dot(vector_ned)
+    }
+
     /// A NED vector in the mission frame.
     #[inline]
     pub fn mission_from_ned_vector(&self, vector_ned: &Vector3<f64>) -> Vector3<f64> {
@@ -263,6 +280,17 @@ pub fn planner_from_ned_vector(
     match frame {
         Some(frame) => frame.mission_from_ned_vector(vector_ned),
         None => *vector_ned,
+    }
+}
+
+/// A NED vector's component along the planner's x: the leg's direction
+/// in `frame`, north when there is none. Exactly [`planner_from_ned_vector`]'s
+/// x, for less work.
+#[inline]
+pub fn planner_x(frame: Option<&MissionFrame>, vector_ned: &Vector3<f64>) -> f64 {
+    match frame {
+        Some(frame) => frame.along_leg(vector_ned),
+        None => vector_ned.x,
     }
 }
 
@@ -408,6 +436,13 @@ mod tests {
             // The leg itself lies along mission x.
             let along = frame.mission_from_ned_vector(&leg);
             prop_assert!((along - Vector3::new(leg.norm(), 0.0, 0.0)).norm() <= 1e-9 * leg.norm());
+            // The component along the leg is the rotated vector's x.
+            let v = point.coords;
+            prop_assert!(
+                (frame.along_leg(&v) - frame.mission_from_ned_vector(&v).x).abs()
+                    <= 1e-12 * (1.0 + v.norm())
+            );
+            prop_assert!((frame.leg_direction_ned() - leg / leg.norm()).norm() <= 1e-12);
             // Mission y is horizontal.
             prop_assert!(frame.ned_from_mission_vector(&Vector3::y()).z.abs() <= 1e-12);
         }

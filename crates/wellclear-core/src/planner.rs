@@ -24,6 +24,11 @@ use crate::named::{Named, name_traits};
 use crate::uncertainty::{UncertaintyMode, assess_uncertain};
 use crate::{OwnshipState, Waypoint};
 
+/// Slowest speed [`SequentialPlanner`] turns a vehicle back to its
+/// destination at, m/s, when it does not fly forward: a stopped vehicle
+/// sets off at this speed.
+pub const TURN_BACK_MIN_SPEED_MPS: f64 = 1.0;
+
 /// When the planner goes back from an aiming point to the destination.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Switching {
@@ -130,10 +135,6 @@ pub enum PlanError {
     /// The ownship state or destination holds a NaN or an infinity.
     #[error("non-finite ownship state or destination")]
     NonFinite,
-    /// The forward speed (along the planner's x: north, or the leg) must be
-    /// positive: the method flies forward (§2.3).
-    #[error("forward speed {0} m/s must be > 0")]
-    ForwardSpeedNotPositive(f64),
     /// An obstacle could not be assessed.
     #[error("obstacle {id}: {source}")]
     Assessment {
@@ -171,6 +172,8 @@ struct Latch {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Leg {
     destination_ned_m: Point3<f64>,
+    /// The destination in the leg's frame (once, not every step).
+    destination_in_mission_m: Point3<f64>,
     frame: Option<MissionFrame>,
 }
 
@@ -273,20 +276,48 @@ impl SequentialPlanner {
     /// // No acceleration along the leg (east): the forward speed is kept.
     /// assert!(plan.acceleration_ned_mps2.y.abs() < 1e-12);
     /// ```
+    #[inline]
     pub fn plan(
         &mut self,
         ownship: &OwnshipState,
         destination_ned_m: &Point3<f64>,
         obstacles: &[Obstacle],
     ) -> Result<Plan, PlanError> {
-        if self.options.frame == GuidanceFrame::World {
-            return self.plan_in_frame(ownship, destination_ned_m, obstacles);
+        if self.options.frame == GuidanceFrame::Leg
+            && let Some(plan) = self.plan_along_leg(ownship, destination_ned_m, obstacles)
+        {
+            return plan;
         }
-        if !(ownship.is_finite() && crate::all_finite(&destination_ned_m.coords)) {
-            return Err(PlanError::NonFinite);
+        self.plan_in_frame(ownship, destination_ned_m, obstacles)
+    }
+
+    /// [`Self::plan`] in the leg's frame, or `None` when that frame is the
+    /// world's (a leg along +x), whose step [`Self::plan`] then takes, bit
+    /// for bit. Out of line, so that the world frame's step stays the
+    /// paper's, inlined.
+    #[inline(never)]
+    fn plan_along_leg(
+        &mut self,
+        ownship: &OwnshipState,
+        destination_ned_m: &Point3<f64>,
+        obstacles: &[Obstacle],
+    ) -> Option<Result<Plan, PlanError>> {
+        // A NaN destination is never the current one, so its leg is built
+        // (and refused) below.
+        if !self
+            .leg
+            .is_some_and(|leg| leg.destination_ned_m == *destination_ned_m)
+            && let Err(e) = self.start_leg(ownship, destination_ned_m)
+        {
+            return Some(Err(e));
         }
-        let Some(frame) = self.leg_frame(ownship, destination_ned_m)? else {
-            return self.plan_in_frame(ownship, destination_ned_m, obstacles);
+        let (frame, destination_in_mission_m) = match &self.leg {
+            Some(Leg {
+                frame: Some(frame),
+                destination_in_mission_m,
+                ..
+            }) => (*frame, *destination_in_mission_m),
+            _ => return None,
         };
         let with_covariance = self.options.assessment.uncertainty.mode != UncertaintyMode::None;
         let mut in_mission = std::mem::take(&mut self.obstacles_in_mission);
@@ -298,29 +329,26 @@ impl SequentialPlanner {
         );
         let plan = self.plan_in_frame(
             &frame.ownship_in_mission(ownship),
-            &frame.mission_from_ned_point(destination_ned_m),
+            &destination_in_mission_m,
             &in_mission,
         );
         self.obstacles_in_mission = in_mission;
-        let plan = plan?;
-        Ok(Plan {
+        Some(plan.map(|plan| Plan {
             acceleration_ned_mps2: frame.ned_from_mission_vector(&plan.acceleration_ned_mps2),
             waypoint: frame.waypoint_in_ned(&plan.waypoint),
             ..plan
-        })
+        }))
     }
 
-    /// The frame of the leg to `destination_ned_m`, started from where
-    /// `ownship` is when the destination is new.
-    fn leg_frame(
+    /// Starts the leg to `destination_ned_m` from where `ownship` is,
+    /// forgetting any latched aiming point.
+    fn start_leg(
         &mut self,
         ownship: &OwnshipState,
         destination_ned_m: &Point3<f64>,
-    ) -> Result<Option<MissionFrame>, PlanError> {
-        if let Some(leg) = self.leg
-            && leg.destination_ned_m == *destination_ned_m
-        {
-            return Ok(leg.frame);
+    ) -> Result<(), PlanError> {
+        if !(ownship.is_finite() && crate::all_finite(&destination_ned_m.coords)) {
+            return Err(PlanError::NonFinite);
         }
         let frame = MissionFrame::try_for(
             GuidanceFrame::Leg,
@@ -330,12 +358,18 @@ impl SequentialPlanner {
         self.latch = None;
         self.leg = Some(Leg {
             destination_ned_m: *destination_ned_m,
+            destination_in_mission_m: frame.map_or(*destination_ned_m, |f| {
+                f.mission_from_ned_point(destination_ned_m)
+            }),
             frame,
         });
-        Ok(frame)
+        Ok(())
     }
 
-    /// [`Self::plan`] in the planner's frame, whose x is forward.
+    /// [`Self::plan`] in the planner's frame, whose x is forward. Not
+    /// inlined: [`Self::plan`] is a small dispatch inlined into its caller,
+    /// and this is the world frame's step as the paper's method has it.
+    #[inline(never)]
     fn plan_in_frame(
         &mut self,
         ownship: &OwnshipState,
@@ -347,7 +381,8 @@ impl SequentialPlanner {
         }
         let forward_speed = ownship.velocity_ned_mps.x;
         if !(forward_speed > 0.0) {
-            return Err(PlanError::ForwardSpeedNotPositive(forward_speed));
+            self.latch = None;
+            return Ok(self.turn_back(ownship, destination_ned_m));
         }
         let destination = Waypoint::fixed(*destination_ned_m);
         let to_destination_m = destination_ned_m - ownship.position_ned_m;
@@ -408,6 +443,37 @@ impl SequentialPlanner {
             waypoint: destination,
             time_to_go_s: command.time_to_go_s,
         })
+    }
+
+    /// The plan of an ownship that does not fly forward (a vehicle with
+    /// limits that turned away from its leg, say a fixed-wing's avoidance
+    /// turn past 90°): the method's time to go is undefined, so the
+    /// velocity is turned towards the destination, keeping its speed (at
+    /// least [`TURN_BACK_MIN_SPEED_MPS`]), within the time-to-go floor:
+    /// `a = (|v| û − v) / t_floor`. The vehicle shapes it to its limits.
+    fn turn_back(&self, ownship: &OwnshipState, destination_ned_m: &Point3<f64>) -> Plan {
+        let to_destination_m = destination_ned_m - ownship.position_ned_m;
+        let distance_m = to_destination_m.norm();
+        let speed_mps = ownship.velocity_ned_mps.norm().max(TURN_BACK_MIN_SPEED_MPS);
+        let floor_s = self.options.guidance.min_time_to_go_s;
+        let wanted_mps = if distance_m > 0.0 {
+            to_destination_m * (speed_mps / distance_m)
+        } else {
+            Vector3::zeros()
+        };
+        let acceleration = (wanted_mps - ownship.velocity_ned_mps) / floor_s;
+        Plan {
+            // Finite inputs and a floor ≥ 10⁻³ s: finite unless the state is
+            // near overflow, which the zero command then stands in for.
+            acceleration_ned_mps2: if crate::all_finite(&acceleration) {
+                acceleration
+            } else {
+                Vector3::zeros()
+            },
+            target: Target::Destination,
+            waypoint: Waypoint::fixed(*destination_ned_m),
+            time_to_go_s: (distance_m / speed_mps).max(floor_s),
+        }
     }
 
     /// The critical obstacle of least time to go (ties: the first), each
@@ -566,15 +632,33 @@ mod tests {
         assert!(plan.time_to_go_s <= 0.0);
     }
 
+    /// A vehicle that turned away from its leg is turned back, not refused
+    /// (regression: a fixed-wing's avoidance turn past 90° stopped a Monte
+    /// Carlo run with "forward speed -0.0015 m/s must be > 0").
+    #[test]
+    fn an_ownship_flying_away_is_turned_back() {
+        let mut planner = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
+        let destination = Point3::new(100.0, 0.0, 0.0);
+        let obstacle = obstacle([50.0, 0.0, 0.0], [10.0; 3]);
+        for velocity in [[-20.0, 0.0, 0.0], [0.0, 20.0, 0.0], [0.0, 0.0, 0.0]] {
+            let own = OwnshipState::new(Point3::origin(), Vector3::from(velocity));
+            let plan = planner.plan(&own, &destination, &[obstacle]).unwrap();
+            assert_eq!(plan.target, Target::Destination);
+            assert!(plan.time_to_go_s > 0.0);
+            let speed = own.velocity_ned_mps.norm().max(TURN_BACK_MIN_SPEED_MPS);
+            let expected = (Vector3::new(speed, 0.0, 0.0) - own.velocity_ned_mps) / 2.0;
+            assert!(
+                (plan.acceleration_ned_mps2 - expected).norm() < 1e-12,
+                "{velocity:?}"
+            );
+        }
+    }
+
     #[test]
     fn bad_states_are_errors() {
         let mut planner = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
         let destination = Point3::new(100.0, 0.0, 0.0);
-        let backwards = OwnshipState::new(Point3::origin(), Vector3::new(-1.0, 0.0, 0.0));
-        assert_eq!(
-            planner.plan(&backwards, &destination, &[]),
-            Err(PlanError::ForwardSpeedNotPositive(-1.0))
-        );
+
         let nan = OwnshipState::new(Point3::new(f64::NAN, 0.0, 0.0), Vector3::x());
         assert_eq!(
             planner.plan(&nan, &destination, &[]),

@@ -830,35 +830,6 @@ pub mod seed {
     }
 }
 
-/// `[wind]`: a mean wind and gusts ([`WindConfig`]; each key defaults to
-/// still air).
-#[derive(Clone, Debug, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct WindSection {
-    /// Mean wind, the air's velocity over ground, NED, m/s (default 0).
-    #[serde(
-        default,
-        deserialize_with = "wellclear_core::exact_array::deserialize_optional"
-    )]
-    pub velocity_mps: Option<[f64; 3]>,
-    /// Gust standard deviation per axis, m/s (default 0: none).
-    pub gust_sigma_mps: Option<f64>,
-    /// Gust length scale, m (default 533.4).
-    pub gust_length_m: Option<f64>,
-}
-
-impl WindSection {
-    /// The wind (defaults for the keys not set; checked with the scenario).
-    pub fn config(&self) -> WindConfig {
-        let d = WindConfig::default();
-        WindConfig {
-            mean_ned_mps: self.velocity_mps.map_or(d.mean_ned_mps, Vector3::from),
-            gust_sigma_mps: self.gust_sigma_mps.unwrap_or(d.gust_sigma_mps),
-            gust_length_m: self.gust_length_m.unwrap_or(d.gust_length_m),
-        }
-    }
-}
-
 /// A whole scenario file.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -893,7 +864,7 @@ pub struct ScenarioFile {
     pub vehicle: Option<VehicleSection>,
     /// `[wind]`: the air the ownship flies through.
     #[serde(default)]
-    pub wind: WindSection,
+    pub wind: WindConfig,
     /// `[destination]`.
     pub destination: DestinationSection,
     /// `[[obstacle]]` tables.
@@ -1092,7 +1063,7 @@ impl ScenarioFile {
                 Vector3::from(self.ownship.velocity_mps),
             ),
             vehicle,
-            wind: self.wind.config(),
+            wind: self.wind,
             destination: DestinationConfig {
                 position_ned_m: Point3::from(self.destination.position_m),
                 arrival_tolerance_m: self

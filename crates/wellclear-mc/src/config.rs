@@ -7,13 +7,16 @@ use wellclear_core::assessment::AvoidanceShape;
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
 use wellclear_core::uncertainty::UncertaintyOptions;
+use wellclear_core::vehicle::VehicleConfig;
 use wellclear_sense::config::{SensorConfig, TrackerConfig};
 use wellclear_sim::SimError;
 use wellclear_sim::scenario::{MAX_SEED, ObstacleConfig, PathError, ScenarioField};
+use wellclear_sim::wind::WindConfig;
 
 use crate::encounter::{
     Encounter, GeometricIntruder, GeometryRanges, IntruderSource, Mission, TrackBoundsConfig,
 };
+use crate::heading::MissionHeading;
 use crate::model::{EncounterModel, ModelError, ModelKind};
 use crate::source::SourceName;
 
@@ -78,10 +81,10 @@ pub fn config_key(field: ScenarioField) -> String {
         }
         Tracker(field) => return format!("tracker.{field}"),
         Uncertainty(field) => return format!("uncertainty.{field}"),
-        // The encounters fly the double integrator, which has no settings,
-        // in still air: no key of the configuration sets these.
         Vehicle(field) => return format!("vehicle.{field}"),
-        WindMean | WindGustSigma | WindGustLength => "wind",
+        WindMean => "wind.velocity_mps",
+        WindGustSigma => "wind.gust_sigma_mps",
+        WindGustLength => "wind.gust_length_m",
         ObstacleWingspan(_) => "intruder_wingspan_m",
         // The sensor seed of an encounter is derived (63 bits), never set.
         SensorSeed => "seed",
@@ -169,6 +172,15 @@ pub struct McConfig {
     pub uncertainty: UncertaintyOptions,
     /// The ownship's mission.
     pub mission: Mission,
+    /// The missions' headings: uniform over the compass (the default) or
+    /// fixed, degrees from north.
+    pub heading: MissionHeading,
+    /// The ownship's vehicle, in both runs of every encounter (the
+    /// paper's double integrator by default).
+    pub vehicle: VehicleConfig,
+    /// The wind of both runs (still air by default); the gusts are drawn
+    /// from each encounter's sensor seed.
+    pub wind: WindConfig,
     /// Encounter geometry ranges.
     pub geometry: GeometryRanges,
     /// Intruders of the geometric source.
@@ -201,6 +213,9 @@ impl Default for McConfig {
             tracker: TrackerConfig::default(),
             uncertainty: UncertaintyOptions::default(),
             mission: Mission::default(),
+            heading: MissionHeading::default(),
+            vehicle: VehicleConfig::DoubleIntegrator,
+            wind: WindConfig::default(),
             geometry: GeometryRanges::default(),
             geometric: GeometricIntruder::default(),
             track_bounds: TrackBoundsConfig::default(),
@@ -382,6 +397,9 @@ impl McConfig {
             " Hz",
         )?;
         self.validate_encounters()?;
+        self.heading
+            .validate()
+            .map_err(|reason| config_error("heading", reason))?;
         self.track_bounds
             .validate()
             .map_err(|e| config_error(&format!("track_bounds.{}", e.field), e.reason))?;
@@ -390,6 +408,7 @@ impl McConfig {
             index: 0,
             model: SourceName::Geometric,
             mission: self.mission,
+            heading_deg: 0.0,
             cpa_time_s: self.geometry.cpa_time_s[0],
             hmd_m: 0.0,
             vmd_m: 0.0,
@@ -407,6 +426,14 @@ impl McConfig {
             .validate()
             .map_err(|e| config_error(&config_key(e.field), e.reason))?;
         Ok(())
+    }
+
+    /// Whether the unmitigated run is scored from inside the mitigated one
+    /// ([`crate::shadow`]): exact only for the paper's double integrator in
+    /// still air, whose forward motion the guidance does not touch;
+    /// otherwise it is flown.
+    pub fn shadows_unmitigated(&self) -> bool {
+        self.vehicle == VehicleConfig::DoubleIntegrator && self.wind.is_still()
     }
 
     /// The mission, the geometry ranges and the geometric intruders.

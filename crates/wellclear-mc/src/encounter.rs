@@ -260,6 +260,29 @@ pub enum Intruder {
 }
 
 impl Intruder {
+    /// This intruder turned by `rotation` about the origin.
+    pub fn turned(&self, rotation: &Rotation3<f64>) -> Intruder {
+        let turn = |v: &[f64; 3]| -> [f64; 3] { (rotation * Vector3::from(*v)).into() };
+        match self {
+            Intruder::ConstantVelocity {
+                position_ned_m,
+                velocity_ned_mps,
+            } => Intruder::ConstantVelocity {
+                position_ned_m: turn(position_ned_m),
+                velocity_ned_mps: turn(velocity_ned_mps),
+            },
+            Intruder::Sampled {
+                time_step_s,
+                positions_ned_m,
+                velocities_ned_mps,
+            } => Intruder::Sampled {
+                time_step_s: *time_step_s,
+                positions_ned_m: positions_ned_m.iter().map(turn).collect(),
+                velocities_ned_mps: velocities_ned_mps.iter().map(turn).collect(),
+            },
+        }
+    }
+
     /// The simulator's motion for this intruder.
     pub fn motion(&self) -> Result<ObstacleMotion, PathError> {
         Ok(match self {
@@ -297,6 +320,12 @@ pub struct Encounter {
     pub model: SourceName,
     /// The ownship's mission.
     pub mission: Mission,
+    /// The mission's heading, degrees clockwise from north: the whole
+    /// encounter (ownship, destination, intruder) is turned by it about the
+    /// vertical through the ownship's start. 0 (north) in sets written
+    /// before headings existed, which replay as they were.
+    #[serde(default)]
+    pub heading_deg: f64,
     /// Sampled time of closest approach, s.
     pub cpa_time_s: f64,
     /// Sampled horizontal miss distance, m, signed: positive = the intruder
@@ -455,6 +484,7 @@ pub fn generate_encounter(
         index,
         model: source.name(),
         mission: *mission,
+        heading_deg: 0.0,
         cpa_time_s,
         hmd_m,
         vmd_m,

@@ -13,6 +13,7 @@
 
 pub mod config;
 pub mod encounter;
+pub mod heading;
 pub mod model;
 pub mod outcome;
 pub mod runner;

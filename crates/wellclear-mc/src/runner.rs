@@ -31,6 +31,10 @@ impl Encounters<'_> {
                 config.seed,
                 index,
             )
+            .map(|encounter| Encounter {
+                heading_deg: config.heading.heading_deg(config.seed, index),
+                ..encounter
+            })
             .map_err(|e| match e {
                 EncounterError::Path(source) => McError::Path { index, source },
                 // Unreachable bounds are the configuration's fault.

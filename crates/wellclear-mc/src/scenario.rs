@@ -1,10 +1,11 @@
 //! The simulated scenario of one encounter run: the ownship's mission, the
 //! intruder's truth and the configured guidance and sensor.
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::{Point3, Rotation3, Vector3};
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::{AssessmentOptions, AvoidanceShape};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
+use wellclear_core::frame::GuidanceFrame;
 use wellclear_core::guidance::GuidanceOptions;
 use wellclear_core::planner::PlannerOptions;
 use wellclear_sense::config::{PaperSensor, SensorConfig};
@@ -79,6 +80,7 @@ impl McConfig {
             ("vmd_m", e.vmd_m, false),
             ("approach_deg", e.approach_deg, false),
             ("intruder_speed_mps", e.intruder_speed_mps, true),
+            ("heading_deg", e.heading_deg, false),
         ] {
             if !value.is_finite() || (non_negative && value < 0.0) {
                 let domain = if non_negative {
@@ -89,6 +91,9 @@ impl McConfig {
                 return Err(invalid(key, format!("{value}: must be {domain}")));
             }
         }
+        crate::heading::MissionHeading::Fixed(e.heading_deg)
+            .validate()
+            .map_err(|reason| invalid("heading_deg", reason))?;
         check_mission(&e.mission).map_err(|error| match error {
             McError::Config { key, reason } => InvalidEncounter { key, reason },
             other => invalid("mission", other.to_string()),
@@ -106,7 +111,10 @@ impl McConfig {
     }
 
     /// The simulated scenario of `encounter`: mitigated with `shape`, or
-    /// unmitigated (no avoidance) with `None`.
+    /// unmitigated (no avoidance) with `None`. The encounter is turned by
+    /// its heading about the vertical through the ownship's start and the
+    /// planner works in the leg's frame; north (0°) is not turned at all
+    /// and flies the world frame, which is then the leg's.
     pub fn scenario(
         &self,
         encounter: &Encounter,
@@ -114,14 +122,24 @@ impl McConfig {
     ) -> Result<Scenario, McError> {
         let safety = SafetyEllipsoid::try_new(Vector3::from(self.safe_distance_m))
             .map_err(|e| config_error("safe_distance_m", e.to_string()))?;
-        let motion = encounter
-            .intruder
-            .motion()
-            .map_err(|source| McError::Path {
-                index: encounter.index,
-                source,
-            })?;
+        let turn = encounter_turn(encounter);
+        let motion = match &turn {
+            None => encounter.intruder.motion(),
+            Some(rotation) => encounter.intruder.turned(rotation).motion(),
+        }
+        .map_err(|source| McError::Path {
+            index: encounter.index,
+            source,
+        })?;
         let mission = encounter.mission;
+        let velocity_ned_mps = Vector3::new(mission.speed_mps, 0.0, 0.0);
+        let (velocity_ned_mps, destination_ned_m) = match &turn {
+            None => (velocity_ned_mps, mission.destination()),
+            Some(rotation) => (
+                rotation * velocity_ned_mps,
+                rotation * mission.destination(),
+            ),
+        };
         Ok(Scenario {
             name: format!("encounter-{}", encounter.index),
             description: String::new(),
@@ -138,6 +156,13 @@ impl McConfig {
                     uncertainty: self.uncertainty,
                     ..AssessmentOptions::default()
                 },
+                // North is the world frame itself (the leg frame would be
+                // the identity: the same results, for a little more work).
+                frame: if turn.is_some() {
+                    GuidanceFrame::Leg
+                } else {
+                    GuidanceFrame::World
+                },
                 ..PlannerOptions::default()
             },
             simulation: SimulationConfig {
@@ -146,10 +171,10 @@ impl McConfig {
                 avoidance: shape.is_some(),
             },
             sensing: self.sensing(encounter.sensor_seed),
-            ownship: OwnshipState::new(Point3::origin(), Vector3::new(mission.speed_mps, 0.0, 0.0)),
-            vehicle: wellclear_core::vehicle::VehicleConfig::DoubleIntegrator,
-            wind: Default::default(),
-            destination: DestinationConfig::at(mission.destination()),
+            ownship: OwnshipState::new(Point3::origin(), velocity_ned_mps),
+            vehicle: self.vehicle,
+            wind: self.wind,
+            destination: DestinationConfig::at(destination_ned_m),
             obstacles: vec![ObstacleConfig {
                 wingspan_m: self.intruder_wingspan_m,
                 adsb_equipped: is_equipped(encounter.sensor_seed, self.equipage),
@@ -177,6 +202,13 @@ impl McConfig {
             tracker: self.tracker,
         }
     }
+}
+
+/// The rotation about the vertical by the encounter's heading, or `None`
+/// for north (0°), which is flown unturned.
+pub fn encounter_turn(encounter: &Encounter) -> Option<Rotation3<f64>> {
+    (encounter.heading_deg != 0.0)
+        .then(|| Rotation3::from_axis_angle(&Vector3::z_axis(), encounter.heading_deg.to_radians()))
 }
 
 /// Whether the intruder of the encounter with `sensor_seed` carries ADS-B:

@@ -40,12 +40,26 @@ pub fn run_encounter(
         return Err(config_error("shapes", "needs at least one shape"));
     };
     let first = config.scenario(encounter, Some(primary))?;
-    let mut shadow = UnmitigatedShadow::new(first.obstacles[0].safety);
+    let (primary_outcome, unmitigated) = if config.shadows_unmitigated() {
+        let mut shadow = UnmitigatedShadow::new(&first)?;
+        let outcome = score_run(&first, &mut shadow, encounter.index)?;
+        (outcome, shadow.outcome())
+    } else {
+        // A vehicle with limits, or a wind: the unmitigated run is flown.
+        let unmitigated = config.scenario(encounter, None)?;
+        (
+            score_run(&first, &mut wellclear_sim::NullObserver, encounter.index)?,
+            score_run(
+                &unmitigated,
+                &mut wellclear_sim::NullObserver,
+                encounter.index,
+            )?,
+        )
+    };
     let mut mitigated = vec![MitigatedRun {
         shape: primary,
-        outcome: score_run(&first, &mut shadow, encounter.index)?,
+        outcome: primary_outcome,
     }];
-    let unmitigated = shadow.outcome();
     // The other shapes differ only in the avoided shape; the clone shares
     // the intruder's path instead of building it again.
     let mut other = first;

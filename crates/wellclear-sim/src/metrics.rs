@@ -2,7 +2,7 @@
 
 use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
-use wellclear_core::frame::{MissionFrame, planner_from_ned_vector};
+use wellclear_core::frame::MissionFrame;
 use wellclear_core::planner::{Plan, Target};
 
 use crate::perception::SensingStats;
@@ -71,8 +71,11 @@ impl RunMetrics {
     ) {
         for (i, obstacle) in obstacles.iter().enumerate() {
             // Along the planner's axes, as the planner reads `safety`.
-            let relative_position_m =
-                planner_from_ned_vector(mission, &(truth[i] - own.position_ned_m));
+            let relative_position_m = truth[i] - own.position_ned_m;
+            let relative_position_m = match mission {
+                None => relative_position_m,
+                Some(frame) => frame.mission_from_ned_vector(&relative_position_m),
+            };
             // Squares here; roots once, at the end.
             let normalized_squared = obstacle
                 .safety

@@ -21,7 +21,7 @@
 use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::Obstacle;
-use wellclear_core::frame::{MissionFrame, planner_from_ned_vector};
+use wellclear_core::frame::{MissionFrame, planner_x};
 use wellclear_core::planner::{SequentialPlanner, Target};
 
 use crate::metrics::RunMetrics;
@@ -257,17 +257,23 @@ impl<'a> Simulation<'a> {
         // Positions along the planner's x (rotated about the origin, so in
         // the world frame the NED x itself).
         let mission = self.mission.as_ref();
-        let along = |p: &Point3<f64>| planner_from_ned_vector(mission, &p.coords).x;
-        let (own_m, next_m, destination_m) = (
-            along(&self.own.position_ned_m),
-            along(&next.position_ned_m),
-            along(&destination),
-        );
+        let (own_m, next_m, destination_m) = match mission {
+            None => (
+                self.own.position_ned_m.x,
+                next.position_ned_m.x,
+                destination.x,
+            ),
+            Some(frame) => (
+                frame.along_leg(&self.own.position_ned_m.coords),
+                frame.along_leg(&next.position_ned_m.coords),
+                frame.along_leg(&destination.coords),
+            ),
+        };
         if next_m >= destination_m {
             let own = &self.own;
             let (tau, crossing) = if exact {
                 // Constant forward speed: the crossing inside the step is exact.
-                let forward_mps = planner_from_ned_vector(mission, &own.velocity_ned_mps).x;
+                let forward_mps = planner_x(mission, &own.velocity_ned_mps);
                 let tau = (destination_m - own_m) / forward_mps;
                 (tau, propagate(own, &u, tau).position_ned_m)
             } else {

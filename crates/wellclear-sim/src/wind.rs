@@ -18,10 +18,14 @@ pub const WIND_STREAM: u64 = u64::MAX;
 /// hovering multirotor would otherwise see a frozen gust).
 const MIN_GUST_AIRSPEED_MPS: f64 = 1.0;
 
-/// A scenario's wind.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// A scenario's wind. In files (a scenario's `[wind]`, the Monte Carlo's
+/// `wind`): `velocity_mps` (the mean, exactly three numbers),
+/// `gust_sigma_mps` and `gust_length_m`, each defaulting to still air.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct WindConfig {
     /// Mean wind, NED, m/s (the velocity of the air over ground).
+    #[serde(rename = "velocity_mps", with = "vector_as_array")]
     pub mean_ned_mps: Vector3<f64>,
     /// Standard deviation of the gusts on each axis, m/s (0: none).
     pub gust_sigma_mps: f64,
@@ -45,6 +49,25 @@ impl WindConfig {
     /// No wind at all: the simulator then flies the paper's still air.
     pub fn is_still(&self) -> bool {
         self.mean_ned_mps == Vector3::zeros() && self.gust_sigma_mps == 0.0
+    }
+}
+
+/// A vector as the array of its three components, read with its length
+/// checked ([`wellclear_core::exact_array`]).
+mod vector_as_array {
+    use nalgebra::Vector3;
+
+    pub(super) fn serialize<S: serde::Serializer>(
+        vector: &Vector3<f64>,
+        serializer: S,
+    ) -> Result<S::Ok, S::Error> {
+        serde::Serialize::serialize(&[vector.x, vector.y, vector.z], serializer)
+    }
+
+    pub(super) fn deserialize<'de, D: serde::Deserializer<'de>>(
+        deserializer: D,
+    ) -> Result<Vector3<f64>, D::Error> {
+        wellclear_core::exact_array::deserialize::<D, f64, 3>(deserializer).map(Vector3::from)
     }
 }
 

@@ -13,7 +13,9 @@ use std::path::PathBuf;
 use wellclear_core::assessment::AvoidanceShape;
 use wellclear_core::guidance::GuidanceLaw;
 use wellclear_core::uncertainty::UncertaintyMode;
+use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
 use wellclear_io::mc::load_mc_config_file;
+use wellclear_mc::heading::MissionHeading;
 use wellclear_mc::runner::Encounters;
 use wellclear_mc::{McConfig, McError, Shard, SourceName};
 use wellclear_sense::SensorKind;
@@ -111,6 +113,43 @@ pub struct McArgs {
         )
     )]
     uncertainty: Option<UncertaintyMode>,
+    /// The ownship's vehicle in both runs, with that model's defaults (a
+    /// `[vehicle]` table of the `--config` file sets its settings):
+    /// `double-integrator` (the paper's), `multirotor` or `fixed-wing`
+    /// [default: the configuration's, the double integrator]
+    #[arg(long, value_name = "MODEL", value_parser = names::named::<VehicleModel>())]
+    vehicle: Option<VehicleModel>,
+    /// The missions' heading: `uniform` over the compass, or degrees from
+    /// north for every encounter (0: north, as before headings existed)
+    /// [default: uniform]
+    #[arg(
+        long,
+        value_name = "uniform|DEG",
+        allow_hyphen_values = true,
+        conflicts_with = "replay"
+    )]
+    heading: Option<MissionHeading>,
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        conflicts_with = "replay",
+        help = with_default("The ownship's mission speed over ground, m/s", McConfig::default().mission.speed_mps)
+    )]
+    speed_mps: Option<f64>,
+    /// Mean wind N,E,D, m/s (the air's velocity over ground)
+    /// [default: still air]
+    #[arg(
+        long,
+        value_name = "N,E,D",
+        value_delimiter = ',',
+        num_args = 1,
+        allow_hyphen_values = true
+    )]
+    wind_mps: Vec<f64>,
+    /// Gusts: σ per axis of the first-order Gauss–Markov gusts, m/s
+    /// [default: 0, none]
+    #[arg(long, allow_negative_numbers = true)]
+    gust_sigma_mps: Option<f64>,
     /// Worker threads (they do not change the results) [default: all cores]
     #[arg(long, allow_negative_numbers = true)]
     threads: Option<usize>,
@@ -262,6 +301,31 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     }
     if let Some(mode) = args.uncertainty {
         config.uncertainty.mode = mode;
+    }
+    // A file's settings of the same model are kept; another model comes
+    // with its defaults.
+    if let Some(model) = args.vehicle
+        && config.vehicle.model() != model
+    {
+        config.vehicle = VehicleConfig::default_of(model);
+    }
+    if let Some(heading) = args.heading {
+        config.heading = heading;
+    }
+    if let Some(speed) = args.speed_mps {
+        config.mission.speed_mps = speed;
+    }
+    if !args.wind_mps.is_empty() {
+        let [n, e, d] = args.wind_mps[..] else {
+            return Err(bad(format!(
+                "--wind-mps: expected N,E,D (3 values), got {}",
+                args.wind_mps.len()
+            )));
+        };
+        config.wind.mean_ned_mps = [n, e, d].into();
+    }
+    if let Some(sigma) = args.gust_sigma_mps {
+        config.wind.gust_sigma_mps = sigma;
     }
     if !args.safe_distance_m.is_empty() {
         let [x, y, z] = args.safe_distance_m[..] else {

@@ -62,3 +62,54 @@ pub fn load_mc_config_file(path: &Path) -> Result<McConfigFile, InputError> {
         keys,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The example of docs/monte-carlo.md ("All keys and their defaults")
+    /// is the default configuration.
+    #[test]
+    fn the_documented_defaults_are_the_defaults() {
+        let doc = include_str!("../../../../docs/monte-carlo.md");
+        let start = doc
+            .find("All keys and their\ndefaults:\n\n```toml\n")
+            .expect("the documented defaults");
+        let text = &doc[start..];
+        let text = &text[text.find("```toml\n").unwrap() + 8..];
+        let text = &text[..text.find("```").unwrap()];
+        assert_eq!(parse_mc_config(text, "docs").unwrap(), McConfig::default());
+    }
+
+    /// The vehicle and the wind read as in scenario files; a key of another
+    /// vehicle model is refused, naming it.
+    #[test]
+    fn vehicle_wind_and_heading_keys() {
+        let c = parse_mc_config(
+            "heading = 45\n[vehicle]\nmodel = \"fixed-wing\"\nmax_bank_deg = 30.0\n[wind]\nvelocity_mps = [0.0, 5.0, 0.0]\n",
+            "mc.toml",
+        )
+        .unwrap();
+        assert_eq!(
+            c.heading,
+            wellclear_mc::heading::MissionHeading::Fixed(45.0)
+        );
+        assert_eq!(c.vehicle.model().to_string(), "fixed-wing");
+        assert_eq!(c.wind.mean_ned_mps.y, 5.0);
+        let e = parse_mc_config(
+            "[vehicle]\nmodel = \"multirotor\"\nmax_bank_deg = 30.0\n",
+            "mc.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("vehicle") && e.contains("max_bank_deg"), "{e}");
+        let e = parse_mc_config("[wind]\nvelocity_mps = [1.0, 2.0]\n", "mc.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("wind.velocity_mps"), "{e}");
+        let e = parse_mc_config("heading = \"east\"\n", "mc.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("heading") && e.contains("uniform"), "{e}");
+    }
+}

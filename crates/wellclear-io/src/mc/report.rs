@@ -47,6 +47,26 @@ pub fn markdown_report(summary: &McSummary) -> String {
         c.sensor.position_sigma_m,
         c.bootstrap_resamples
     );
+    let wind = &c.wind.mean_ned_mps;
+    out.push_str(&format!(
+        "Ownship: {} vehicle, {} m/s for {} s, heading {}, wind [{}, {}, {}] m/s with gusts σ = {} m/s; unmitigated runs {}.\n\n",
+        c.vehicle.model(),
+        c.mission.speed_mps,
+        c.mission.mission_time_s,
+        match c.heading {
+            wellclear_mc::heading::MissionHeading::Uniform => "uniform over the compass".to_owned(),
+            fixed => format!("{fixed}°"),
+        },
+        wind.x,
+        wind.y,
+        wind.z,
+        c.wind.gust_sigma_mps,
+        if c.shadows_unmitigated() {
+            "scored along the mitigated runs (exact for the double integrator in still air)"
+        } else {
+            "flown"
+        }
+    ));
     out.push_str(&track_rejection_line(summary));
     push_table_header(&mut out, &["metric", "unmitigated"], summary);
     let Some(first) = summary.configurations.first() else {
