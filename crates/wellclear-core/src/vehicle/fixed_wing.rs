@@ -23,7 +23,10 @@
 
 use nalgebra::{Point3, Vector3};
 
-use super::{Decay, STANDARD_GRAVITY_MPS2, VehicleError, check_positive};
+use super::{
+    Decay, ENVELOPE_MARGIN, STANDARD_GRAVITY_MPS2, VehicleError, check_positive,
+    check_vertical_rate,
+};
 use crate::OwnshipState;
 
 /// A fixed-wing aircraft's limits and responses. Defaults: ArduPilot's
@@ -162,7 +165,7 @@ impl FixedWing {
         config.validate()?;
         let air = state.velocity_ned_mps - wind_ned_mps;
         let speed = air.norm();
-        let margin = 1e-9;
+        let margin = ENVELOPE_MARGIN;
         if !(speed >= config.min_speed_mps * (1.0 - margin)
             && speed <= config.max_speed_mps * (1.0 + margin))
         {
@@ -173,20 +176,11 @@ impl FixedWing {
             });
         }
         let climb = -air.z;
-        if climb > config.max_climb_rate_mps * (1.0 + margin) {
-            return Err(VehicleError::Envelope {
-                quantity: "climb rate (m/s)",
-                value: climb,
-                reason: "above max_climb_rate_mps",
-            });
-        }
-        if -climb > config.max_descent_rate_mps * (1.0 + margin) {
-            return Err(VehicleError::Envelope {
-                quantity: "descent rate (m/s)",
-                value: -climb,
-                reason: "above max_descent_rate_mps",
-            });
-        }
+        check_vertical_rate(
+            climb,
+            config.max_climb_rate_mps,
+            config.max_descent_rate_mps,
+        )?;
         let airspeed_mps = speed.clamp(config.min_speed_mps, config.max_speed_mps);
         Ok(Self {
             config,

@@ -107,6 +107,34 @@ pub enum VehicleError {
     },
 }
 
+/// Relative margin of the envelope checks of an initial state: a state
+/// exactly on a limit, rounded, is inside.
+pub(crate) const ENVELOPE_MARGIN: f64 = 1e-9;
+
+/// The initial climb rate (m/s, up positive) within the climb and descent
+/// limits (to [`ENVELOPE_MARGIN`]).
+pub(crate) fn check_vertical_rate(
+    climb_rate_mps: f64,
+    max_climb_rate_mps: f64,
+    max_descent_rate_mps: f64,
+) -> Result<(), VehicleError> {
+    if climb_rate_mps > max_climb_rate_mps * (1.0 + ENVELOPE_MARGIN) {
+        return Err(VehicleError::Envelope {
+            quantity: "climb rate (m/s)",
+            value: climb_rate_mps,
+            reason: "above max_climb_rate_mps",
+        });
+    }
+    if -climb_rate_mps > max_descent_rate_mps * (1.0 + ENVELOPE_MARGIN) {
+        return Err(VehicleError::Envelope {
+            quantity: "descent rate (m/s)",
+            value: -climb_rate_mps,
+            reason: "above max_descent_rate_mps",
+        });
+    }
+    Ok(())
+}
+
 /// `Ok` when `value` is finite and positive.
 pub(crate) fn check_positive(key: &'static str, value: f64) -> Result<(), VehicleError> {
     if value.is_finite() && value > 0.0 {

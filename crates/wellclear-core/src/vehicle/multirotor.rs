@@ -4,7 +4,7 @@
 
 use nalgebra::{Point3, Vector3};
 
-use super::{Decay, VehicleError, check_positive};
+use super::{Decay, ENVELOPE_MARGIN, VehicleError, check_positive, check_vertical_rate};
 use crate::OwnshipState;
 
 /// A multirotor's limits and response. Defaults: PX4's multicopter
@@ -114,7 +114,7 @@ impl Multirotor {
     ) -> Result<Self, VehicleError> {
         config.validate()?;
         let air = state.velocity_ned_mps - wind_ned_mps;
-        let margin = 1.0 + 1e-9;
+        let margin = 1.0 + ENVELOPE_MARGIN;
         let horizontal = air.x.hypot(air.y);
         if horizontal > config.max_speed_mps * margin {
             return Err(VehicleError::Envelope {
@@ -123,20 +123,11 @@ impl Multirotor {
                 reason: "above max_speed_mps",
             });
         }
-        if -air.z > config.max_climb_rate_mps * margin {
-            return Err(VehicleError::Envelope {
-                quantity: "climb rate (m/s)",
-                value: -air.z,
-                reason: "above max_climb_rate_mps",
-            });
-        }
-        if air.z > config.max_descent_rate_mps * margin {
-            return Err(VehicleError::Envelope {
-                quantity: "descent rate (m/s)",
-                value: air.z,
-                reason: "above max_descent_rate_mps",
-            });
-        }
+        check_vertical_rate(
+            -air.z,
+            config.max_climb_rate_mps,
+            config.max_descent_rate_mps,
+        )?;
         Ok(Self {
             config,
             position_ned_m: state.position_ned_m,
