@@ -81,6 +81,43 @@ impl Named for MovingObstacleModel {
 
 name_traits!(MovingObstacleModel);
 
+/// Which time ranks and times an obstacle: compared with `t_safe` and the
+/// destination's time to go (conditions 2 and 3 of §3.1), and the least
+/// wins.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ThreatTime {
+    /// The paper's: the time of closest approach in the volume's metric,
+    /// `C₁₂/C₂₂` (Eq. 26). A slowly closing intruder (one overtaking from
+    /// behind at a few m/s) reaches this time only once it is deep inside
+    /// the volume.
+    #[default]
+    ClosestApproach,
+    /// The time the straight relative path enters the volume, the first
+    /// root of `C₁₁ − 2 C₁₂ t + C₂₂ t² = 1`: `(C₁₂ − √(C₁₂² − C₂₂ (C₁₁ − 1)))/C₂₂`
+    /// (never later than the closest approach). A slow intruder becomes
+    /// critical `t_safe` before it would enter, not before it would be
+    /// abeam.
+    Entry,
+}
+
+impl Named for ThreatTime {
+    const KIND: &'static str = "threat time";
+    const ALL: &'static [Self] = &[Self::ClosestApproach, Self::Entry];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::ClosestApproach => "closest-approach",
+            Self::Entry => "entry",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+name_traits!(ThreatTime);
+
 /// Errors of the assessment.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum AssessmentError {
@@ -144,6 +181,9 @@ pub struct AssessmentOptions {
     /// Whether and how the obstacle's covariance enters the test
     /// ([`crate::uncertainty`]); off by default.
     pub uncertainty: UncertaintyOptions,
+    /// Which time of the encounter is compared with `t_safe` and ranks the
+    /// obstacles.
+    pub threat_time: ThreatTime,
 }
 
 impl AssessmentOptions {
@@ -219,7 +259,8 @@ impl AssessmentOptions {
 impl Default for AssessmentOptions {
     /// The paper's settings: `t_safe = 60 s` (§4.1), 1 % inflation (§3.2),
     /// ellipsoid, relative motion; escape lead 1 s; the estimate taken as
-    /// exact ([`UncertaintyMode::None`]).
+    /// exact ([`UncertaintyMode::None`]); obstacles timed by their closest
+    /// approach.
     fn default() -> Self {
         Self {
             t_safe_s: 60.0,
@@ -228,6 +269,7 @@ impl Default for AssessmentOptions {
             moving_obstacles: MovingObstacleModel::Relative,
             escape_lead_time_s: 1.0,
             uncertainty: UncertaintyOptions::default(),
+            threat_time: ThreatTime::ClosestApproach,
         }
     }
 }
@@ -503,6 +545,15 @@ fn decide_in_metric(
     if !(c.c12 > 0.0) {
         return Ok(None);
     }
+    if options.threat_time == ThreatTime::Entry {
+        return entry_threat(
+            ownship,
+            obstacle,
+            &geometry,
+            time_to_go_destination_s,
+            options,
+        );
+    }
     let time_to_go_s = c.c12 / c.c22;
     if !options.is_within_horizon(time_to_go_s, time_to_go_destination_s) {
         return Ok(None);
@@ -511,6 +562,26 @@ fn decide_in_metric(
         return Ok(None);
     }
     aiming_threat(ownship, obstacle, &geometry, time_to_go_s, options).map(Some)
+}
+
+/// [`decide_in_metric`] of a closing obstacle under [`ThreatTime::Entry`]:
+/// the cone test first (the entry time exists only inside the cone), then
+/// the horizon on the entry time. Out of line, as [`aiming_threat`].
+#[inline(never)]
+fn entry_threat(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    g: &RelativeGeometry,
+    time_to_go_destination_s: f64,
+    options: &AssessmentOptions,
+) -> Result<Option<Threat>, AssessmentError> {
+    let Some(time_to_go_s) = g.c.time_of_entry_s() else {
+        return Ok(None);
+    };
+    if !options.is_within_horizon(time_to_go_s, time_to_go_destination_s) {
+        return Ok(None);
+    }
+    aiming_threat(ownship, obstacle, g, time_to_go_s, options).map(Some)
 }
 
 /// One obstacle relative to the ownship, in the avoided volume's metric: what

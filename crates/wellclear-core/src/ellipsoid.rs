@@ -179,6 +179,29 @@ impl EncounterMatrix {
         (self.c22 > 0.0).then(|| self.c12 / self.c22)
     }
 
+    /// Time at which the straight relative path enters the ellipsoid, the
+    /// first root of `C₁₁ − 2 C₁₂ t + C₂₂ t² = 1`, in s: `None` unless the
+    /// ownship is outside (`C₁₁ > 1`), closing (`C₁₂ > 0`) and inside the
+    /// collision cone. Written `(C₁₁ − 1)/(C₁₂ + √(C₁₂² − C₂₂ (C₁₁ − 1)))`,
+    /// which does not cancel when the path only grazes the ellipsoid.
+    ///
+    /// ```
+    /// use wellclear_core::ellipsoid::EncounterMatrix;
+    /// // 5 radii away, closing at 1 radius/s straight at the centre: enters
+    /// // in 4 s, at its closest 5 s from now.
+    /// let c = EncounterMatrix { c11: 25.0, c12: 5.0, c22: 1.0 };
+    /// assert_eq!(c.time_of_entry_s(), Some(4.0));
+    /// assert_eq!(c.time_of_closest_approach_s(), Some(5.0));
+    /// // Passing 2 radii from the centre: never enters.
+    /// let c = EncounterMatrix { c11: 25.0, c12: 4.58257569495584, c22: 1.0 };
+    /// assert_eq!(c.time_of_entry_s(), None);
+    /// ```
+    pub fn time_of_entry_s(&self) -> Option<f64> {
+        let discriminant = self.c12 * self.c12 - self.c22 * (self.c11 - 1.0);
+        (self.c11 > 1.0 && self.c12 > 0.0 && discriminant >= 0.0)
+            .then(|| (self.c11 - 1.0) / (self.c12 + discriminant.sqrt()))
+    }
+
     /// Whether `v_rel` points inside the collision cone of the ellipsoid, i.e.
     /// whether the ray `s ↦ s·v_rel` (s > 0) meets it: `C₁₂ > 0` and
     /// `C₁₂² ≥ C₂₂ (C₁₁ − 1)` (equivalently `C₂₂ ≥ K²`). Errors when the

@@ -33,6 +33,7 @@ pub mod geodetic;
 pub mod guidance;
 pub mod named;
 pub mod planner;
+pub mod steering;
 pub mod uncertainty;
 pub mod vehicle;
 pub mod volume;

@@ -21,6 +21,7 @@ use crate::guidance::{
     time_to_go_s,
 };
 use crate::named::{Named, name_traits};
+use crate::steering::{Steering, hold_speed, steer_by_velocity};
 use crate::uncertainty::{UncertaintyMode, assess_uncertain};
 use crate::{OwnshipState, Waypoint};
 
@@ -74,6 +75,9 @@ pub struct PlannerOptions {
     /// The frame the planner works in ([`crate::frame`]): the world's NED
     /// (the paper's, the default) or one along the leg.
     pub frame: GuidanceFrame,
+    /// How aiming points are steered to: the paper's Eq. 24 (the default)
+    /// or by turning the velocity ([`crate::steering`]).
+    pub steering: Steering,
 }
 
 impl PlannerOptions {
@@ -95,6 +99,7 @@ impl Default for PlannerOptions {
             assessment: AssessmentOptions::default(),
             switching: Switching::default(),
             frame: GuidanceFrame::default(),
+            steering: Steering::default(),
         }
     }
 }
@@ -116,16 +121,19 @@ pub enum Target {
 /// The output of one guidance step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Plan {
-    /// Commanded acceleration, NED, m/s²; always finite, with no component
-    /// along the planner's x (north in the world frame, the leg in the leg
-    /// frame).
+    /// Commanded acceleration, NED, m/s²; always finite. Under
+    /// [`Steering::Waypoint`] it has no component along the planner's x
+    /// (north in the world frame, the leg in the leg frame); a
+    /// [`Steering::Velocity`] turn has none along the velocity.
     pub acceleration_ned_mps2: Vector3<f64>,
     /// What is being steered to.
     pub target: Target,
     /// The waypoint steered to.
     pub waypoint: Waypoint,
     /// Time to go to the waypoint (Eq. 23, before the floor), s; ≤ 0 once the
-    /// destination is passed (the command is then zero).
+    /// destination is passed (the command is then zero). Steering by
+    /// velocity to an aiming point: the time to reach it along the relative
+    /// velocity steered to ([`crate::steering::VelocityCommand`]).
     pub time_to_go_s: f64,
 }
 
@@ -188,6 +196,9 @@ pub struct SequentialPlanner {
     latch: Option<Latch>,
     leg: Option<Leg>,
     obstacles_in_mission: Vec<Obstacle>,
+    /// The ownship's speed at the first step after a reset, m/s: what
+    /// [`Steering::Velocity`] holds.
+    cruise_speed_mps: Option<f64>,
 }
 
 impl SequentialPlanner {
@@ -211,6 +222,7 @@ impl SequentialPlanner {
             latch: None,
             leg: None,
             obstacles_in_mission: Vec::new(),
+            cruise_speed_mps: None,
         })
     }
 
@@ -223,6 +235,13 @@ impl SequentialPlanner {
     pub fn reset(&mut self) {
         self.latch = None;
         self.leg = None;
+        self.cruise_speed_mps = None;
+    }
+
+    /// The speed [`Steering::Velocity`] holds: the ownship's at the first
+    /// step after a reset (`None` before it, or with the paper's steering).
+    pub fn cruise_speed_mps(&self) -> Option<f64> {
+        self.cruise_speed_mps
     }
 
     /// The frame of the current leg: `None` in the world frame, before the
@@ -379,9 +398,18 @@ impl SequentialPlanner {
         if !(ownship.is_finite() && crate::all_finite(&destination_ned_m.coords)) {
             return Err(PlanError::NonFinite);
         }
+        if self.options.steering == Steering::Velocity && self.cruise_speed_mps.is_none() {
+            self.cruise_speed_mps = Some(ownship.velocity_ned_mps.norm());
+        }
         let forward_speed = ownship.velocity_ned_mps.x;
         if !(forward_speed > 0.0) {
             self.latch = None;
+            // Steering by velocity still avoids while turned away.
+            if self.options.steering == Steering::Velocity
+                && let Some(plan) = self.avoid_turned_away(ownship, obstacles)?
+            {
+                return Ok(plan);
+            }
             return Ok(self.turn_back(ownship, destination_ned_m));
         }
         let destination = Waypoint::fixed(*destination_ned_m);
@@ -413,6 +441,9 @@ impl SequentialPlanner {
         let (law, guidance) = (&self.options.law, &self.options.guidance);
 
         if let Some((id, kind, waypoint)) = chosen {
+            if self.options.steering == Steering::Velocity {
+                return self.steer_to(ownship, id, kind, &waypoint);
+            }
             match compute_command(law, ownship, &waypoint, guidance) {
                 Ok(command) => {
                     return Ok(Plan {
@@ -427,6 +458,9 @@ impl SequentialPlanner {
                 Err(GuidanceError::NotAhead { .. }) => self.latch = None,
                 Err(e) => return Err(e.into()),
             }
+        }
+        if self.options.steering == Steering::Velocity {
+            return self.return_by_velocity(ownship, &destination, obstacles, to_destination_s);
         }
         // The destination is fixed: its relative velocity is the ownship's,
         // and its time to go the one computed above.
@@ -443,6 +477,91 @@ impl SequentialPlanner {
             waypoint: destination,
             time_to_go_s: command.time_to_go_s,
         })
+    }
+
+    /// [`Steering::Velocity`] back to the destination when no obstacle is
+    /// critical: the velocity is turned straight at it, unless that velocity
+    /// would make an obstacle critical again; then the current velocity is
+    /// held (at the cruise speed) until the turn back is clear. This is the
+    /// hysteresis of the return: without it the ownship turns back into the
+    /// collision cone it just left, and rides its edge.
+    fn return_by_velocity(
+        &self,
+        ownship: &OwnshipState,
+        destination: &Waypoint,
+        obstacles: &[Obstacle],
+        to_destination_s: f64,
+    ) -> Result<Plan, PlanError> {
+        let floor_s = self.options.guidance.min_time_to_go_s;
+        let speed_mps = self.held_speed_mps();
+        let command = steer_by_velocity(ownship, destination, floor_s, speed_mps)?;
+        let returning = OwnshipState::new(ownship.position_ned_m, command.velocity_ned_mps);
+        let blocked = if self.options.assessment.uncertainty.mode == UncertaintyMode::None {
+            self.most_urgent(&returning, obstacles, to_destination_s, assess_nominal)?
+        } else {
+            self.most_urgent(&returning, obstacles, to_destination_s, assess_uncertain)?
+        };
+        let acceleration_ned_mps2 = if blocked.is_some() {
+            hold_speed(&ownship.velocity_ned_mps, speed_mps, floor_s)
+        } else {
+            command.acceleration_ned_mps2
+        };
+        Ok(Plan {
+            acceleration_ned_mps2,
+            target: Target::Destination,
+            waypoint: *destination,
+            time_to_go_s: to_destination_s,
+        })
+    }
+
+    /// [`Steering::Velocity`] to `waypoint`, the aiming point of obstacle
+    /// `id`.
+    fn steer_to(
+        &self,
+        ownship: &OwnshipState,
+        id: ObstacleId,
+        kind: ThreatKind,
+        waypoint: &Waypoint,
+    ) -> Result<Plan, PlanError> {
+        let command = steer_by_velocity(
+            ownship,
+            waypoint,
+            self.options.guidance.min_time_to_go_s,
+            self.held_speed_mps(),
+        )?;
+        Ok(Plan {
+            acceleration_ned_mps2: command.acceleration_ned_mps2,
+            target: Target::Obstacle { id, kind },
+            waypoint: *waypoint,
+            time_to_go_s: command.time_to_go_s,
+        })
+    }
+
+    /// The speed [`Steering::Velocity`] steers at: the cruise speed, at
+    /// least [`TURN_BACK_MIN_SPEED_MPS`].
+    fn held_speed_mps(&self) -> f64 {
+        self.cruise_speed_mps
+            .unwrap_or(0.0)
+            .max(TURN_BACK_MIN_SPEED_MPS)
+    }
+
+    /// The threat plan of an ownship that does not fly forward, under
+    /// [`Steering::Velocity`]: the destination's time to go is undefined,
+    /// so every critical obstacle within `t_safe` counts.
+    fn avoid_turned_away(
+        &self,
+        ownship: &OwnshipState,
+        obstacles: &[Obstacle],
+    ) -> Result<Option<Plan>, PlanError> {
+        let best = if self.options.assessment.uncertainty.mode == UncertaintyMode::None {
+            self.most_urgent(ownship, obstacles, f64::INFINITY, assess_nominal)?
+        } else {
+            self.most_urgent(ownship, obstacles, f64::INFINITY, assess_uncertain)?
+        };
+        best.map(|(obstacle, threat)| {
+            self.steer_to(ownship, obstacle.id, threat.kind, &threat.waypoint)
+        })
+        .transpose()
     }
 
     /// The plan of an ownship that does not fly forward (a vehicle with
@@ -571,6 +690,7 @@ impl SequentialPlanner {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::assessment::ThreatTime;
     use crate::ellipsoid::SafetyEllipsoid;
 
     fn obstacle(position: [f64; 3], safe: [f64; 3]) -> Obstacle {
@@ -652,6 +772,120 @@ mod tests {
                 "{velocity:?}"
             );
         }
+    }
+
+    /// An intruder overtaking from behind at 60 m/s, 1.5 km back and 50 m
+    /// to the side, with the F3442-containing ellipsoid.
+    fn overtaking() -> (OwnshipState, Point3<f64>, Obstacle) {
+        let own = OwnshipState::new(Point3::origin(), Vector3::new(22.0, 0.0, 0.0));
+        let intruder = Obstacle {
+            velocity_ned_mps: Vector3::new(60.0, 0.0, 0.0),
+            ..obstacle([-1500.0, 50.0, 0.0], [862.1, 862.1, 107.8])
+        };
+        (own, Point3::new(4400.0, 0.0, 0.0), intruder)
+    }
+
+    #[test]
+    fn only_velocity_steering_avoids_traffic_from_behind() {
+        let (own, destination, intruder) = overtaking();
+        // The paper's steering: the aiming point is behind, so it flies on.
+        let mut paper = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
+        let plan = paper.plan(&own, &destination, &[intruder]).unwrap();
+        assert_eq!(plan.target, Target::Destination);
+        let options = PlannerOptions {
+            steering: Steering::Velocity,
+            ..Default::default()
+        };
+        let mut planner = SequentialPlanner::try_new(options).unwrap();
+        let plan = planner.plan(&own, &destination, &[intruder]).unwrap();
+        assert!(matches!(plan.target, Target::Obstacle { .. }));
+        // A turn at constant speed: across the velocity, none along it.
+        assert!(plan.acceleration_ned_mps2.x.abs() < 1e-12);
+        assert!(plan.acceleration_ned_mps2.norm() > 1.0);
+        assert!(plan.time_to_go_s > 0.0 && plan.time_to_go_s.is_finite());
+        assert_eq!(planner.cruise_speed_mps(), Some(22.0));
+    }
+
+    #[test]
+    fn velocity_steering_avoids_when_turned_away_and_holds_its_speed() {
+        let (own, destination, _) = overtaking();
+        let options = PlannerOptions {
+            steering: Steering::Velocity,
+            ..Default::default()
+        };
+        let mut planner = SequentialPlanner::try_new(options).unwrap();
+        planner.plan(&own, &destination, &[]).unwrap();
+        // Flying south, away from the leg, with the intruder closing: still
+        // avoided, not turned back blind.
+        let away = OwnshipState::new(Point3::origin(), Vector3::new(-20.0, 5.0, 0.0));
+        let head_on = Obstacle {
+            velocity_ned_mps: Vector3::new(40.0, 0.0, 0.0),
+            ..obstacle([-3000.0, 0.0, 0.0], [862.1, 862.1, 107.8])
+        };
+        let plan = planner.plan(&away, &destination, &[head_on]).unwrap();
+        assert!(matches!(plan.target, Target::Obstacle { .. }));
+        // Slowed to 11 m/s, nothing critical: back up to the cruise speed
+        // along the velocity, (22 − 11)/2 m/s², besides the law's command.
+        let slow = OwnshipState::new(Point3::origin(), Vector3::new(11.0, 0.0, 0.0));
+        let plan = planner.plan(&slow, &destination, &[]).unwrap();
+        assert!((plan.acceleration_ned_mps2.x - 5.5).abs() < 1e-12);
+    }
+
+    /// Issue 9 §3, return to course: the velocity turns back at the
+    /// destination only once that would not point into an obstacle's
+    /// collision cone again.
+    #[test]
+    fn velocity_steering_returns_only_when_the_way_back_is_clear() {
+        let options = PlannerOptions {
+            steering: Steering::Velocity,
+            ..Default::default()
+        };
+        let mut planner = SequentialPlanner::try_new(options).unwrap();
+        // 20° left of a 300 m obstacle 1.2 km ahead, whose cone (1 %
+        // inflated) is 14.6° wide: not critical, but the way back is (its
+        // closest approach 54.5 s away, within t_safe).
+        let angle = 20f64.to_radians();
+        let own = OwnshipState::new(
+            Point3::origin(),
+            Vector3::new(22.0 * angle.cos(), -22.0 * angle.sin(), 0.0),
+        );
+        let destination = Point3::new(6000.0, 0.0, 0.0);
+        let ahead = obstacle([1200.0, 0.0, 0.0], [300.0; 3]);
+        let plan = planner.plan(&own, &destination, &[ahead]).unwrap();
+        assert_eq!(plan.target, Target::Destination);
+        assert!(plan.acceleration_ned_mps2.norm() < 1e-12, "{plan:?}");
+        // Without it the ownship turns right, back at the destination.
+        let plan = planner.plan(&own, &destination, &[]).unwrap();
+        assert!(plan.acceleration_ned_mps2.y > 1.0, "{plan:?}");
+    }
+
+    #[test]
+    fn the_entry_time_makes_a_slow_overtaker_critical_in_time() {
+        // Closing at 10 m/s from 1.2 km behind: abeam in 120 s (> t_safe),
+        // inside the 1 % inflated 862 m ellipsoid in about 33 s.
+        let own = OwnshipState::new(Point3::origin(), Vector3::new(22.0, 0.0, 0.0));
+        let slow = Obstacle {
+            velocity_ned_mps: Vector3::new(32.0, 0.0, 0.0),
+            ..obstacle([-1200.0, 30.0, 0.0], [862.1, 862.1, 107.8])
+        };
+        let destination = Point3::new(4400.0, 0.0, 0.0);
+        let steer = |threat_time| {
+            let mut options = PlannerOptions {
+                steering: Steering::Velocity,
+                ..Default::default()
+            };
+            options.assessment.threat_time = threat_time;
+            let mut planner = SequentialPlanner::try_new(options).unwrap();
+            planner.plan(&own, &destination, &[slow]).unwrap()
+        };
+        assert_eq!(
+            steer(ThreatTime::ClosestApproach).target,
+            Target::Destination
+        );
+        assert!(matches!(
+            steer(ThreatTime::Entry).target,
+            Target::Obstacle { .. }
+        ));
     }
 
     #[test]
@@ -888,6 +1122,8 @@ mod tests {
                 GuidanceLaw::OptimalRendezvous,
             ]),
             mode in proptest::sample::select(UncertaintyMode::ALL.to_vec()),
+            steering in proptest::sample::select(Steering::ALL.to_vec()),
+            threat_time in proptest::sample::select(ThreatTime::ALL.to_vec()),
         ) {
             let options = PlannerOptions {
                 frame: GuidanceFrame::Leg,
@@ -897,8 +1133,10 @@ mod tests {
                         mode,
                         ..Default::default()
                     },
+                    threat_time,
                     ..AssessmentOptions::default()
                 },
+                steering,
                 ..PlannerOptions::default()
             };
             let own = OwnshipState::new(

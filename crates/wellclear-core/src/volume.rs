@@ -146,6 +146,34 @@ impl Cylinder {
     };
 }
 
+/// The default member of [`Cylinder::containing_ellipsoid_semi_axes_m`]
+/// that protecting a standard's volume takes: `u = 1/2`, `a = r√2`,
+/// `c = h√2`.
+pub const DEFAULT_PROTECT_HORIZONTAL_SHARE: f64 = 0.5;
+
+impl Cylinder {
+    /// Semi-axes `[a, a, c]` of an ellipsoid of revolution that contains the
+    /// cylinder, touching its rim: the family `r²/a² + h²/c² = 1`, one
+    /// member for each `horizontal_share` `u = r²/a²` in (0, 1):
+    /// `a = r/√u`, `c = h/√(1 − u)`. `u = 1/2` (`a = r√2`, `c = h√2`) has
+    /// the least vertical cross-section, `u = 2/3` (`a = r√(3/2)`, `c = h√3`)
+    /// the least volume. `None` for a share outside (0, 1).
+    ///
+    /// ```
+    /// use wellclear_core::volume::Cylinder;
+    /// let c = Cylinder::ASTM_F3442.containing_ellipsoid_semi_axes_m(0.5).unwrap();
+    /// assert!((c.x - 862.1).abs() < 0.05 && (c.z - 107.76).abs() < 0.01);
+    /// assert!(Cylinder::NMAC.containing_ellipsoid_semi_axes_m(1.0).is_none());
+    /// ```
+    pub fn containing_ellipsoid_semi_axes_m(&self, horizontal_share: f64) -> Option<Vector3<f64>> {
+        (horizontal_share > 0.0 && horizontal_share < 1.0).then(|| {
+            let a = self.radius_m / horizontal_share.sqrt();
+            let c = self.half_height_m / (1.0 - horizontal_share).sqrt();
+            Vector3::new(a, a, c)
+        })
+    }
+}
+
 /// DO-365 DWC thresholds.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Do365Thresholds {
@@ -227,6 +255,18 @@ impl Standard {
             Self::Nmac => Volume::Cylinder(Cylinder::NMAC),
             Self::AstmF3442 => Volume::Cylinder(Cylinder::ASTM_F3442),
             Self::Do365 => Volume::Do365(Do365Thresholds::PHASE_1),
+        }
+    }
+
+    /// The standard's cylinder: its own for NMAC and ASTM F3442, DTHR and
+    /// ZTHR for DO-365 (whose modified-tau extension no fixed volume holds).
+    pub fn cylinder(self) -> Cylinder {
+        match self.volume() {
+            Volume::Cylinder(cylinder) => cylinder,
+            Volume::Do365(t) => Cylinder {
+                radius_m: t.dthr_m,
+                half_height_m: t.zthr_m,
+            },
         }
     }
 

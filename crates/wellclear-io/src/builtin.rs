@@ -7,11 +7,12 @@ use wellclear_sim::scenario::ScenarioWarning;
 use crate::scenario_file::{InputError, parse_scenario};
 
 /// Name and TOML text of every built-in scenario.
-pub const BUILTINS: [(&str, &str); 4] = [
+pub const BUILTINS: [(&str, &str); 5] = [
     ("S", include_str!("../scenarios/S.toml")),
     ("D", include_str!("../scenarios/D.toml")),
     ("H", include_str!("../scenarios/H.toml")),
     ("A", include_str!("../scenarios/A.toml")),
+    ("O", include_str!("../scenarios/O.toml")),
 ];
 
 /// The TOML text of built-in `name` (case-insensitive).

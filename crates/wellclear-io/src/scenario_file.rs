@@ -58,14 +58,16 @@ use nalgebra::{Point3, Vector3};
 use serde::Deserialize;
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::{
-    AssessmentError, AssessmentOptions, AvoidanceShape, MovingObstacleModel,
+    AssessmentError, AssessmentOptions, AvoidanceShape, MovingObstacleModel, ThreatTime,
 };
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::frame::GuidanceFrame;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions, TerminalWeights};
 use wellclear_core::planner::{PlannerOptions, Switching};
+use wellclear_core::steering::Steering;
 use wellclear_core::uncertainty::{UncertaintyMode, UncertaintyOptions};
 use wellclear_core::vehicle::VehicleConfig;
+use wellclear_core::volume::{DEFAULT_PROTECT_HORIZONTAL_SHARE, Standard};
 use wellclear_sense::SensorKind;
 use wellclear_sense::config::{
     AdsbSensor, CameraSensor, PaperSensor, PositionSensor, RadarSensor, SensorConfig, TrackerConfig,
@@ -192,6 +194,18 @@ pub struct AvoidanceSection {
     pub confidence_sigmas: Option<f64>,
     /// Probability of a violation above which `probability` acts.
     pub probability_threshold: Option<f64>,
+    /// `waypoint` (default, the paper's Eq. 24) or `velocity`: how aiming
+    /// points are steered to.
+    pub steering: Option<Steering>,
+    /// `closest-approach` (default, the paper's) or `entry`: which time of
+    /// an encounter is compared with `t_safe`.
+    pub threat_time: Option<ThreatTime>,
+    /// A standard (`nmac`, `astm-f3442`, `do365`) whose cylinder sizes the
+    /// safe distances of every obstacle that gives none.
+    pub protect: Option<Standard>,
+    /// Which containing ellipsoid `protect` takes, `u = r²/a²` in (0, 1)
+    /// (default 0.5).
+    pub protect_horizontal_share: Option<f64>,
 }
 
 /// `[simulation]`.
@@ -764,8 +778,12 @@ pub struct ObstacleSection {
     /// Safe distances `[d_x, d_y, d_z]`, m, each in
     /// [`MIN_SAFE_DISTANCE_M`](wellclear_sim::validation::MIN_SAFE_DISTANCE_M),
     /// [`MAX_SAFE_DISTANCE_M`](wellclear_sim::validation::MAX_SAFE_DISTANCE_M)].
-    #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
-    pub safe_distance_m: [f64; 3],
+    /// Required unless `[avoidance] protect` sizes them.
+    #[serde(
+        default,
+        deserialize_with = "wellclear_core::exact_array::deserialize_optional"
+    )]
+    pub safe_distance_m: Option<[f64; 3]>,
     /// Wingspan (largest dimension), m: how far a camera sees it (default
     /// [`ObstacleConfig::DEFAULT_WINGSPAN_M`]).
     pub wingspan_m: Option<f64>,
@@ -994,6 +1012,7 @@ impl ScenarioFile {
                     .probability_threshold
                     .unwrap_or(defaults.uncertainty.probability_threshold),
             },
+            threat_time: avoidance.threat_time.unwrap_or(defaults.threat_time),
         };
         // Checked here, where the file's keys are known: the simulator's
         // fields do not name the uncertainty's.
@@ -1018,7 +1037,9 @@ impl ScenarioFile {
             switching: avoidance.switching.unwrap_or_default(),
             // Files fly any heading unless they ask for the paper's frame.
             frame: self.guidance.frame.unwrap_or(GuidanceFrame::Leg),
+            steering: avoidance.steering.unwrap_or_default(),
         };
+        let protected_m = self.protected_safe_distance_m(origin)?;
         let sim_defaults = SimulationConfig::default();
         let (tables, sensing) = self.sensing(origin)?;
         let vehicle = match &self.vehicle {
@@ -1030,12 +1051,19 @@ impl ScenarioFile {
         let mut obstacles = Vec::with_capacity(self.obstacles.len());
         for (i, o) in self.obstacles.into_iter().enumerate() {
             let key = || toml_key(ScenarioField::ObstacleSafeDistance(i), SensorTables::Paper);
+            let Some(safe_distance_m) = o.safe_distance_m.or(protected_m) else {
+                return Err(field_error(
+                    origin,
+                    key(),
+                    "missing: give the safe distances, or set avoidance.protect",
+                ));
+            };
             // The simulator's rule first: it says why a value is out of
             // range, where the ellipsoid would only fail to build.
-            if let Some(problem) = safe_distance_problem(o.safe_distance_m) {
+            if let Some(problem) = safe_distance_problem(safe_distance_m) {
                 return Err(field_error(origin, key(), problem));
             }
-            let safety = SafetyEllipsoid::try_new(Vector3::from(o.safe_distance_m))
+            let safety = SafetyEllipsoid::try_new(Vector3::from(safe_distance_m))
                 .map_err(|e| field_error(origin, key(), e.to_string()))?;
             let mut obstacle = ObstacleConfig::constant_velocity(
                 o.id.unwrap_or_else(|| format!("obstacle-{}", i + 1)),
@@ -1084,6 +1112,34 @@ impl ScenarioFile {
 
     /// The sensing: `[sensor]` (the paper's sensor) or `[[sensors]]` (then
     /// `[sensor]` holds only the seed), the tracker and the seed.
+    /// The safe distances of `[avoidance] protect`, when set.
+    fn protected_safe_distance_m(&self, origin: &str) -> Result<Option<[f64; 3]>, InputError> {
+        let avoidance = &self.avoidance;
+        let share = avoidance.protect_horizontal_share;
+        let Some(standard) = avoidance.protect else {
+            return match share {
+                None => Ok(None),
+                Some(_) => Err(field_error(
+                    origin,
+                    "avoidance.protect_horizontal_share",
+                    "only applies with avoidance.protect",
+                )),
+            };
+        };
+        let share = share.unwrap_or(DEFAULT_PROTECT_HORIZONTAL_SHARE);
+        standard
+            .cylinder()
+            .containing_ellipsoid_semi_axes_m(share)
+            .map(|axes| Some(axes.into()))
+            .ok_or_else(|| {
+                field_error(
+                    origin,
+                    "avoidance.protect_horizontal_share",
+                    format!("must be in (0, 1), got {share}"),
+                )
+            })
+    }
+
     fn sensing(&self, origin: &str) -> Result<(SensorTables, SensingConfig), InputError> {
         let seed = self.sensor.seed.unwrap_or(SensingConfig::default().seed);
         let Some(tables) = &self.sensors else {
@@ -1657,6 +1713,68 @@ safe_distance_m = [300.0, 250.0, 250.0]
         assert!(
             message.contains("invalid switching \"sometimes\": expected every-step or latched"),
             "{message}"
+        );
+    }
+
+    #[test]
+    fn avoidance_under_limits_is_read() {
+        let set = |from: &str, to: &str| parse_scenario(&VALID.replacen(from, to, 1), "f.toml");
+        let (s, _) = set(
+            "shape = \"ellipsoid\"",
+            "steering = \"velocity\"\nthreat_time = \"entry\"",
+        )
+        .unwrap();
+        assert_eq!(s.planner.steering, Steering::Velocity);
+        assert_eq!(s.planner.assessment.threat_time, ThreatTime::Entry);
+        // The defaults are the paper's.
+        let (s, _) = set("", "").unwrap();
+        assert_eq!(s.planner.steering, Steering::Waypoint);
+        assert_eq!(
+            s.planner.assessment.threat_time,
+            ThreatTime::ClosestApproach
+        );
+    }
+
+    #[test]
+    fn protect_sizes_the_obstacles_that_give_no_safe_distances() {
+        let without =
+            |text: &str| text.replacen("safe_distance_m = [300.0, 250.0, 250.0]\n", "", 1);
+        let protected = without(VALID).replace(
+            "shape = \"ellipsoid\"",
+            "shape = \"ellipsoid\"\nprotect = \"astm-f3442\"\nprotect_horizontal_share = 0.6666666666666666",
+        );
+        let s = parse_scenario(&protected, "f.toml").unwrap().0;
+        // a = r √(3/2), c = h √3.
+        let axes = s.obstacles[0].safety.semi_axes_m();
+        assert!((axes.x - 609.6 * 1.5f64.sqrt()).abs() < 1e-9, "{axes}");
+        assert!((axes.z - 76.2 * 3f64.sqrt()).abs() < 1e-9, "{axes}");
+        // An obstacle's own distances win over protect.
+        let own = VALID.replace(
+            "shape = \"ellipsoid\"",
+            "shape = \"ellipsoid\"\nprotect = \"nmac\"",
+        );
+        let s = parse_scenario(&own, "f.toml").unwrap().0;
+        assert_eq!(
+            s.obstacles[0].safety.semi_axes_m(),
+            Vector3::new(300.0, 250.0, 250.0)
+        );
+        let message = parse_scenario(&without(VALID), "f.toml")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            message,
+            "f.toml: obstacle[0].safe_distance_m: missing: give the safe distances, or set avoidance.protect"
+        );
+        let share_alone = VALID.replace(
+            "shape = \"ellipsoid\"",
+            "shape = \"ellipsoid\"\nprotect_horizontal_share = 0.5",
+        );
+        let message = parse_scenario(&share_alone, "f.toml")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            message,
+            "f.toml: avoidance.protect_horizontal_share: only applies with avoidance.protect"
         );
     }
 

@@ -3,11 +3,13 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use wellclear_core::assessment::AvoidanceShape;
+use wellclear_core::assessment::{AvoidanceShape, ThreatTime};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
+use wellclear_core::steering::Steering;
 use wellclear_core::uncertainty::UncertaintyOptions;
 use wellclear_core::vehicle::VehicleConfig;
+use wellclear_core::volume::{DEFAULT_PROTECT_HORIZONTAL_SHARE, Standard};
 use wellclear_sense::config::{SensorConfig, TrackerConfig};
 use wellclear_sim::SimError;
 use wellclear_sim::scenario::{MAX_SEED, ObstacleConfig, PathError, ScenarioField};
@@ -146,9 +148,20 @@ pub struct McConfig {
     /// Avoidance shapes, each flown as its own mitigated run of every
     /// encounter; the first is the primary result.
     pub shapes: Vec<AvoidanceShape>,
-    /// Safe distances `[d_x, d_y, d_z]` of the intruder, m.
+    /// Safe distances `[d_x, d_y, d_z]` of the intruder, m (unless
+    /// `protect` sizes them).
     #[serde(deserialize_with = "wellclear_core::exact_array::deserialize")]
     pub safe_distance_m: [f64; 3],
+    /// Size the safe distances to contain this standard's cylinder
+    /// ([`Standard::cylinder`]) instead of `safe_distance_m`.
+    pub protect: Option<Standard>,
+    /// Which ellipsoid of those containing the cylinder `protect` takes:
+    /// `u = r²/a²` in (0, 1) ([`wellclear_core::volume::Cylinder::containing_ellipsoid_semi_axes_m`]).
+    pub protect_horizontal_share: f64,
+    /// How aiming points are steered to.
+    pub steering: Steering,
+    /// Which time of an encounter is compared with `t_safe`.
+    pub threat_time: ThreatTime,
     /// `t_safe`, s.
     pub t_safe_s: f64,
     /// Inflation of `d_safe`.
@@ -201,7 +214,11 @@ impl Default for McConfig {
             seed: 1,
             guidance: GuidanceLaw::ProportionalNavigation,
             shapes: vec![AvoidanceShape::Ellipsoid, AvoidanceShape::Sphere],
-            safe_distance_m: [609.6, 609.6, 76.2],
+            safe_distance_m: DEFAULT_SAFE_DISTANCE_M,
+            protect: None,
+            protect_horizontal_share: DEFAULT_PROTECT_HORIZONTAL_SHARE,
+            steering: Steering::Waypoint,
+            threat_time: ThreatTime::ClosestApproach,
             t_safe_s: 60.0,
             inflation: 0.01,
             min_time_to_go_s: GuidanceOptions::DEFAULT_MIN_TIME_TO_GO_S,
@@ -223,6 +240,10 @@ impl Default for McConfig {
         }
     }
 }
+
+/// The default safe distances: the ASTM F3442 cylinder's radius and
+/// half-height, m.
+pub const DEFAULT_SAFE_DISTANCE_M: [f64; 3] = [609.6, 609.6, 76.2];
 
 /// Most encounters in one run: a merge keeps 8 bytes per encounter and run
 /// (the median cost, the separation CDFs), 4 GB at this limit with two
@@ -339,6 +360,35 @@ pub(crate) fn check_mission(mission: &Mission) -> Result<(), McError> {
 }
 
 impl McConfig {
+    /// The intruder's safe distances: those containing the cylinder of
+    /// `protect`, or `safe_distance_m`.
+    pub fn intruder_safe_distance_m(&self) -> Result<[f64; 3], McError> {
+        match self.protect {
+            None => Ok(self.safe_distance_m),
+            Some(standard) => standard
+                .cylinder()
+                .containing_ellipsoid_semi_axes_m(self.protect_horizontal_share)
+                .map(Into::into)
+                .ok_or_else(|| {
+                    config_error(
+                        "protect_horizontal_share",
+                        format!("must be in (0, 1), got {}", self.protect_horizontal_share),
+                    )
+                }),
+        }
+    }
+
+    /// The intruder's safety ellipsoid ([`Self::intruder_safe_distance_m`]).
+    pub fn intruder_safety(&self) -> Result<SafetyEllipsoid, McError> {
+        let key = if self.protect.is_some() {
+            "protect"
+        } else {
+            "safe_distance_m"
+        };
+        SafetyEllipsoid::try_new(Vector3::from(self.intruder_safe_distance_m()?))
+            .map_err(|e| config_error(key, e.to_string()))
+    }
+
     /// Checks every value against its range (docs/monte-carlo.md lists
     /// them); the simulator checks the rest (`t_safe_s`, `inflation`,
     /// `min_time_to_go_s`, the sensor, the safe distances against its own
@@ -364,8 +414,13 @@ impl McConfig {
         {
             return Err(config_error("shapes", "each shape at most once"));
         }
-        SafetyEllipsoid::try_new(Vector3::from(self.safe_distance_m))
-            .map_err(|e| config_error("safe_distance_m", e.to_string()))?;
+        if self.protect.is_some() && self.safe_distance_m != DEFAULT_SAFE_DISTANCE_M {
+            return Err(config_error(
+                "safe_distance_m",
+                "set either safe_distance_m or protect, which sizes them",
+            ));
+        }
+        self.intruder_safety()?;
         if let Some(index) = self
             .sensors
             .iter()

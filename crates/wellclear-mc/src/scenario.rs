@@ -4,7 +4,6 @@
 use nalgebra::{Point3, Rotation3, Vector3};
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::{AssessmentOptions, AvoidanceShape};
-use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::frame::GuidanceFrame;
 use wellclear_core::guidance::GuidanceOptions;
 use wellclear_core::planner::PlannerOptions;
@@ -14,7 +13,7 @@ use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensingConfig, 
 
 use wellclear_sim::scenario::{MAX_SEED, ScenarioField};
 
-use crate::config::{McConfig, McError, check_mission, config_error, config_key};
+use crate::config::{McConfig, McError, check_mission, config_key};
 use crate::encounter::Encounter;
 
 /// A given encounter (of a replayed set) that cannot be flown: the field of
@@ -120,8 +119,7 @@ impl McConfig {
         encounter: &Encounter,
         shape: Option<AvoidanceShape>,
     ) -> Result<Scenario, McError> {
-        let safety = SafetyEllipsoid::try_new(Vector3::from(self.safe_distance_m))
-            .map_err(|e| config_error("safe_distance_m", e.to_string()))?;
+        let safety = self.intruder_safety()?;
         let turn = encounter_turn(encounter);
         let motion = match &turn {
             None => encounter.intruder.motion(),
@@ -154,6 +152,7 @@ impl McConfig {
                     // The unmitigated run avoids nothing; its shape is unused.
                     shape: shape.unwrap_or_default(),
                     uncertainty: self.uncertainty,
+                    threat_time: self.threat_time,
                     ..AssessmentOptions::default()
                 },
                 // North is the world frame itself (the leg frame would be
@@ -163,6 +162,7 @@ impl McConfig {
                 } else {
                     GuidanceFrame::World
                 },
+                steering: self.steering,
                 ..PlannerOptions::default()
             },
             simulation: SimulationConfig {

@@ -10,10 +10,12 @@ mod run;
 
 use std::path::PathBuf;
 
-use wellclear_core::assessment::AvoidanceShape;
+use wellclear_core::assessment::{AvoidanceShape, ThreatTime};
 use wellclear_core::guidance::GuidanceLaw;
+use wellclear_core::steering::Steering;
 use wellclear_core::uncertainty::UncertaintyMode;
 use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
+use wellclear_core::volume::Standard;
 use wellclear_io::mc::load_mc_config_file;
 use wellclear_mc::heading::MissionHeading;
 use wellclear_mc::runner::Encounters;
@@ -93,6 +95,34 @@ pub struct McArgs {
         )
     )]
     safe_distance_m: Vec<f64>,
+    /// Size the intruder's safe distances to contain this standard's
+    /// cylinder (`nmac`, `astm-f3442`, `do365`: its DTHR and ZTHR), instead
+    /// of `--safe-distance-m` [default: the configuration's, none]
+    #[arg(
+        long,
+        value_name = "STANDARD",
+        value_parser = names::named::<Standard>(),
+        conflicts_with = "safe_distance_m"
+    )]
+    protect: Option<Standard>,
+    #[arg(
+        long,
+        value_parser = names::named::<Steering>(),
+        help = with_default(
+            "How aiming points are steered to: `waypoint` (the paper's Eq. 24) or `velocity` (turn the velocity so the relative motion points at them)",
+            McConfig::default().steering
+        )
+    )]
+    steering: Option<Steering>,
+    #[arg(
+        long,
+        value_parser = names::named::<ThreatTime>(),
+        help = with_default(
+            "Which time of an encounter is compared with t_safe: `closest-approach` (the paper's) or `entry` into the volume",
+            McConfig::default().threat_time
+        )
+    )]
+    threat_time: Option<ThreatTime>,
     /// Sensors of the mitigated runs, with their defaults: `paper`,
     /// `position`, `adsb`, `camera`, `radar`, or several joined by `+`
     /// (`adsb+camera`) [default: the configuration's, the paper sensor]
@@ -327,7 +357,18 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     if let Some(sigma) = args.gust_sigma_mps {
         config.wind.gust_sigma_mps = sigma;
     }
+    if let Some(standard) = args.protect {
+        config.protect = Some(standard);
+    }
+    if let Some(steering) = args.steering {
+        config.steering = steering;
+    }
+    if let Some(threat_time) = args.threat_time {
+        config.threat_time = threat_time;
+    }
     if !args.safe_distance_m.is_empty() {
+        // A file's `protect` gives way to the command line's distances.
+        config.protect = None;
         let [x, y, z] = args.safe_distance_m[..] else {
             return Err(bad(format!(
                 "--safe-distance-m: expected X,Y,Z (3 values), got {}",

@@ -42,7 +42,7 @@ pub fn markdown_report(summary: &McSummary) -> String {
         summary.model,
         summary.seed,
         c.guidance,
-        c.safe_distance_m,
+        c.intruder_safe_distance_m().unwrap_or(c.safe_distance_m),
         c.sensor.rate_hz,
         c.sensor.position_sigma_m,
         c.bootstrap_resamples
@@ -65,6 +65,20 @@ pub fn markdown_report(summary: &McSummary) -> String {
             "scored along the mitigated runs (exact for the double integrator in still air)"
         } else {
             "flown"
+        }
+    ));
+    out.push_str(&format!(
+        "Avoidance: steering {}, threat time {}, t_safe {} s, inflation {}, safe distances {}.\n\n",
+        c.steering,
+        c.threat_time,
+        c.t_safe_s,
+        c.inflation,
+        match c.protect {
+            None => "as given".to_owned(),
+            Some(standard) => format!(
+                "containing the {standard} cylinder (horizontal share {})",
+                c.protect_horizontal_share
+            ),
         }
     ));
     out.push_str(&track_rejection_line(summary));
