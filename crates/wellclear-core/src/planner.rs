@@ -426,13 +426,7 @@ impl SequentialPlanner {
             });
         }
 
-        // The uncertainty mode is branched on once per step, not per obstacle:
-        // the `none` loop is the paper's, unchanged.
-        let best = if self.options.assessment.uncertainty.mode == UncertaintyMode::None {
-            self.most_urgent(ownship, obstacles, to_destination_s, assess_nominal)?
-        } else {
-            self.most_urgent(ownship, obstacles, to_destination_s, assess_uncertain)?
-        };
+        let best = self.most_urgent_in_mode(ownship, obstacles, to_destination_s)?;
 
         let mut chosen = best.map(|(obstacle, threat)| (obstacle.id, threat.kind, threat.waypoint));
         if self.options.switching == Switching::Latched {
@@ -496,11 +490,7 @@ impl SequentialPlanner {
         let speed_mps = self.held_speed_mps();
         let command = steer_by_velocity(ownship, destination, floor_s, speed_mps)?;
         let returning = OwnshipState::new(ownship.position_ned_m, command.velocity_ned_mps);
-        let blocked = if self.options.assessment.uncertainty.mode == UncertaintyMode::None {
-            self.most_urgent(&returning, obstacles, to_destination_s, assess_nominal)?
-        } else {
-            self.most_urgent(&returning, obstacles, to_destination_s, assess_uncertain)?
-        };
+        let blocked = self.most_urgent_in_mode(&returning, obstacles, to_destination_s)?;
         let acceleration_ned_mps2 = if blocked.is_some() {
             hold_speed(&ownship.velocity_ned_mps, speed_mps, floor_s)
         } else {
@@ -553,11 +543,7 @@ impl SequentialPlanner {
         ownship: &OwnshipState,
         obstacles: &[Obstacle],
     ) -> Result<Option<Plan>, PlanError> {
-        let best = if self.options.assessment.uncertainty.mode == UncertaintyMode::None {
-            self.most_urgent(ownship, obstacles, f64::INFINITY, assess_nominal)?
-        } else {
-            self.most_urgent(ownship, obstacles, f64::INFINITY, assess_uncertain)?
-        };
+        let best = self.most_urgent_in_mode(ownship, obstacles, f64::INFINITY)?;
         best.map(|(obstacle, threat)| {
             self.steer_to(ownship, obstacle.id, threat.kind, &threat.waypoint)
         })
@@ -592,6 +578,23 @@ impl SequentialPlanner {
             target: Target::Destination,
             waypoint: Waypoint::fixed(*destination_ned_m),
             time_to_go_s: (distance_m / speed_mps).max(floor_s),
+        }
+    }
+
+    /// [`Self::most_urgent`] with the assessment of the uncertainty mode,
+    /// branched on once per call, not per obstacle: the `none` loop is the
+    /// paper's, unchanged.
+    #[inline(always)]
+    fn most_urgent_in_mode<'a>(
+        &self,
+        ownship: &OwnshipState,
+        obstacles: &'a [Obstacle],
+        to_destination_s: f64,
+    ) -> Result<Option<(&'a Obstacle, Threat)>, PlanError> {
+        if self.options.assessment.uncertainty.mode == UncertaintyMode::None {
+            self.most_urgent(ownship, obstacles, to_destination_s, assess_nominal)
+        } else {
+            self.most_urgent(ownship, obstacles, to_destination_s, assess_uncertain)
         }
     }
 
