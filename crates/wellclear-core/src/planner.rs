@@ -395,21 +395,15 @@ impl SequentialPlanner {
         destination_ned_m: &Point3<f64>,
         obstacles: &[Obstacle],
     ) -> Result<Plan, PlanError> {
+        if self.options.steering == Steering::Velocity {
+            return self.plan_by_velocity(ownship, destination_ned_m, obstacles);
+        }
         if !(ownship.is_finite() && crate::all_finite(&destination_ned_m.coords)) {
             return Err(PlanError::NonFinite);
-        }
-        if self.options.steering == Steering::Velocity && self.cruise_speed_mps.is_none() {
-            self.cruise_speed_mps = Some(ownship.velocity_ned_mps.norm());
         }
         let forward_speed = ownship.velocity_ned_mps.x;
         if !(forward_speed > 0.0) {
             self.latch = None;
-            // Steering by velocity still avoids while turned away.
-            if self.options.steering == Steering::Velocity
-                && let Some(plan) = self.avoid_turned_away(ownship, obstacles)?
-            {
-                return Ok(plan);
-            }
             return Ok(self.turn_back(ownship, destination_ned_m));
         }
         let destination = Waypoint::fixed(*destination_ned_m);
@@ -435,9 +429,6 @@ impl SequentialPlanner {
         let (law, guidance) = (&self.options.law, &self.options.guidance);
 
         if let Some((id, kind, waypoint)) = chosen {
-            if self.options.steering == Steering::Velocity {
-                return self.steer_to(ownship, id, kind, &waypoint);
-            }
             match compute_command(law, ownship, &waypoint, guidance) {
                 Ok(command) => {
                     return Ok(Plan {
@@ -452,9 +443,6 @@ impl SequentialPlanner {
                 Err(GuidanceError::NotAhead { .. }) => self.latch = None,
                 Err(e) => return Err(e.into()),
             }
-        }
-        if self.options.steering == Steering::Velocity {
-            return self.return_by_velocity(ownship, &destination, obstacles, to_destination_s);
         }
         // The destination is fixed: its relative velocity is the ownship's,
         // and its time to go the one computed above.
@@ -471,6 +459,56 @@ impl SequentialPlanner {
             waypoint: destination,
             time_to_go_s: command.time_to_go_s,
         })
+    }
+
+    /// [`Self::plan_in_frame`] under [`Steering::Velocity`]: the same
+    /// assessment and latch, then [`Self::steer_to`] an aiming point or
+    /// [`Self::return_by_velocity`]. Its own function, so that the paper's
+    /// step stays as it was.
+    #[inline(never)]
+    fn plan_by_velocity(
+        &mut self,
+        ownship: &OwnshipState,
+        destination_ned_m: &Point3<f64>,
+        obstacles: &[Obstacle],
+    ) -> Result<Plan, PlanError> {
+        if !(ownship.is_finite() && crate::all_finite(&destination_ned_m.coords)) {
+            return Err(PlanError::NonFinite);
+        }
+        if self.cruise_speed_mps.is_none() {
+            self.cruise_speed_mps = Some(ownship.velocity_ned_mps.norm());
+        }
+        let forward_speed = ownship.velocity_ned_mps.x;
+        if !(forward_speed > 0.0) {
+            self.latch = None;
+            // Still avoiding while turned away from the leg.
+            if let Some(plan) = self.avoid_turned_away(ownship, obstacles)? {
+                return Ok(plan);
+            }
+            return Ok(self.turn_back(ownship, destination_ned_m));
+        }
+        let destination = Waypoint::fixed(*destination_ned_m);
+        let to_destination_m = destination_ned_m - ownship.position_ned_m;
+        let to_destination_s =
+            time_to_go_s(to_destination_m.x, forward_speed).unwrap_or(f64::NEG_INFINITY);
+        if to_destination_s <= 0.0 {
+            self.latch = None;
+            return Ok(Plan {
+                acceleration_ned_mps2: Vector3::zeros(),
+                target: Target::Destination,
+                waypoint: destination,
+                time_to_go_s: to_destination_s,
+            });
+        }
+        let best = self.most_urgent_out_of_line(ownship, obstacles, to_destination_s)?;
+        let mut chosen = best.map(|(obstacle, threat)| (obstacle.id, threat.kind, threat.waypoint));
+        if self.options.switching == Switching::Latched {
+            chosen = self.apply_latch(ownship, obstacles, best);
+        }
+        if let Some((id, kind, waypoint)) = chosen {
+            return self.steer_to(ownship, id, kind, &waypoint);
+        }
+        self.return_by_velocity(ownship, &destination, obstacles, to_destination_s)
     }
 
     /// [`Steering::Velocity`] back to the destination when no obstacle is
@@ -490,7 +528,7 @@ impl SequentialPlanner {
         let speed_mps = self.held_speed_mps();
         let command = steer_by_velocity(ownship, destination, floor_s, speed_mps)?;
         let returning = OwnshipState::new(ownship.position_ned_m, command.velocity_ned_mps);
-        let blocked = self.most_urgent_in_mode(&returning, obstacles, to_destination_s)?;
+        let blocked = self.most_urgent_out_of_line(&returning, obstacles, to_destination_s)?;
         let acceleration_ned_mps2 = if blocked.is_some() {
             hold_speed(&ownship.velocity_ned_mps, speed_mps, floor_s)
         } else {
@@ -543,7 +581,7 @@ impl SequentialPlanner {
         ownship: &OwnshipState,
         obstacles: &[Obstacle],
     ) -> Result<Option<Plan>, PlanError> {
-        let best = self.most_urgent_in_mode(ownship, obstacles, f64::INFINITY)?;
+        let best = self.most_urgent_out_of_line(ownship, obstacles, f64::INFINITY)?;
         best.map(|(obstacle, threat)| {
             self.steer_to(ownship, obstacle.id, threat.kind, &threat.waypoint)
         })
@@ -592,37 +630,47 @@ impl SequentialPlanner {
         to_destination_s: f64,
     ) -> Result<Option<(&'a Obstacle, Threat)>, PlanError> {
         if self.options.assessment.uncertainty.mode == UncertaintyMode::None {
-            self.most_urgent(ownship, obstacles, to_destination_s, assess_nominal)
+            self.most_urgent::<true>(ownship, obstacles, to_destination_s)
         } else {
-            self.most_urgent(ownship, obstacles, to_destination_s, assess_uncertain)
+            self.most_urgent::<false>(ownship, obstacles, to_destination_s)
         }
     }
 
-    /// The critical obstacle of least time to go (ties: the first), each
-    /// obstacle assessed by `assess` (a function item, so it is inlined).
-    #[inline(always)]
-    fn most_urgent<'a>(
+    /// [`Self::most_urgent_in_mode`] out of line, for the steps off the
+    /// paper's path (steering by velocity): a second inlined copy of the
+    /// assessment loop made the compiler call the paper's assessment
+    /// instead of inlining it, 3 % more instructions per Monte Carlo
+    /// encounter.
+    #[inline(never)]
+    fn most_urgent_out_of_line<'a>(
         &self,
         ownship: &OwnshipState,
         obstacles: &'a [Obstacle],
         to_destination_s: f64,
-        assess: impl Fn(
-            &OwnshipState,
-            &Obstacle,
-            f64,
-            &AssessmentOptions,
-            f64,
-        ) -> Result<Option<Threat>, AssessmentError>,
+    ) -> Result<Option<(&'a Obstacle, Threat)>, PlanError> {
+        self.most_urgent_in_mode(ownship, obstacles, to_destination_s)
+    }
+
+    /// The critical obstacle of least time to go (ties: the first), each
+    /// obstacle assessed by the paper's test (`NOMINAL`) or the
+    /// uncertainty mode's.
+    #[inline(always)]
+    fn most_urgent<'a, const NOMINAL: bool>(
+        &self,
+        ownship: &OwnshipState,
+        obstacles: &'a [Obstacle],
+        to_destination_s: f64,
     ) -> Result<Option<(&'a Obstacle, Threat)>, PlanError> {
         let mut best: Option<(&Obstacle, Threat)> = None;
         for obstacle in obstacles {
-            let threat = assess(
-                ownship,
-                obstacle,
-                to_destination_s,
-                &self.options.assessment,
-                self.metric_scale,
-            )
+            // Direct calls, so that `assess_nominal`'s `inline(always)`
+            // holds (through an `impl Fn` the compiler stopped inlining it).
+            let (options, scale) = (&self.options.assessment, self.metric_scale);
+            let threat = if NOMINAL {
+                assess_nominal(ownship, obstacle, to_destination_s, options, scale)
+            } else {
+                assess_uncertain(ownship, obstacle, to_destination_s, options, scale)
+            }
             .map_err(|source| PlanError::Assessment {
                 id: obstacle.id,
                 source,
