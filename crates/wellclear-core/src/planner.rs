@@ -411,21 +411,11 @@ impl SequentialPlanner {
         let to_destination_s =
             time_to_go_s(to_destination_m.x, forward_speed).unwrap_or(f64::NEG_INFINITY);
         if to_destination_s <= 0.0 {
-            self.latch = None;
-            return Ok(Plan {
-                acceleration_ned_mps2: Vector3::zeros(),
-                target: Target::Destination,
-                waypoint: destination,
-                time_to_go_s: to_destination_s,
-            });
+            return Ok(self.passed(destination, to_destination_s));
         }
 
         let best = self.most_urgent_in_mode(ownship, obstacles, to_destination_s)?;
-
-        let mut chosen = best.map(|(obstacle, threat)| (obstacle.id, threat.kind, threat.waypoint));
-        if self.options.switching == Switching::Latched {
-            chosen = self.apply_latch(ownship, obstacles, best);
-        }
+        let chosen = self.choose(ownship, obstacles, best);
         let (law, guidance) = (&self.options.law, &self.options.guidance);
 
         if let Some((id, kind, waypoint)) = chosen {
@@ -492,23 +482,43 @@ impl SequentialPlanner {
         let to_destination_s =
             time_to_go_s(to_destination_m.x, forward_speed).unwrap_or(f64::NEG_INFINITY);
         if to_destination_s <= 0.0 {
-            self.latch = None;
-            return Ok(Plan {
-                acceleration_ned_mps2: Vector3::zeros(),
-                target: Target::Destination,
-                waypoint: destination,
-                time_to_go_s: to_destination_s,
-            });
+            return Ok(self.passed(destination, to_destination_s));
         }
         let best = self.most_urgent_out_of_line(ownship, obstacles, to_destination_s)?;
-        let mut chosen = best.map(|(obstacle, threat)| (obstacle.id, threat.kind, threat.waypoint));
-        if self.options.switching == Switching::Latched {
-            chosen = self.apply_latch(ownship, obstacles, best);
-        }
+        let chosen = self.choose(ownship, obstacles, best);
         if let Some((id, kind, waypoint)) = chosen {
             return self.steer_to(ownship, id, kind, &waypoint);
         }
         self.return_by_velocity(ownship, &destination, obstacles, to_destination_s)
+    }
+
+    /// The plan once the destination is passed (`to_destination_s ≤ 0`): no
+    /// command, and no latch.
+    #[inline(always)]
+    fn passed(&mut self, destination: Waypoint, to_destination_s: f64) -> Plan {
+        self.latch = None;
+        Plan {
+            acceleration_ned_mps2: Vector3::zeros(),
+            target: Target::Destination,
+            waypoint: destination,
+            time_to_go_s: to_destination_s,
+        }
+    }
+
+    /// The aiming point steered to: the most urgent threat's, or the one
+    /// [`Switching::Latched`] holds.
+    #[inline(always)]
+    fn choose(
+        &mut self,
+        ownship: &OwnshipState,
+        obstacles: &[Obstacle],
+        best: Option<(&Obstacle, Threat)>,
+    ) -> Option<(ObstacleId, ThreatKind, Waypoint)> {
+        if self.options.switching == Switching::Latched {
+            self.apply_latch(ownship, obstacles, best)
+        } else {
+            best.map(|(obstacle, threat)| (obstacle.id, threat.kind, threat.waypoint))
+        }
     }
 
     /// [`Steering::Velocity`] back to the destination when no obstacle is

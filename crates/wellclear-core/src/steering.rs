@@ -232,8 +232,8 @@ fn turn_towards(
     }
     let forward = velocity / current_speed_mps;
     let across = wanted - forward * wanted.dot(&forward);
-    let angle_rad = across.norm().atan2(wanted.dot(&forward));
     let across_norm = across.norm();
+    let angle_rad = across_norm.atan2(wanted.dot(&forward));
     let turn = if across_norm > 1e-12 * speed_mps {
         across * (current_speed_mps * angle_rad / (time_constant_s * across_norm))
     } else if wanted.dot(&forward) < 0.0 {
