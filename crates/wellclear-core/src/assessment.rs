@@ -61,16 +61,23 @@ pub enum MovingObstacleModel {
     /// obstacle is frozen where it is, so `v_rel = v_own`, the time to go uses
     /// the ownship's own speed and the aiming point is fixed in space.
     Frozen,
+    /// The mixed reading the paper's text also allows: the relative motion
+    /// in the criticality test and in Eq. 28 (as [`Self::Relative`]), but
+    /// the aiming point treated as fixed by the guidance (recomputed every
+    /// step from the obstacle's new position), so Eq. 23 takes the time to
+    /// go from the ownship's own forward speed.
+    Mixed,
 }
 
 impl Named for MovingObstacleModel {
     const KIND: &'static str = "moving-obstacle model";
-    const ALL: &'static [Self] = &[Self::Relative, Self::Frozen];
+    const ALL: &'static [Self] = &[Self::Relative, Self::Frozen, Self::Mixed];
 
     fn name(self) -> &'static str {
         match self {
             Self::Relative => "relative",
             Self::Frozen => "frozen",
+            Self::Mixed => "mixed",
         }
     }
 
@@ -130,6 +137,9 @@ pub enum AssessmentError {
     /// The escape lead time must be finite and > 0.
     #[error("escape lead time must be finite and > 0, got {0} s")]
     InvalidEscapeLeadTime(f64),
+    /// The release margin must be in [0, [`MAX_RELEASE_MARGIN`]].
+    #[error("release_margin must be in [0, 10], got {0}")]
+    InvalidReleaseMargin(f64),
     /// The ownship or obstacle state holds a NaN or an infinity.
     #[error("non-finite ownship or obstacle state")]
     NonFinite,
@@ -184,6 +194,11 @@ pub struct AssessmentOptions {
     /// Which time of the encounter is compared with `t_safe` and ranks the
     /// obstacles.
     pub threat_time: ThreatTime,
+    /// Under [`Switching::Hysteresis`](crate::planner::Switching::Hysteresis),
+    /// how far the relative path must clear an avoided obstacle's inflated
+    /// volume before the ownship turns back: the normalized miss distance
+    /// must reach `1 + release_margin`. Finite, in [0, 10]. Default 0.
+    pub release_margin: f64,
 }
 
 impl AssessmentOptions {
@@ -199,6 +214,9 @@ impl AssessmentOptions {
             return Err(AssessmentError::InvalidEscapeLeadTime(
                 self.escape_lead_time_s,
             ));
+        }
+        if !(0.0..=MAX_RELEASE_MARGIN).contains(&self.release_margin) {
+            return Err(AssessmentError::InvalidReleaseMargin(self.release_margin));
         }
         self.uncertainty.validate()
     }
@@ -233,11 +251,11 @@ impl AssessmentOptions {
     }
 
     /// The velocity of an aiming point of `obstacle`: the obstacle's, or zero
-    /// for [`MovingObstacleModel::Frozen`].
+    /// for [`MovingObstacleModel::Frozen`] and [`MovingObstacleModel::Mixed`].
     pub(crate) fn waypoint_velocity(&self, obstacle: &Obstacle) -> Vector3<f64> {
         match self.moving_obstacles {
             MovingObstacleModel::Relative => obstacle.velocity_ned_mps,
-            MovingObstacleModel::Frozen => Vector3::zeros(),
+            MovingObstacleModel::Frozen | MovingObstacleModel::Mixed => Vector3::zeros(),
         }
     }
 
@@ -270,9 +288,19 @@ impl Default for AssessmentOptions {
             escape_lead_time_s: 1.0,
             uncertainty: UncertaintyOptions::default(),
             threat_time: ThreatTime::ClosestApproach,
+            release_margin: DEFAULT_RELEASE_MARGIN,
         }
     }
 }
+
+/// Default of [`AssessmentOptions::release_margin`]: none, the way back
+/// is clear once it would not make the obstacle critical again (measured
+/// against 0.1 and 0.3: README, experiment 2).
+pub const DEFAULT_RELEASE_MARGIN: f64 = 0.0;
+
+/// Largest [`AssessmentOptions::release_margin`]: eleven times the volume
+/// is past any sensible hysteresis.
+pub const MAX_RELEASE_MARGIN: f64 = 10.0;
 
 /// An obstacle's identifier, chosen by the caller and stable over time (a
 /// track number): the planner reports it and keys its latch by it, so an
@@ -344,6 +372,11 @@ pub enum ThreatKind {
     /// centre; so the guidance steers straight out. Dead centre leaves through
     /// the nearer side, up on a tie.
     Escape,
+    /// No longer critical, but turning back to the destination would pass
+    /// too close ([`blocks_return`]): the velocity is held, and the waypoint
+    /// moves with the ownship
+    /// ([`Switching::Hysteresis`](crate::planner::Switching::Hysteresis)).
+    Held,
 }
 
 /// A critical obstacle and the waypoint that avoids it.
@@ -463,7 +496,7 @@ pub(crate) fn relative_state(
 ) -> (Vector3<f64>, Vector3<f64>) {
     let relative_position_m = obstacle.position_ned_m - ownship.position_ned_m;
     // Selected per component, as in `scaled_metric`.
-    let relative = options.moving_obstacles == MovingObstacleModel::Relative;
+    let relative = options.moving_obstacles != MovingObstacleModel::Frozen;
     let closing_velocity_mps =
         ownship
             .velocity_ned_mps
@@ -562,6 +595,42 @@ fn decide_in_metric(
         return Ok(None);
     }
     aiming_threat(ownship, obstacle, &geometry, time_to_go_s, options).map(Some)
+}
+
+/// Whether `obstacle`, avoided at the previous step and no longer
+/// critical, still blocks the way back under
+/// [`Switching::Hysteresis`](crate::planner::Switching::Hysteresis): for
+/// `ownship` (the planner passes the velocity turned at the destination) it
+/// is closing, its closest approach lies within the horizon, and the
+/// relative path passes within [`AssessmentOptions::release_margin`] of its
+/// volume (normalized miss `√(C₁₁ − C₁₂²/C₂₂) < 1 + margin`). The volume is
+/// the paper's, inflated and shaped as the options say; the uncertainty
+/// mode does not enter (it has already judged the obstacle not critical),
+/// and the closest approach times it whatever
+/// [`AssessmentOptions::threat_time`] says. Inside the volume the usual
+/// test decides alone. Out of line: off the paper's path.
+#[inline(never)]
+pub(crate) fn blocks_return(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    time_to_go_destination_s: f64,
+    options: &AssessmentOptions,
+    metric_scale: f64,
+) -> Result<bool, AssessmentError> {
+    let (relative_position_m, closing_velocity_mps) = relative_state(ownship, obstacle, options);
+    let metric = options.scaled_metric(&obstacle.safety, metric_scale);
+    let c = encounter_matrix(&metric, &relative_position_m, &closing_velocity_mps);
+    if !crate::all_finite_values([c.c11, c.c12, c.c22]) {
+        return Err(AssessmentError::NonFinite);
+    }
+    if c.c11 <= 1.0 || !(c.c12 > 0.0) {
+        return Ok(false);
+    }
+    let release = (1.0 + options.release_margin) * (1.0 + options.release_margin);
+    Ok(
+        options.is_within_horizon(c.c12 / c.c22, time_to_go_destination_s)
+            && c.c12 * c.c12 > c.c22 * (c.c11 - release),
+    )
 }
 
 /// [`decide_in_metric`] of a closing obstacle under [`ThreatTime::Entry`]:
@@ -761,6 +830,7 @@ mod tests {
         crate::named::tests::check_names::<MovingObstacleModel>();
         assert_eq!(AvoidanceShape::Sphere.to_string(), "sphere");
         assert_eq!("frozen".parse(), Ok(MovingObstacleModel::Frozen));
+        assert_eq!(MovingObstacleModel::Mixed.to_string(), "mixed");
     }
 
     #[test]
@@ -816,6 +886,73 @@ mod tests {
                 .unwrap()
                 .is_none()
         );
+    }
+
+    #[test]
+    fn the_way_back_is_blocked_within_the_release_margin() {
+        // A static 300 m sphere 1.2 km ahead, inflated 1 %: the path at
+        // 17.5° passes 57.9 m outside it, 19 % of its radius of 303 m.
+        let o = obstacle([1200.0, 0.0, 0.0], [0.0; 3], [300.0; 3]);
+        let angle = 17.5f64.to_radians();
+        let s = own([0.0; 3], [22.0 * angle.cos(), 22.0 * angle.sin(), 0.0]);
+        let blocked = |margin: f64, to_destination_s: f64| {
+            let options = AssessmentOptions {
+                release_margin: margin,
+                ..AssessmentOptions::default()
+            };
+            blocks_return(&s, &o, to_destination_s, &options, options.metric_scale()).unwrap()
+        };
+        assert!(!blocked(0.0, 300.0));
+        assert!(!blocked(0.18, 300.0));
+        assert!(blocked(0.2, 300.0));
+        // Its closest approach (52 s) after the destination: not blocked.
+        assert!(!blocked(0.2, 50.0));
+        // Receding, or inside (the usual test decides): not blocked.
+        let back = own([0.0; 3], [-22.0, 0.0, 0.0]);
+        let options = AssessmentOptions {
+            release_margin: 10.0,
+            ..AssessmentOptions::default()
+        };
+        assert!(!blocks_return(&back, &o, 300.0, &options, 1.0).unwrap());
+        let inside = own([1000.0, 0.0, 0.0], [22.0, 0.0, 0.0]);
+        assert!(!blocks_return(&inside, &o, 300.0, &options, 1.0).unwrap());
+        let nan = own([f64::NAN, 0.0, 0.0], [22.0, 0.0, 0.0]);
+        assert_eq!(
+            blocks_return(&nan, &o, 300.0, &options, 1.0),
+            Err(AssessmentError::NonFinite)
+        );
+        let bad = AssessmentOptions {
+            release_margin: -0.1,
+            ..AssessmentOptions::default()
+        };
+        assert_eq!(
+            bad.validate(),
+            Err(AssessmentError::InvalidReleaseMargin(-0.1))
+        );
+    }
+
+    #[test]
+    fn the_mixed_reading_tests_the_relative_motion_and_fixes_the_aiming_point() {
+        let o = obstacle([4000.0, 0.0, 0.0], [-41.0, 0.0, 0.0], [600.0, 600.0, 250.0]);
+        let s = own([0.0; 3], [32.0, 0.5, 0.5]);
+        let relative = assess_obstacle(&s, &o, 250.0, &AssessmentOptions::default())
+            .unwrap()
+            .unwrap();
+        let mixed_options = AssessmentOptions {
+            moving_obstacles: MovingObstacleModel::Mixed,
+            ..AssessmentOptions::default()
+        };
+        // Critical by the closing speed (55 s < t_safe), where frozen is not.
+        let mixed = assess_obstacle(&s, &o, 250.0, &mixed_options)
+            .unwrap()
+            .unwrap();
+        assert_eq!(mixed.time_to_go_s, relative.time_to_go_s);
+        assert_eq!(
+            mixed.waypoint.position_ned_m,
+            relative.waypoint.position_ned_m
+        );
+        // ...but the guidance flies to a point at rest.
+        assert_eq!(mixed.waypoint.velocity_ned_mps, Vector3::zeros());
     }
 
     #[test]

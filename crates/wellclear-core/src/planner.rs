@@ -14,6 +14,7 @@ use nalgebra::{Point3, Vector3};
 
 use crate::assessment::{
     AssessmentError, AssessmentOptions, Obstacle, ObstacleId, Threat, ThreatKind, assess_nominal,
+    blocks_return,
 };
 use crate::frame::{FrameError, GuidanceFrame, MissionFrame};
 use crate::guidance::{
@@ -41,16 +42,26 @@ pub enum Switching {
     /// the step it is chosen until the ownship reaches it (time to go below
     /// the floor), unless another obstacle becomes critical sooner.
     Latched,
+    /// Re-assess at every step, as [`Self::EveryStep`]; but once the avoided
+    /// obstacle is no longer critical, hold the velocity (no command) until
+    /// the way back is clear: until the velocity turned at the destination
+    /// would pass the obstacle's volume by
+    /// [`AssessmentOptions::release_margin`], or it recedes. SOR, which
+    /// arrives on the cone's edge, then no longer falls out of the cone and
+    /// back in. (Steering by velocity has this hysteresis built in, over
+    /// every obstacle; there this policy changes nothing.)
+    Hysteresis,
 }
 
 impl Named for Switching {
     const KIND: &'static str = "switching";
-    const ALL: &'static [Self] = &[Self::EveryStep, Self::Latched];
+    const ALL: &'static [Self] = &[Self::EveryStep, Self::Latched, Self::Hysteresis];
 
     fn name(self) -> &'static str {
         match self {
             Self::EveryStep => "every-step",
             Self::Latched => "latched",
+            Self::Hysteresis => "hysteresis",
         }
     }
 
@@ -186,7 +197,8 @@ struct Leg {
 }
 
 /// The sequential (SPN/SOR) planner. Holds the latch of
-/// [`Switching::Latched`] and, under [`GuidanceFrame::Leg`], the current
+/// [`Switching::Latched`], the avoided obstacle of [`Switching::Hysteresis`]
+/// and, under [`GuidanceFrame::Leg`], the current
 /// leg and a buffer of the obstacles in its frame; with
 /// [`Switching::EveryStep`] in the world frame it is stateless.
 #[derive(Clone, Debug, PartialEq)]
@@ -194,6 +206,8 @@ pub struct SequentialPlanner {
     options: PlannerOptions,
     metric_scale: f64,
     latch: Option<Latch>,
+    /// The obstacle avoided at the last step, under [`Switching::Hysteresis`].
+    held: Option<ObstacleId>,
     leg: Option<Leg>,
     obstacles_in_mission: Vec<Obstacle>,
     /// The ownship's speed at the first step after a reset, m/s: what
@@ -220,6 +234,7 @@ impl SequentialPlanner {
             metric_scale: options.assessment.metric_scale(),
             options,
             latch: None,
+            held: None,
             leg: None,
             obstacles_in_mission: Vec::new(),
             cruise_speed_mps: None,
@@ -231,9 +246,10 @@ impl SequentialPlanner {
         &self.options
     }
 
-    /// Forgets any latched aiming point and the current leg.
+    /// Forgets any latched aiming point or avoided obstacle and the current
+    /// leg.
     pub fn reset(&mut self) {
-        self.latch = None;
+        self.forget();
         self.leg = None;
         self.cruise_speed_mps = None;
     }
@@ -374,7 +390,7 @@ impl SequentialPlanner {
             &ownship.position_ned_m,
             destination_ned_m,
         )?;
-        self.latch = None;
+        self.forget();
         self.leg = Some(Leg {
             destination_ned_m: *destination_ned_m,
             destination_in_mission_m: frame.map_or(*destination_ned_m, |f| {
@@ -403,7 +419,7 @@ impl SequentialPlanner {
         }
         let forward_speed = ownship.velocity_ned_mps.x;
         if !(forward_speed > 0.0) {
-            self.latch = None;
+            self.forget();
             return Ok(self.turn_back(ownship, destination_ned_m));
         }
         let destination = Waypoint::fixed(*destination_ned_m);
@@ -416,6 +432,13 @@ impl SequentialPlanner {
 
         let best = self.most_urgent_in_mode(ownship, obstacles, to_destination_s)?;
         let chosen = self.choose(ownship, obstacles, best);
+        if chosen.is_none()
+            && self.options.switching == Switching::Hysteresis
+            && let Some(plan) =
+                self.hold_while_blocked(ownship, destination_ned_m, obstacles, to_destination_s)?
+        {
+            return Ok(plan);
+        }
         let (law, guidance) = (&self.options.law, &self.options.guidance);
 
         if let Some((id, kind, waypoint)) = chosen {
@@ -430,7 +453,11 @@ impl SequentialPlanner {
                 }
                 // An aiming point that cannot be flown to by forward motion
                 // (behind, or no closing speed): fly to the destination.
-                Err(GuidanceError::NotAhead { .. }) => self.latch = None,
+                // (Fields, not `forget`: `law` and `guidance` borrow `self`.)
+                Err(GuidanceError::NotAhead { .. }) => {
+                    self.latch = None;
+                    self.held = None;
+                }
                 Err(e) => return Err(e.into()),
             }
         }
@@ -470,7 +497,7 @@ impl SequentialPlanner {
         }
         let forward_speed = ownship.velocity_ned_mps.x;
         if !(forward_speed > 0.0) {
-            self.latch = None;
+            self.forget();
             // Still avoiding while turned away from the leg.
             if let Some(plan) = self.avoid_turned_away(ownship, obstacles)? {
                 return Ok(plan);
@@ -492,11 +519,18 @@ impl SequentialPlanner {
         self.return_by_velocity(ownship, &destination, obstacles, to_destination_s)
     }
 
+    /// Forgets the latched aiming point and the avoided obstacle.
+    #[inline(always)]
+    fn forget(&mut self) {
+        self.latch = None;
+        self.held = None;
+    }
+
     /// The plan once the destination is passed (`to_destination_s ≤ 0`): no
     /// command, and no latch.
     #[inline(always)]
     fn passed(&mut self, destination: Waypoint, to_destination_s: f64) -> Plan {
-        self.latch = None;
+        self.forget();
         Plan {
             acceleration_ned_mps2: Vector3::zeros(),
             target: Target::Destination,
@@ -506,7 +540,7 @@ impl SequentialPlanner {
     }
 
     /// The aiming point steered to: the most urgent threat's, or the one
-    /// [`Switching::Latched`] holds.
+    /// [`Switching::Latched`] or [`Switching::Hysteresis`] holds.
     #[inline(always)]
     fn choose(
         &mut self,
@@ -514,11 +548,69 @@ impl SequentialPlanner {
         obstacles: &[Obstacle],
         best: Option<(&Obstacle, Threat)>,
     ) -> Option<(ObstacleId, ThreatKind, Waypoint)> {
-        if self.options.switching == Switching::Latched {
-            self.apply_latch(ownship, obstacles, best)
-        } else {
-            best.map(|(obstacle, threat)| (obstacle.id, threat.kind, threat.waypoint))
+        match self.options.switching {
+            Switching::EveryStep => {
+                best.map(|(obstacle, threat)| (obstacle.id, threat.kind, threat.waypoint))
+            }
+            Switching::Latched => self.apply_latch(ownship, obstacles, best),
+            // Held when none is critical: [`Self::hold_while_blocked`].
+            Switching::Hysteresis => best.map(|(obstacle, threat)| {
+                self.held = Some(obstacle.id);
+                (obstacle.id, threat.kind, threat.waypoint)
+            }),
         }
+    }
+
+    /// [`Switching::Hysteresis`] when no obstacle is critical: the plan that
+    /// holds the velocity while the obstacle avoided at the last step (found
+    /// again by its identifier) [`blocks_return`]; `None` once it does not,
+    /// or is gone.
+    #[inline(never)]
+    fn hold_while_blocked(
+        &mut self,
+        ownship: &OwnshipState,
+        destination_ned_m: &Point3<f64>,
+        obstacles: &[Obstacle],
+        to_destination_s: f64,
+    ) -> Result<Option<Plan>, PlanError> {
+        let Some(obstacle) = self
+            .held
+            .and_then(|id| obstacles.iter().find(|o| o.id == id))
+        else {
+            self.held = None;
+            return Ok(None);
+        };
+        let to_destination_m = destination_ned_m - ownship.position_ned_m;
+        let speed_mps = ownship.velocity_ned_mps.norm();
+        let returning = OwnshipState::new(
+            ownship.position_ned_m,
+            to_destination_m * (speed_mps / to_destination_m.norm()),
+        );
+        let (options, scale) = (&self.options.assessment, self.metric_scale);
+        let blocked = blocks_return(&returning, obstacle, to_destination_s, options, scale)
+            .map_err(|source| PlanError::Assessment {
+                id: obstacle.id,
+                source,
+            })?;
+        if !blocked {
+            self.held = None;
+            return Ok(None);
+        }
+        // The point the held velocity flies to at the floor: steering to it
+        // by either law asks for nothing.
+        let floor_s = self.options.guidance.min_time_to_go_s;
+        Ok(Some(Plan {
+            acceleration_ned_mps2: Vector3::zeros(),
+            target: Target::Obstacle {
+                id: obstacle.id,
+                kind: ThreatKind::Held,
+            },
+            waypoint: Waypoint {
+                position_ned_m: ownship.position_ned_m + ownship.velocity_ned_mps * floor_s,
+                velocity_ned_mps: ownship.velocity_ned_mps,
+            },
+            time_to_go_s: floor_s,
+        }))
     }
 
     /// [`Steering::Velocity`] back to the destination when no obstacle is
@@ -727,7 +819,7 @@ impl SequentialPlanner {
             },
             (None, Some((obstacle, threat))) => Some(self.latch_threat(obstacle, &threat)),
             (None, None) => {
-                self.latch = None;
+                self.forget();
                 None
             }
         }
@@ -918,6 +1010,89 @@ mod tests {
         // Without it the ownship turns right, back at the destination.
         let plan = planner.plan(&own, &destination, &[]).unwrap();
         assert!(plan.acceleration_ned_mps2.y > 1.0, "{plan:?}");
+    }
+
+    /// Issue 9 §3, hysteresis of the paper's steering: once on the cone's
+    /// edge the velocity is held until the way back is clear, instead of
+    /// turning back into the cone (SOR's 1 486 target switches in S).
+    #[test]
+    fn hysteresis_holds_the_velocity_until_the_way_back_is_clear() {
+        let options = PlannerOptions {
+            law: GuidanceLaw::OptimalRendezvous,
+            switching: Switching::Hysteresis,
+            ..Default::default()
+        };
+        let mut planner = SequentialPlanner::try_new(options).unwrap();
+        let destination = Point3::new(6000.0, 0.0, 0.0);
+        let ahead = obstacle([1200.0, 0.0, 0.0], [300.0; 3]);
+        // Dead ahead: critical, avoided.
+        let straight = OwnshipState::new(Point3::origin(), Vector3::new(22.0, 0.0, 0.0));
+        let plan = planner.plan(&straight, &destination, &[ahead]).unwrap();
+        assert_eq!(
+            plan.target,
+            Target::Obstacle {
+                id: ObstacleId(0),
+                kind: ThreatKind::HeadOn
+            }
+        );
+        // 20° off, outside the 14.6° cone: no longer critical, but turning
+        // back at the destination would be. Held: no command, the waypoint
+        // moving with the ownship.
+        let angle = 20f64.to_radians();
+        let off = OwnshipState::new(
+            Point3::origin(),
+            Vector3::new(22.0 * angle.cos(), -22.0 * angle.sin(), 0.0),
+        );
+        let plan = planner.plan(&off, &destination, &[ahead]).unwrap();
+        assert_eq!(
+            plan.target,
+            Target::Obstacle {
+                id: ObstacleId(0),
+                kind: ThreatKind::Held
+            }
+        );
+        assert_eq!(plan.acceleration_ned_mps2, Vector3::zeros());
+        assert_eq!(plan.waypoint.velocity_ned_mps, off.velocity_ned_mps);
+        // Every step re-assessed, without hysteresis: back to the destination.
+        let mut every_step = SequentialPlanner::try_new(PlannerOptions {
+            switching: Switching::EveryStep,
+            ..options
+        })
+        .unwrap();
+        every_step.plan(&straight, &destination, &[ahead]).unwrap();
+        let plan = every_step.plan(&off, &destination, &[ahead]).unwrap();
+        assert_eq!(plan.target, Target::Destination);
+        assert!(plan.acceleration_ned_mps2.y > 0.1, "{plan:?}");
+        // Abeam of the obstacle the way back is clear: released for good.
+        let abeam = OwnshipState::new(
+            Point3::new(1200.0, -320.0, 0.0),
+            Vector3::new(22.0 * angle.cos(), -22.0 * angle.sin(), 0.0),
+        );
+        let plan = planner.plan(&abeam, &destination, &[ahead]).unwrap();
+        assert_eq!(plan.target, Target::Destination);
+        let plan = planner.plan(&off, &destination, &[ahead]).unwrap();
+        assert_eq!(plan.target, Target::Destination, "the hold is not revived");
+        // A margin keeps it a little longer: with the destination 15.2° to
+        // the right of the obstacle, the way back passes 3.8 % outside its
+        // volume, within a margin of 0.1.
+        let mut margin = SequentialPlanner::try_new(PlannerOptions {
+            assessment: AssessmentOptions {
+                release_margin: 0.1,
+                ..AssessmentOptions::default()
+            },
+            ..options
+        })
+        .unwrap();
+        let bearing = 15.2f64.to_radians();
+        let beside = Point3::new(6000.0 * bearing.cos(), -6000.0 * bearing.sin(), 0.0);
+        let passing = 1200.0 * bearing.sin() / 303.0 - 1.0;
+        assert!(passing > 0.0 && passing < 0.1, "{passing}");
+        for (planner, kept) in [(&mut planner, false), (&mut margin, true)] {
+            planner.reset();
+            planner.plan(&straight, &beside, &[ahead]).unwrap();
+            let target = planner.plan(&off, &beside, &[ahead]).unwrap().target;
+            assert_eq!(target != Target::Destination, kept, "{target:?}");
+        }
     }
 
     #[test]
@@ -1178,6 +1353,7 @@ mod tests {
             obstacle_yz in proptest::array::uniform2(-300.0f64..300.0),
             obstacle_velocity in proptest::array::uniform3(-30.0f64..30.0),
             lateral in proptest::array::uniform2(-3.0f64..3.0),
+            turn_deg in -30.0f64..30.0,
             law in proptest::sample::select(vec![
                 GuidanceLaw::ProportionalNavigation,
                 GuidanceLaw::OptimalRendezvous,
@@ -1185,6 +1361,10 @@ mod tests {
             mode in proptest::sample::select(UncertaintyMode::ALL.to_vec()),
             steering in proptest::sample::select(Steering::ALL.to_vec()),
             threat_time in proptest::sample::select(ThreatTime::ALL.to_vec()),
+            switching in proptest::sample::select(Switching::ALL.to_vec()),
+            moving_obstacles in proptest::sample::select(
+                crate::assessment::MovingObstacleModel::ALL.to_vec()
+            ),
         ) {
             let options = PlannerOptions {
                 frame: GuidanceFrame::Leg,
@@ -1195,9 +1375,11 @@ mod tests {
                         ..Default::default()
                     },
                     threat_time,
+                    moving_obstacles,
                     ..AssessmentOptions::default()
                 },
                 steering,
+                switching,
                 ..PlannerOptions::default()
             };
             let own = OwnshipState::new(
@@ -1218,11 +1400,23 @@ mod tests {
                     SafetyEllipsoid::try_new(Vector3::new(300.0, 300.0, 100.0)).unwrap(),
                 )
             };
-            let north = SequentialPlanner::try_new(options)
-                .unwrap()
-                .plan(&own, &destination, &[obstacle]);
+            // Two steps, the second a second later and turned by `turn_deg`:
+            // the planner's state (latch, held obstacle, cruise speed) enters.
+            let later = OwnshipState::new(
+                own.position_ned_m + own.velocity_ned_mps,
+                yaw(turn_deg.to_radians()) * own.velocity_ned_mps,
+            );
+            let fly = |own: &OwnshipState, later: &OwnshipState, destination, obstacle| {
+                let mut planner = SequentialPlanner::try_new(options).unwrap();
+                let first = planner.plan(own, destination, &[obstacle]);
+                let second = planner.plan(later, destination, &[obstacle]);
+                first.and(second)
+            };
+            let north = fly(&own, &later, &destination, obstacle);
             let r = yaw(angle_deg.to_radians());
             let turned_own = OwnshipState::new(r * own.position_ned_m, r * own.velocity_ned_mps);
+            let turned_later =
+                OwnshipState::new(r * later.position_ned_m, r * later.velocity_ned_mps);
             let turned_obstacle = Obstacle {
                 position_ned_m: r * obstacle.position_ned_m,
                 velocity_ned_mps: r * obstacle.velocity_ned_mps,
@@ -1237,9 +1431,7 @@ mod tests {
                 },
                 ..obstacle
             };
-            let turned = SequentialPlanner::try_new(options)
-                .unwrap()
-                .plan(&turned_own, &(r * destination), &[turned_obstacle]);
+            let turned = fly(&turned_own, &turned_later, &(r * destination), turned_obstacle);
             match (north, turned) {
                 (Ok(north), Ok(turned)) => {
                     proptest::prop_assert_eq!(north.target, turned.target);

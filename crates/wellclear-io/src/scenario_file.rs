@@ -181,10 +181,13 @@ pub struct AvoidanceSection {
     pub inflation: Option<f64>,
     /// `ellipsoid` (default) or `sphere`.
     pub shape: Option<AvoidanceShape>,
-    /// `relative` (default) or `frozen`.
+    /// `relative` (default), `frozen` or `mixed`.
     pub moving_obstacles: Option<MovingObstacleModel>,
-    /// `every-step` (default) or `latched`.
+    /// `every-step` (default), `latched` or `hysteresis`.
     pub switching: Option<Switching>,
+    /// How far the relative path must clear an avoided volume before
+    /// `hysteresis` releases it, a fraction of the volume (default 0).
+    pub release_margin: Option<f64>,
     /// Lead time of escape waypoints, s (default 1).
     pub escape_lead_time_s: Option<f64>,
     /// How the estimate's uncertainty enters the criticality test: `none`
@@ -1013,6 +1016,7 @@ impl ScenarioFile {
                     .unwrap_or(defaults.uncertainty.probability_threshold),
             },
             threat_time: avoidance.threat_time.unwrap_or(defaults.threat_time),
+            release_margin: avoidance.release_margin.unwrap_or(defaults.release_margin),
         };
         // Checked here, where the file's keys are known: the simulator's
         // fields do not name the uncertainty's.
@@ -1207,6 +1211,7 @@ pub fn toml_key(field: ScenarioField, sensors: SensorTables) -> String {
         SafeTime => "avoidance.t_safe_s".to_owned(),
         Inflation => "avoidance.inflation".to_owned(),
         EscapeLeadTime => "avoidance.escape_lead_time_s".to_owned(),
+        ReleaseMargin => "avoidance.release_margin".to_owned(),
         SimulationRate => "simulation.rate_hz".to_owned(),
         MaxTime => "simulation.max_time_s".to_owned(),
         Sensors => "sensors".to_owned(),
@@ -1711,7 +1716,28 @@ safe_distance_m = [300.0, 250.0, 250.0]
             .unwrap_err()
             .to_string();
         assert!(
-            message.contains("invalid switching \"sometimes\": expected every-step or latched"),
+            message.contains(
+                "invalid switching \"sometimes\": expected every-step, latched or hysteresis"
+            ),
+            "{message}"
+        );
+        let (s, _) = set(
+            "shape = \"ellipsoid\"",
+            "switching = \"hysteresis\"\nrelease_margin = 0.2\nmoving_obstacles = \"mixed\"",
+        )
+        .unwrap();
+        assert_eq!(s.planner.switching, Switching::Hysteresis);
+        assert_eq!(s.planner.assessment.release_margin, 0.2);
+        assert_eq!(
+            s.planner.assessment.moving_obstacles,
+            MovingObstacleModel::Mixed
+        );
+        let message = set("shape = \"ellipsoid\"", "release_margin = -1.0")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message
+                .starts_with("f.toml: avoidance.release_margin: release_margin must be in [0, 10]"),
             "{message}"
         );
     }

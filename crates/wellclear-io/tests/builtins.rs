@@ -89,3 +89,78 @@ fn position_sensor_costs_of_the_readme_are_reproduced() {
         assert!(r.reached_destination, "{name} {law}");
     }
 }
+
+/// Experiment 2 of the README (issue 9 §3, return to course): with
+/// `switching = "hysteresis"` SOR no longer chatters along the cone's edge
+/// (1 486 target switches in S, 2 074 in D, every step), and costs less;
+/// both laws stay outside the inflated ellipsoids. Noise-free, so exact.
+#[test]
+fn hysteresis_ends_the_sor_chattering_of_the_readme() {
+    use wellclear_core::planner::Switching;
+    let expected = [
+        (
+            "S",
+            GuidanceLaw::ProportionalNavigation,
+            4,
+            1.9586335140097817,
+        ),
+        ("S", GuidanceLaw::OptimalRendezvous, 4, 0.809153642852683),
+        (
+            "D",
+            GuidanceLaw::ProportionalNavigation,
+            2,
+            12.330345669923236,
+        ),
+        ("D", GuidanceLaw::OptimalRendezvous, 2, 15.854643968287144),
+    ];
+    for (name, law, switches, cost) in expected {
+        let (mut scenario, _) = builtin(name).unwrap().unwrap();
+        scenario.planner.law = law;
+        let every_step = run(&scenario.clone().without_noise(), &mut NullObserver).unwrap();
+        scenario.planner.switching = Switching::Hysteresis;
+        let r = run(&scenario.without_noise(), &mut NullObserver).unwrap();
+        assert_eq!(
+            (r.target_switches, r.cost),
+            (switches, cost),
+            "{name} {law}"
+        );
+        assert!(
+            r.min_normalized_separation.unwrap() >= 1.0099,
+            "{name} {law}: {r:?}"
+        );
+        if law == GuidanceLaw::OptimalRendezvous {
+            assert!(every_step.target_switches > 1000, "{name}: {every_step:?}");
+            assert!(r.cost < every_step.cost / 3.0, "{name}");
+        }
+    }
+}
+
+/// The README's mixed reading of a moving obstacle (issue 9 §3): the
+/// relative motion in the test and Eq. 28, the aiming point flown to as if
+/// fixed. D's intruder then gets into its ellipsoid; S (static obstacles)
+/// is unchanged.
+#[test]
+fn the_mixed_reading_lets_d_intruder_in_and_leaves_s_alone() {
+    use wellclear_core::assessment::MovingObstacleModel;
+    for (name, law, separation, cost) in [
+        ("D", GuidanceLaw::ProportionalNavigation, 0.909, 860.259),
+        ("D", GuidanceLaw::OptimalRendezvous, 0.976, 522.052),
+    ] {
+        let (mut scenario, _) = builtin(name).unwrap().unwrap();
+        scenario.planner.law = law;
+        scenario.planner.assessment.moving_obstacles = MovingObstacleModel::Mixed;
+        let r = run(&scenario.without_noise(), &mut NullObserver).unwrap();
+        let close = |a: f64, b: f64, tolerance: f64| (a - b).abs() <= tolerance;
+        assert!(
+            close(r.min_normalized_separation.unwrap(), separation, 1e-3),
+            "{r:?}"
+        );
+        assert!(close(r.cost, cost, 1e-3), "{name} {law}: {}", r.cost);
+    }
+    let (scenario, _) = builtin("S").unwrap().unwrap();
+    let mut mixed = scenario.clone();
+    mixed.planner.assessment.moving_obstacles = MovingObstacleModel::Mixed;
+    let paper = run(&scenario.without_noise(), &mut NullObserver).unwrap();
+    let mixed = run(&mixed.without_noise(), &mut NullObserver).unwrap();
+    assert_eq!(paper.cost, mixed.cost);
+}

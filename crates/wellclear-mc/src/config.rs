@@ -93,8 +93,8 @@ pub fn config_key(field: ScenarioField) -> String {
         OwnshipPosition | OwnshipVelocity => "mission.speed_mps",
         MaxTime | DestinationPosition => "mission.mission_time_s",
         ObstacleSafeDistance(_) => "safe_distance_m",
-        EscapeLeadTime | ArrivalTolerance | Obstacle(_) | ObstacleId(_) | ObstaclePosition(_)
-        | ObstacleVelocity(_) | ObstaclePath(_) => "encounter",
+        EscapeLeadTime | ReleaseMargin | ArrivalTolerance | Obstacle(_) | ObstacleId(_)
+        | ObstaclePosition(_) | ObstacleVelocity(_) | ObstaclePath(_) => "encounter",
     };
     key.to_owned()
 }

@@ -77,6 +77,8 @@ pub enum ScenarioField {
     Inflation,
     /// `planner.assessment.escape_lead_time_s`.
     EscapeLeadTime,
+    /// `planner.assessment.release_margin`.
+    ReleaseMargin,
     /// `simulation.rate_hz`.
     SimulationRate,
     /// `simulation.max_time_s`.
@@ -137,6 +139,7 @@ impl std::fmt::Display for ScenarioField {
             Self::SafeTime => f.write_str("planner.assessment.t_safe_s"),
             Self::Inflation => f.write_str("planner.assessment.inflation"),
             Self::EscapeLeadTime => f.write_str("planner.assessment.escape_lead_time_s"),
+            Self::ReleaseMargin => f.write_str("planner.assessment.release_margin"),
             Self::SimulationRate => f.write_str("simulation.rate_hz"),
             Self::MaxTime => f.write_str("simulation.max_time_s"),
             Self::Sensors => f.write_str("sensing.sensors"),
@@ -194,6 +197,7 @@ impl ScenarioError {
                     AssessmentError::InvalidSafeTime(_) => ScenarioField::SafeTime,
                     AssessmentError::InvalidInflation(_) => ScenarioField::Inflation,
                     AssessmentError::InvalidEscapeLeadTime(_) => ScenarioField::EscapeLeadTime,
+                    AssessmentError::InvalidReleaseMargin(_) => ScenarioField::ReleaseMargin,
                     AssessmentError::InvalidConfidenceSigmas(_) => {
                         ScenarioField::Uncertainty("confidence_sigmas")
                     }
