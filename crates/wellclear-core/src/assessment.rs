@@ -373,9 +373,9 @@ pub enum ThreatKind {
     /// the nearer side, up on a tie.
     Escape,
     /// No longer critical, but turning back to the destination would pass
-    /// too close ([`blocks_return`]): the velocity is held, and the waypoint
-    /// moves with the ownship
-    /// ([`Switching::Hysteresis`](crate::planner::Switching::Hysteresis)).
+    /// too close (within [`AssessmentOptions::release_margin`] of the
+    /// volume): the velocity is held, and the waypoint moves with the
+    /// ownship ([`Switching::Hysteresis`](crate::planner::Switching::Hysteresis)).
     Held,
 }
 

@@ -72,6 +72,47 @@ impl Named for Switching {
 
 name_traits!(Switching);
 
+/// How the planner flies to the destination once no obstacle is critical.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Arrival {
+    /// The paper's: at constant forward speed, the law commanding only
+    /// across the leg (Eq. 24).
+    #[default]
+    ConstantSpeed,
+    /// Slowed down along the leg when the climb or descent left to the
+    /// destination would take longer than the forward distance at the
+    /// current speed, so that it fits within
+    /// [`PlannerOptions::vertical_rate_limits`] (planned at
+    /// [`PACED_RATE_SHARE`] of them); the law's time to go is then the
+    /// climb's. A multirotor that passed over an intruder late in its leg
+    /// otherwise arrives above its destination. Without limits (the double
+    /// integrator) it is [`Self::ConstantSpeed`].
+    Paced,
+}
+
+impl Named for Arrival {
+    const KIND: &'static str = "arrival";
+    const ALL: &'static [Self] = &[Self::ConstantSpeed, Self::Paced];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::ConstantSpeed => "constant-speed",
+            Self::Paced => "paced",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+name_traits!(Arrival);
+
+/// The share of a vehicle's climb or descent rate limit that
+/// [`Arrival::Paced`] plans on: the rest absorbs the vehicle's response
+/// and the law's curved path.
+pub const PACED_RATE_SHARE: f64 = 0.8;
+
 /// Options of the sequential planner.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlannerOptions {
@@ -89,12 +130,26 @@ pub struct PlannerOptions {
     /// How aiming points are steered to: the paper's Eq. 24 (the default)
     /// or by turning the velocity ([`crate::steering`]).
     pub steering: Steering,
+    /// How the destination is flown to: at constant speed (the paper's) or
+    /// paced to the vehicle's climb and descent rates.
+    pub arrival: Arrival,
+    /// The vehicle's climb and descent rate limits, which
+    /// [`Arrival::Paced`] keeps to (the simulator sets them from the
+    /// vehicle); `None`: no limits.
+    pub vertical_rate_limits: Option<crate::vehicle::VerticalRateLimits>,
 }
 
 impl PlannerOptions {
-    /// Checks the guidance and assessment options.
+    /// Checks the guidance and assessment options and the rate limits.
     pub fn validate(&self) -> Result<(), PlanError> {
         self.guidance.validate()?;
+        if let Some(limits) = self.vertical_rate_limits {
+            for rate in [limits.max_climb_rate_mps, limits.max_descent_rate_mps] {
+                if !(rate.is_finite() && rate > 0.0) {
+                    return Err(PlanError::InvalidVerticalRateLimit(rate));
+                }
+            }
+        }
         self.assessment
             .validate()
             .map_err(|source| PlanError::Options { source })
@@ -111,6 +166,8 @@ impl Default for PlannerOptions {
             switching: Switching::default(),
             frame: GuidanceFrame::default(),
             steering: Steering::default(),
+            arrival: Arrival::default(),
+            vertical_rate_limits: None,
         }
     }
 }
@@ -134,7 +191,8 @@ pub enum Target {
 pub struct Plan {
     /// Commanded acceleration, NED, m/s²; always finite. Under
     /// [`Steering::Waypoint`] it has no component along the planner's x
-    /// (north in the world frame, the leg in the leg frame); a
+    /// (north in the world frame, the leg in the leg frame), but for
+    /// [`Arrival::Paced`] slowing down; a
     /// [`Steering::Velocity`] turn has none along the velocity.
     pub acceleration_ned_mps2: Vector3<f64>,
     /// What is being steered to.
@@ -162,6 +220,9 @@ pub enum PlanError {
         /// Why.
         source: AssessmentError,
     },
+    /// A climb or descent rate limit is not finite and > 0.
+    #[error("vertical rate limits must be finite and > 0, got {0} m/s")]
+    InvalidVerticalRateLimit(f64),
     /// The assessment options are out of their domain.
     #[error("invalid avoidance options: {source}")]
     Options {
@@ -208,6 +269,10 @@ pub struct SequentialPlanner {
     latch: Option<Latch>,
     /// The obstacle avoided at the last step, under [`Switching::Hysteresis`].
     held: Option<ObstacleId>,
+    /// Whether the return to the destination differs from the paper's
+    /// ([`Switching::Hysteresis`] or [`Arrival::Paced`]): one test on the
+    /// paper's step instead of two.
+    return_options: bool,
     leg: Option<Leg>,
     obstacles_in_mission: Vec<Obstacle>,
     /// The ownship's speed at the first step after a reset, m/s: what
@@ -235,6 +300,8 @@ impl SequentialPlanner {
             options,
             latch: None,
             held: None,
+            return_options: options.switching == Switching::Hysteresis
+                || options.arrival == Arrival::Paced,
             leg: None,
             obstacles_in_mission: Vec::new(),
             cruise_speed_mps: None,
@@ -432,17 +499,13 @@ impl SequentialPlanner {
 
         let best = self.most_urgent_in_mode(ownship, obstacles, to_destination_s)?;
         let chosen = self.choose(ownship, obstacles, best);
-        if chosen.is_none()
-            && self.options.switching == Switching::Hysteresis
-            && let Some(plan) =
-                self.hold_while_blocked(ownship, destination_ned_m, obstacles, to_destination_s)?
-        {
-            return Ok(plan);
-        }
-        let (law, guidance) = (&self.options.law, &self.options.guidance);
-
         if let Some((id, kind, waypoint)) = chosen {
-            match compute_command(law, ownship, &waypoint, guidance) {
+            match compute_command(
+                &self.options.law,
+                ownship,
+                &waypoint,
+                &self.options.guidance,
+            ) {
                 Ok(command) => {
                     return Ok(Plan {
                         acceleration_ned_mps2: command.acceleration_ned_mps2,
@@ -453,14 +516,17 @@ impl SequentialPlanner {
                 }
                 // An aiming point that cannot be flown to by forward motion
                 // (behind, or no closing speed): fly to the destination.
-                // (Fields, not `forget`: `law` and `guidance` borrow `self`.)
-                Err(GuidanceError::NotAhead { .. }) => {
-                    self.latch = None;
-                    self.held = None;
-                }
+                Err(GuidanceError::NotAhead { .. }) => self.forget(),
                 Err(e) => return Err(e.into()),
             }
         }
+        if self.return_options
+            && let Some(plan) =
+                self.plan_return(ownship, destination_ned_m, obstacles, to_destination_s)?
+        {
+            return Ok(plan);
+        }
+        let (law, guidance) = (&self.options.law, &self.options.guidance);
         // The destination is fixed: its relative velocity is the ownship's,
         // and its time to go the one computed above.
         let command = command_with_time_to_go(
@@ -517,6 +583,84 @@ impl SequentialPlanner {
             return self.steer_to(ownship, id, kind, &waypoint);
         }
         self.return_by_velocity(ownship, &destination, obstacles, to_destination_s)
+    }
+
+    /// The return to the destination under [`Switching::Hysteresis`] (the
+    /// velocity held while the way back is blocked) or [`Arrival::Paced`]:
+    /// `None` for the paper's command. One flag guards both on the paper's
+    /// step ([`Self::return_options`]).
+    #[inline(never)]
+    fn plan_return(
+        &mut self,
+        ownship: &OwnshipState,
+        destination_ned_m: &Point3<f64>,
+        obstacles: &[Obstacle],
+        to_destination_s: f64,
+    ) -> Result<Option<Plan>, PlanError> {
+        if self.options.switching == Switching::Hysteresis
+            && let Some(plan) =
+                self.hold_while_blocked(ownship, destination_ned_m, obstacles, to_destination_s)?
+        {
+            return Ok(Some(plan));
+        }
+        if self.options.arrival == Arrival::Paced {
+            return self.pace_arrival(
+                ownship,
+                Waypoint::fixed(*destination_ned_m),
+                to_destination_s,
+            );
+        }
+        Ok(None)
+    }
+
+    /// [`Arrival::Paced`] to `destination`: `None` when the climb or descent
+    /// left fits in `to_destination_s` at [`PACED_RATE_SHARE`] of the
+    /// vehicle's rate (or there are no limits); otherwise the law's command
+    /// with the climb's time to go, and a deceleration along x that brings
+    /// the forward speed to the pace within the time-to-go floor (the
+    /// vehicle shapes it to its limits). The planner's z is vertical on a
+    /// level leg; a climbing leg's frame tilts it by the leg's angle.
+    #[inline(never)]
+    fn pace_arrival(
+        &self,
+        ownship: &OwnshipState,
+        destination: Waypoint,
+        to_destination_s: f64,
+    ) -> Result<Option<Plan>, PlanError> {
+        let Some(limits) = self.options.vertical_rate_limits else {
+            return Ok(None);
+        };
+        let to_destination_m = destination.position_ned_m - ownship.position_ned_m;
+        // z is down: a destination above asks for a climb.
+        let rate_mps = if to_destination_m.z < 0.0 {
+            limits.max_climb_rate_mps
+        } else {
+            limits.max_descent_rate_mps
+        };
+        let vertical_s = to_destination_m.z.abs() / (rate_mps * PACED_RATE_SHARE);
+        if !(vertical_s > to_destination_s) {
+            return Ok(None);
+        }
+        let (law, guidance) = (&self.options.law, &self.options.guidance);
+        let command = command_with_time_to_go(
+            law,
+            &to_destination_m,
+            &ownship.velocity_ned_mps,
+            vertical_s,
+            guidance,
+        )?;
+        let pace_mps = to_destination_m.x / vertical_s;
+        let slowing_mps2 = (pace_mps - ownship.velocity_ned_mps.x) / guidance.min_time_to_go_s;
+        let acceleration_ned_mps2 = command.acceleration_ned_mps2 + Vector3::x() * slowing_mps2;
+        if !crate::all_finite(&acceleration_ned_mps2) {
+            return Err(PlanError::NonFinite);
+        }
+        Ok(Some(Plan {
+            acceleration_ned_mps2,
+            target: Target::Destination,
+            waypoint: destination,
+            time_to_go_s: vertical_s,
+        }))
     }
 
     /// Forgets the latched aiming point and the avoided obstacle.
@@ -1095,6 +1239,95 @@ mod tests {
         }
     }
 
+    /// Issue 9 §5: a multirotor 16.5 m above its destination, 77 m short
+    /// of it at 10 m/s, cannot descend at 1.5 m/s in the 7.7 s left; paced,
+    /// it slows to descend at 80 % of the limit.
+    #[test]
+    fn paced_arrival_slows_down_for_the_descent_and_only_then() {
+        use crate::vehicle::VerticalRateLimits;
+        let limits = VerticalRateLimits {
+            max_climb_rate_mps: 3.0,
+            max_descent_rate_mps: 1.5,
+        };
+        let paced = PlannerOptions {
+            arrival: Arrival::Paced,
+            vertical_rate_limits: Some(limits),
+            ..Default::default()
+        };
+        let destination = Point3::new(500.0, 0.0, 0.0);
+        let high = OwnshipState::new(
+            Point3::new(423.0, -2.0, -16.5),
+            Vector3::new(10.0, 0.1, 0.2),
+        );
+        let plan = SequentialPlanner::try_new(paced)
+            .unwrap()
+            .plan(&high, &destination, &[])
+            .unwrap();
+        let descent_s = 16.5 / (1.5 * PACED_RATE_SHARE);
+        assert_eq!(plan.target, Target::Destination);
+        assert!((plan.time_to_go_s - descent_s).abs() < 1e-12);
+        // Towards 77/13.75 = 5.6 m/s within the 2 s floor.
+        let pace = 77.0 / descent_s;
+        assert!((plan.acceleration_ned_mps2.x - (pace - 10.0) / 2.0).abs() < 1e-12);
+        let law = command_with_time_to_go(
+            &GuidanceLaw::ProportionalNavigation,
+            &(destination - high.position_ned_m),
+            &high.velocity_ned_mps,
+            descent_s,
+            &GuidanceOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(
+            plan.acceleration_ned_mps2.yz(),
+            law.acceleration_ned_mps2.yz()
+        );
+        // The paper's plan wherever the descent fits, without limits, or
+        // at constant speed.
+        let low = OwnshipState::new(Point3::new(423.0, -2.0, -5.0), Vector3::new(10.0, 0.1, 0.2));
+        let without = PlannerOptions {
+            vertical_rate_limits: None,
+            ..paced
+        };
+        let constant = PlannerOptions {
+            arrival: Arrival::ConstantSpeed,
+            ..paced
+        };
+        for (options, own) in [(paced, low), (without, high), (constant, high)] {
+            let plan = SequentialPlanner::try_new(options)
+                .unwrap()
+                .plan(&own, &destination, &[])
+                .unwrap();
+            let paper = SequentialPlanner::try_new(PlannerOptions::default())
+                .unwrap()
+                .plan(&own, &destination, &[])
+                .unwrap();
+            assert_eq!(plan, paper);
+        }
+        // A climb keeps to the climb rate.
+        let below = OwnshipState::new(Point3::new(423.0, 0.0, 30.0), Vector3::new(10.0, 0.0, 0.0));
+        let plan = SequentialPlanner::try_new(paced)
+            .unwrap()
+            .plan(&below, &destination, &[])
+            .unwrap();
+        assert!((plan.time_to_go_s - 30.0 / (3.0 * PACED_RATE_SHARE)).abs() < 1e-12);
+        // Rates out of range are refused.
+        for rate in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let options = PlannerOptions {
+                vertical_rate_limits: Some(VerticalRateLimits {
+                    max_descent_rate_mps: rate,
+                    ..limits
+                }),
+                ..paced
+            };
+            assert!(matches!(
+                SequentialPlanner::try_new(options),
+                Err(PlanError::InvalidVerticalRateLimit(_))
+            ));
+        }
+        crate::named::tests::check_names::<Arrival>();
+        assert_eq!("paced".parse(), Ok(Arrival::Paced));
+    }
+
     #[test]
     fn the_entry_time_makes_a_slow_overtaker_critical_in_time() {
         // Closing at 10 m/s from 1.2 km behind: abeam in 120 s (> t_safe),
@@ -1365,6 +1598,8 @@ mod tests {
             moving_obstacles in proptest::sample::select(
                 crate::assessment::MovingObstacleModel::ALL.to_vec()
             ),
+            arrival in proptest::sample::select(Arrival::ALL.to_vec()),
+            destination_rise_m in -400.0f64..400.0,
         ) {
             let options = PlannerOptions {
                 frame: GuidanceFrame::Leg,
@@ -1380,13 +1615,18 @@ mod tests {
                 },
                 steering,
                 switching,
+                arrival,
+                vertical_rate_limits: Some(crate::vehicle::VerticalRateLimits {
+                    max_climb_rate_mps: 3.0,
+                    max_descent_rate_mps: 1.5,
+                }),
                 ..PlannerOptions::default()
             };
             let own = OwnshipState::new(
                 Point3::new(0.0, 0.0, -100.0),
                 Vector3::new(30.0, lateral[0], lateral[1]),
             );
-            let destination = Point3::new(6000.0, 0.0, -100.0);
+            let destination = Point3::new(6000.0, 0.0, -100.0 - destination_rise_m);
             let mut covariance = nalgebra::Matrix6::<f64>::identity() * 25.0;
             covariance[(0, 0)] = 400.0;
             covariance[(0, 1)] = 30.0;

@@ -203,7 +203,7 @@ mod tests {
         let keys = keys_of::<crate::ScenarioFile>();
         assert_eq!(
             keys.join(" "),
-            "name description guidance.law guidance.m guidance.n guidance.min_time_to_go_s guidance.frame \
+            "name description guidance.law guidance.m guidance.n guidance.min_time_to_go_s guidance.frame guidance.arrival \
              avoidance.t_safe_s avoidance.inflation avoidance.shape avoidance.moving_obstacles \
              avoidance.switching avoidance.release_margin avoidance.escape_lead_time_s avoidance.uncertainty \
              avoidance.confidence_sigmas avoidance.probability_threshold avoidance.steering \

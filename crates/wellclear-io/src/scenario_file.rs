@@ -63,7 +63,7 @@ use wellclear_core::assessment::{
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::frame::GuidanceFrame;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions, TerminalWeights};
-use wellclear_core::planner::{PlannerOptions, Switching};
+use wellclear_core::planner::{Arrival, PlannerOptions, Switching};
 use wellclear_core::steering::Steering;
 use wellclear_core::uncertainty::{UncertaintyMode, UncertaintyOptions};
 use wellclear_core::vehicle::VehicleConfig;
@@ -169,6 +169,9 @@ pub struct GuidanceSection {
     /// `leg` (default: x along the leg, any heading) or `world` (x north,
     /// the paper's; the built-ins S and D).
     pub frame: Option<GuidanceFrame>,
+    /// `constant-speed` (default, the paper's) or `paced`: slow down along
+    /// the leg when the climb or descent to the destination needs it.
+    pub arrival: Option<Arrival>,
 }
 
 /// `[avoidance]`.
@@ -1042,6 +1045,9 @@ impl ScenarioFile {
             // Files fly any heading unless they ask for the paper's frame.
             frame: self.guidance.frame.unwrap_or(GuidanceFrame::Leg),
             steering: avoidance.steering.unwrap_or_default(),
+            arrival: self.guidance.arrival.unwrap_or_default(),
+            // The simulator takes them from the vehicle.
+            vertical_rate_limits: None,
         };
         let protected_m = self.protected_safe_distance_m(origin)?;
         let sim_defaults = SimulationConfig::default();
@@ -1732,6 +1738,8 @@ safe_distance_m = [300.0, 250.0, 250.0]
             s.planner.assessment.moving_obstacles,
             MovingObstacleModel::Mixed
         );
+        let (s, _) = set("law = \"spn\"", "law = \"spn\"\narrival = \"paced\"").unwrap();
+        assert_eq!(s.planner.arrival, Arrival::Paced);
         let message = set("shape = \"ellipsoid\"", "release_margin = -1.0")
             .unwrap_err()
             .to_string();

@@ -164,3 +164,77 @@ fn the_mixed_reading_lets_d_intruder_in_and_leaves_s_alone() {
     let mixed = run(&mixed.without_noise(), &mut NullObserver).unwrap();
     assert_eq!(paper.cost, mixed.cost);
 }
+
+/// Issue 9 §5: H and A flown by the multirotor, as the paper's AirSim
+/// quadcopter flew them, meet the acceptance criteria above once the
+/// arrival is paced to its climb and descent rates (at constant speed it
+/// arrives 6.5 m above H's destination: PX4's 1.5 m/s descent limit).
+#[test]
+fn h_and_a_fly_the_multirotor_well_clear_with_a_paced_arrival() {
+    use wellclear_core::planner::Arrival;
+    use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
+    for name in ["H", "A"] {
+        let (mut base, _) = builtin(name).unwrap().unwrap();
+        base.vehicle = VehicleConfig::default_of(VehicleModel::Multirotor);
+        base.planner.arrival = Arrival::Paced;
+        for law in [
+            GuidanceLaw::ProportionalNavigation,
+            GuidanceLaw::OptimalRendezvous,
+        ] {
+            let mut scenario = base.clone();
+            scenario.planner.law = law;
+            let mut cases = vec![(scenario.clone().without_noise(), 0.99)];
+            for seed in 1..=3 {
+                let mut noisy = scenario.clone();
+                noisy.sensing.seed = seed;
+                cases.push((noisy, 0.95));
+            }
+            for (case, threshold) in cases {
+                let r = run(&case, &mut NullObserver).unwrap();
+                let label = format!("{name} multirotor {}", r.label());
+                assert!(r.reached_destination, "{label}: {r:?}");
+                assert!(r.arrival_error_m.unwrap() < 2.0, "{label}: {r:?}");
+                let separation = r.min_normalized_separation.unwrap();
+                assert!(separation >= threshold, "{label}: separation {separation}");
+            }
+        }
+        // The README's multirotor rows, noise-free (the multirotor's
+        // response calls `exp`, which a platform's libm may round
+        // differently in the last bit: relative 1e-9).
+        for (law, cost) in [
+            (
+                GuidanceLaw::ProportionalNavigation,
+                if name == "H" {
+                    2.281876897354729
+                } else {
+                    11.31116828831593
+                },
+            ),
+            (
+                GuidanceLaw::OptimalRendezvous,
+                if name == "H" {
+                    3.9818163437832865
+                } else {
+                    10.968535143922235
+                },
+            ),
+        ] {
+            let mut scenario = base.clone();
+            scenario.planner.law = law;
+            let r = run(&scenario.without_noise(), &mut NullObserver).unwrap();
+            assert!(
+                (r.cost - cost).abs() <= 1e-9 * cost,
+                "{name} {law}: {}",
+                r.cost
+            );
+        }
+        // The regression: at constant speed H's noisy runs arrive high.
+        let mut constant = base.clone();
+        constant.planner.arrival = Arrival::ConstantSpeed;
+        constant.sensing.seed = 1;
+        let r = run(&constant, &mut NullObserver).unwrap();
+        if name == "H" {
+            assert!(r.arrival_error_m.unwrap() > 5.0, "{r:?}");
+        }
+    }
+}

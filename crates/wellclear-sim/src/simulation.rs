@@ -75,8 +75,12 @@ impl<'a> Simulation<'a> {
     /// A run of `scenario`, validated, at t = 0.
     pub fn try_new(scenario: &'a Scenario) -> Result<Self, SimError> {
         let warnings = scenario.validate()?;
+        // The planner keeps to the vehicle's climb and descent rates
+        // (`Arrival::Paced`); the double integrator has none.
+        let mut planner_options = scenario.planner;
+        planner_options.vertical_rate_limits = scenario.vehicle.vertical_rate_limits();
         let planner =
-            SequentialPlanner::try_new(scenario.planner).map_err(|source| SimError::Plan {
+            SequentialPlanner::try_new(planner_options).map_err(|source| SimError::Plan {
                 time_s: 0.0,
                 source,
             })?;

@@ -280,6 +280,31 @@ impl VehicleConfig {
         }
     }
 
+    /// The climb and descent rate limits, `None` for the double integrator
+    /// (which has none).
+    ///
+    /// ```
+    /// # use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
+    /// let rates = VehicleConfig::default_of(VehicleModel::Multirotor)
+    ///     .vertical_rate_limits()
+    ///     .unwrap();
+    /// assert_eq!((rates.max_climb_rate_mps, rates.max_descent_rate_mps), (3.0, 1.5));
+    /// assert!(VehicleConfig::DoubleIntegrator.vertical_rate_limits().is_none());
+    /// ```
+    pub fn vertical_rate_limits(&self) -> Option<VerticalRateLimits> {
+        match self {
+            Self::DoubleIntegrator => None,
+            Self::Multirotor(c) => Some(VerticalRateLimits {
+                max_climb_rate_mps: c.max_climb_rate_mps,
+                max_descent_rate_mps: c.max_descent_rate_mps,
+            }),
+            Self::FixedWing(c) => Some(VerticalRateLimits {
+                max_climb_rate_mps: c.max_climb_rate_mps,
+                max_descent_rate_mps: c.max_descent_rate_mps,
+            }),
+        }
+    }
+
     /// The first setting out of its range, if any.
     pub fn validate(&self) -> Result<(), VehicleError> {
         match self {
@@ -288,6 +313,16 @@ impl VehicleConfig {
             Self::FixedWing(c) => c.validate(),
         }
     }
+}
+
+/// A vehicle's largest climb and descent rates, m/s (both > 0): what
+/// [`Arrival::Paced`](crate::planner::Arrival::Paced) keeps to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VerticalRateLimits {
+    /// Largest climb rate, m/s.
+    pub max_climb_rate_mps: f64,
+    /// Largest descent rate, m/s.
+    pub max_descent_rate_mps: f64,
 }
 
 /// A vehicle of any model, flying.
