@@ -238,3 +238,37 @@ fn h_and_a_fly_the_multirotor_well_clear_with_a_paced_arrival() {
         }
     }
 }
+
+/// Issue 9 §5, S and D with the limited vehicles (the README's rows): the
+/// fixed-wing, its top speed raised to 35 m/s for their 32 m/s, reaches
+/// S's destination only with a paced arrival (at constant speed its 5 m/s
+/// climb cannot make good S's 280 m descent: 26.6 m off, not reached).
+#[test]
+fn s_and_d_fly_the_fixed_wing_with_a_paced_arrival() {
+    use wellclear_core::planner::Arrival;
+    use wellclear_core::vehicle::{FixedWingConfig, VehicleConfig};
+    let fast = VehicleConfig::FixedWing(FixedWingConfig {
+        max_speed_mps: 35.0,
+        ..FixedWingConfig::default()
+    });
+    for name in ["S", "D"] {
+        let (mut scenario, _) = builtin(name).unwrap().unwrap();
+        scenario.vehicle = fast;
+        scenario.planner.arrival = Arrival::Paced;
+        for law in [
+            GuidanceLaw::ProportionalNavigation,
+            GuidanceLaw::OptimalRendezvous,
+        ] {
+            scenario.planner.law = law;
+            let r = run(&scenario.clone().without_noise(), &mut NullObserver).unwrap();
+            let label = format!("{name} fixed-wing {}", r.label());
+            assert!(r.reached_destination, "{label}: {r:?}");
+            assert!(r.arrival_error_m.unwrap() < 1.0, "{label}: {r:?}");
+            assert!(r.min_normalized_separation.unwrap() >= 0.99, "{label}: {r:?}");
+        }
+    }
+    let (mut s, _) = builtin("S").unwrap().unwrap();
+    s.vehicle = fast;
+    let r = run(&s.without_noise(), &mut NullObserver).unwrap();
+    assert!(!r.reached_destination, "{r:?}");
+}
