@@ -17,18 +17,29 @@ fn summary(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
-/// Issue 9 §2: each model flies H; the summary names it, its acceleration
-/// flown stays within its limits, and the double integrator is the paper's
-/// run unchanged.
+/// Issue 9 §2 and §5: each model flies H; the summary names it, its
+/// acceleration flown stays within its limits; H flies the multirotor by
+/// default, and the double integrator, which has no climb limits to pace
+/// the arrival to, flies the paper's run unchanged.
 #[test]
 fn each_vehicle_flies_h_within_its_limits() {
-    let paper = summary(&["run", "H", "--json"]);
+    let paper = summary(&[
+        "run",
+        "H",
+        "--vehicle",
+        "double-integrator",
+        "--set",
+        "guidance.arrival=constant-speed",
+        "--json",
+    ]);
     let double = summary(&["run", "H", "--vehicle", "double-integrator", "--json"]);
     assert_eq!(paper, double);
     assert_eq!(paper["vehicle"], "double-integrator");
 
     let multirotor = summary(&["run", "H", "--vehicle", "multirotor", "--json"]);
+    assert_eq!(multirotor, summary(&["run", "H", "--json"]));
     assert_eq!(multirotor["vehicle"], "multirotor");
+    assert_eq!(multirotor["reached_destination"], true);
     // PX4's defaults: 5 m/s² horizontally, 3 vertically.
     let flown = multirotor["max_acceleration_mps2"].as_f64().unwrap();
     assert!(
@@ -52,11 +63,13 @@ fn a_vehicle_table_and_its_keys_are_read() {
     let shown = wellclear(&["scenarios", "show", "H"]);
     assert!(shown.status.success());
     let mut file = text(&shown.stdout);
-    assert!(
-        file.contains("# [vehicle]\n# model = \"double-integrator\""),
-        "{file}"
+    let table = "[vehicle]                       # the paper flew H and A with an AirSim quadcopter\nmodel = \"multirotor\"";
+    assert!(file.contains(table), "{file}");
+    file = file.replacen(
+        table,
+        "[vehicle]\nmax_descent_rate_mps = 3.0\nmodel = \"multirotor\"",
+        1,
     );
-    file.push_str("\n[vehicle]\nmodel = \"multirotor\"\nmax_descent_rate_mps = 3.0\n");
     let path = dir.join("h.toml");
     std::fs::write(&path, &file).unwrap();
     let path = path.to_str().unwrap();
@@ -130,8 +143,8 @@ fn bad_vehicle_input_is_refused_with_one_line() {
             "error: built-in H: vehicle.response_time_s: -1 must be finite and > 0",
         ),
         (
-            vec!["run", "H", "--set", "vehicle.max_bank_deg=30"],
-            "error: built-in H: vehicle.max_bank_deg: not a setting of the double-integrator vehicle, which has none",
+            vec!["run", "S", "--set", "vehicle.max_bank_deg=30"],
+            "error: built-in S: vehicle.max_bank_deg: not a setting of the double-integrator vehicle, which has none",
         ),
         (
             vec![
@@ -170,10 +183,12 @@ fn the_ownship_flies_through_the_wind() {
         "--json",
     ]);
     assert_ne!(still["cost"], windy["cost"]);
-    let calm = summary(&["run", "H", "--json"]);
+    let calm = summary(&["run", "H", "--vehicle", "double-integrator", "--json"]);
     let drift = summary(&[
         "run",
         "H",
+        "--vehicle",
+        "double-integrator",
         "--set",
         "wind.velocity_mps=[0.0, 5.0, 0.0]",
         "--json",

@@ -264,7 +264,10 @@ fn s_and_d_fly_the_fixed_wing_with_a_paced_arrival() {
             let label = format!("{name} fixed-wing {}", r.label());
             assert!(r.reached_destination, "{label}: {r:?}");
             assert!(r.arrival_error_m.unwrap() < 1.0, "{label}: {r:?}");
-            assert!(r.min_normalized_separation.unwrap() >= 0.99, "{label}: {r:?}");
+            assert!(
+                r.min_normalized_separation.unwrap() >= 0.99,
+                "{label}: {r:?}"
+            );
         }
     }
     let (mut s, _) = builtin("S").unwrap().unwrap();
