@@ -87,6 +87,10 @@ fn protect_sizes_the_ellipsoid_around_the_cylinder() {
         "nmac",
         "--threat-time",
         "entry",
+        "--switching",
+        "hysteresis",
+        "--arrival",
+        "paced",
         "--out",
         dir.to_str().unwrap(),
     ]);
@@ -100,8 +104,13 @@ fn protect_sizes_the_ellipsoid_around_the_cylinder() {
         "{report}"
     );
     assert!(report.contains(
-        "Avoidance: steering waypoint, threat time entry, t_safe 60 s, inflation 0.01, safe distances containing the nmac cylinder (horizontal share 0.5)."
+        "Avoidance: steering waypoint, threat time entry, switching hysteresis, arrival paced, t_safe 60 s, inflation 0.01, safe distances containing the nmac cylinder (horizontal share 0.5)."
     ));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let config = &summary["config"];
+    assert_eq!(config["switching"], "hysteresis", "{summary}");
+    assert_eq!(config["arrival"], "paced", "{summary}");
 }
 
 /// One line naming the key, exit 2, for every bad combination.

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use wellclear_core::assessment::{AvoidanceShape, ThreatTime};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
+use wellclear_core::planner::{Arrival, Switching};
 use wellclear_core::steering::Steering;
 use wellclear_core::uncertainty::UncertaintyOptions;
 use wellclear_core::vehicle::VehicleConfig;
@@ -162,6 +163,11 @@ pub struct McConfig {
     pub steering: Steering,
     /// Which time of an encounter is compared with `t_safe`.
     pub threat_time: ThreatTime,
+    /// When the planner goes back from an aiming point to the destination.
+    pub switching: Switching,
+    /// How the destination is flown to (paced to the vehicle's climb and
+    /// descent rates, or not).
+    pub arrival: Arrival,
     /// `t_safe`, s.
     pub t_safe_s: f64,
     /// Inflation of `d_safe`.
@@ -219,6 +225,8 @@ impl Default for McConfig {
             protect_horizontal_share: DEFAULT_PROTECT_HORIZONTAL_SHARE,
             steering: Steering::Waypoint,
             threat_time: ThreatTime::ClosestApproach,
+            switching: Switching::EveryStep,
+            arrival: Arrival::ConstantSpeed,
             t_safe_s: 60.0,
             inflation: 0.01,
             min_time_to_go_s: GuidanceOptions::DEFAULT_MIN_TIME_TO_GO_S,

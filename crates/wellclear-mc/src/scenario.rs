@@ -163,6 +163,8 @@ impl McConfig {
                     GuidanceFrame::World
                 },
                 steering: self.steering,
+                switching: self.switching,
+                arrival: self.arrival,
                 ..PlannerOptions::default()
             },
             simulation: SimulationConfig {

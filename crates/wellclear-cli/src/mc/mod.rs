@@ -12,6 +12,7 @@ use std::path::PathBuf;
 
 use wellclear_core::assessment::{AvoidanceShape, ThreatTime};
 use wellclear_core::guidance::GuidanceLaw;
+use wellclear_core::planner::{Arrival, Switching};
 use wellclear_core::steering::Steering;
 use wellclear_core::uncertainty::UncertaintyMode;
 use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
@@ -123,6 +124,24 @@ pub struct McArgs {
         )
     )]
     threat_time: Option<ThreatTime>,
+    #[arg(
+        long,
+        value_parser = names::named::<Switching>(),
+        help = with_default(
+            "When to go back from an aiming point to the destination: `every-step` (re-assess every step), `latched` (hold the point until reached) or `hysteresis` (hold the velocity until the way back is clear)",
+            McConfig::default().switching
+        )
+    )]
+    switching: Option<Switching>,
+    #[arg(
+        long,
+        value_parser = names::named::<Arrival>(),
+        help = with_default(
+            "How the destination is flown to: `constant-speed` (the paper's) or `paced` (slowed down to the vehicle's climb and descent rates when needed)",
+            McConfig::default().arrival
+        )
+    )]
+    arrival: Option<Arrival>,
     /// Sensors of the mitigated runs, with their defaults: `paper`,
     /// `position`, `adsb`, `camera`, `radar`, or several joined by `+`
     /// (`adsb+camera`) [default: the configuration's, the paper sensor]
@@ -365,6 +384,12 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     }
     if let Some(threat_time) = args.threat_time {
         config.threat_time = threat_time;
+    }
+    if let Some(switching) = args.switching {
+        config.switching = switching;
+    }
+    if let Some(arrival) = args.arrival {
+        config.arrival = arrival;
     }
     if !args.safe_distance_m.is_empty() {
         // A file's `protect` gives way to the command line's distances.

@@ -68,9 +68,11 @@ pub fn markdown_report(summary: &McSummary) -> String {
         }
     ));
     out.push_str(&format!(
-        "Avoidance: steering {}, threat time {}, t_safe {} s, inflation {}, safe distances {}.\n\n",
+        "Avoidance: steering {}, threat time {}, switching {}, arrival {}, t_safe {} s, inflation {}, safe distances {}.\n\n",
         c.steering,
         c.threat_time,
+        c.switching,
+        c.arrival,
         c.t_safe_s,
         c.inflation,
         match c.protect {
