@@ -169,11 +169,22 @@ fn bench_plan(c: &mut Criterion) {
 fn bench_vehicle_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("vehicle_step");
     let wind = Vector3::new(3.0, -2.0, 0.0);
-    let command = VehicleCommand::Acceleration(Vector3::new(0.5, 2.0, -0.5));
-    for model in VehicleModel::ALL {
+    // A turning, climbing, accelerating command, and straight flight (the
+    // most common step of a Monte Carlo, whose unmitigated runs fly it).
+    let turning = VehicleCommand::Acceleration(Vector3::new(0.5, 2.0, -0.5));
+    let straight = VehicleCommand::Acceleration(Vector3::zeros());
+    let cases = VehicleModel::ALL
+        .iter()
+        .map(|model| (*model, turning, model.name().to_owned()))
+        .chain(std::iter::once((
+            VehicleModel::FixedWing,
+            straight,
+            "fixed-wing straight".to_owned(),
+        )));
+    for (model, command, name) in cases {
         let start = OwnshipState::new(Point3::origin(), Vector3::new(14.0, 0.0, 0.0));
-        let vehicle = Vehicle::try_new(&VehicleConfig::default_of(*model), &start, &wind).unwrap();
-        group.bench_function(model.name(), |b| {
+        let vehicle = Vehicle::try_new(&VehicleConfig::default_of(model), &start, &wind).unwrap();
+        group.bench_function(name, |b| {
             let mut v = vehicle;
             b.iter(|| {
                 v.step(black_box(&command), black_box(&wind), black_box(1.0 / 15.0));

@@ -246,6 +246,26 @@ impl MissionFrame {
         }
     }
 
+    /// [`Self::obstacle_in_mission`] written over `in_mission`, a copy kept
+    /// from an earlier step: without `with_covariance` the covariance (288
+    /// bytes, never read then) is left as it is instead of copied, which
+    /// was a tenth of the turned leg's planning step.
+    #[inline]
+    pub fn update_obstacle_in_mission(
+        &self,
+        obstacle: &Obstacle,
+        with_covariance: bool,
+        in_mission: &mut Obstacle,
+    ) {
+        in_mission.id = obstacle.id;
+        in_mission.position_ned_m = self.mission_from_ned_point(&obstacle.position_ned_m);
+        in_mission.velocity_ned_mps = self.mission_from_ned_vector(&obstacle.velocity_ned_mps);
+        in_mission.safety = obstacle.safety;
+        if with_covariance {
+            in_mission.covariance = self.covariance_in_mission(&obstacle.covariance);
+        }
+    }
+
     /// A covariance of `[position; velocity]` in NED rotated into the
     /// mission frame: each 3 × 3 block `R B Rᵀ`.
     pub fn covariance_in_mission(&self, covariance_ned: &Matrix6<f64>) -> Matrix6<f64> {

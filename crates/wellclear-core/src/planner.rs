@@ -422,10 +422,16 @@ impl SequentialPlanner {
             _ => return None,
         };
         let with_covariance = self.options.assessment.uncertainty.mode != UncertaintyMode::None;
+        // Written over the last step's copies: building them afresh copied
+        // every covariance each step.
         let mut in_mission = std::mem::take(&mut self.obstacles_in_mission);
-        in_mission.clear();
+        in_mission.truncate(obstacles.len());
+        for (obstacle, copy) in obstacles.iter().zip(in_mission.iter_mut()) {
+            frame.update_obstacle_in_mission(obstacle, with_covariance, copy);
+        }
+        let kept = in_mission.len();
         in_mission.extend(
-            obstacles
+            obstacles[kept..]
                 .iter()
                 .map(|o| frame.obstacle_in_mission(o, with_covariance)),
         );

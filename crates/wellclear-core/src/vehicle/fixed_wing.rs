@@ -29,6 +29,42 @@ use super::{
 };
 use crate::OwnshipState;
 
+/// Below this magnitude `atan x`, `tan x` and `sin x` round to `x` itself
+/// and `cos x` to 1 (their next terms, `x³/3`, `x³/6` and `x²/2`, are
+/// below half an ulp), which is what libm returns: straight flight, whose
+/// bank and turn are this small, skips the three calls bit for bit.
+const SMALL_ANGLE_RAD: f64 = 7.450_580_596_923_828e-9; // 2⁻²⁷
+
+/// `x.atan()`, bit for bit, without the call for a small `x`.
+#[inline]
+fn atan_of_small(x: f64) -> f64 {
+    if x.abs() < SMALL_ANGLE_RAD {
+        x
+    } else {
+        x.atan()
+    }
+}
+
+/// `x.tan()`, bit for bit, without the call for a small `x`.
+#[inline]
+fn tan_of_small(x: f64) -> f64 {
+    if x.abs() < SMALL_ANGLE_RAD {
+        x
+    } else {
+        x.tan()
+    }
+}
+
+/// `x.sin_cos()`, bit for bit, without the call for a small `x`.
+#[inline]
+fn sin_cos_of_small(x: f64) -> (f64, f64) {
+    if x.abs() < SMALL_ANGLE_RAD {
+        (x, 1.0)
+    } else {
+        x.sin_cos()
+    }
+}
+
 /// A fixed-wing aircraft's limits and responses. Defaults: ArduPilot's
 /// simulated plane (`Tools/autotest/default_params/plane.parm`: cruise
 /// 22 m/s, airspeed 10–30 m/s, roll limit 65°, roll time constant 0.5 s)
@@ -248,8 +284,7 @@ impl FixedWing {
         let speed1 = speed_command + (speed0 - speed_command) * decay;
 
         let bank0 = self.bank_rad;
-        let bank_command = (a_right / STANDARD_GRAVITY_MPS2)
-            .atan()
+        let bank_command = atan_of_small(a_right / STANDARD_GRAVITY_MPS2)
             .clamp(-self.max_bank_rad, self.max_bank_rad);
         let (decay, _) = self.decay_bank.factors(dt_s, c.bank_response_time_s);
         let bank1 = bank_command + (bank0 - bank_command) * decay;
@@ -264,10 +299,10 @@ impl FixedWing {
 
         // The course turns at the step's mean bank and speed, by a rotation
         // of its unit vector (normalised, so rounding does not drift).
-        let turn_rad = STANDARD_GRAVITY_MPS2 * (0.5 * (bank0 + bank1)).tan()
+        let turn_rad = STANDARD_GRAVITY_MPS2 * tan_of_small(0.5 * (bank0 + bank1))
             / (0.5 * (speed0 + speed1))
             * dt_s;
-        let (sin_turn, cos_turn) = turn_rad.sin_cos();
+        let (sin_turn, cos_turn) = sin_cos_of_small(turn_rad);
         let cos1 = cos_course * cos_turn - sin_course * sin_turn;
         let sin1 = sin_course * cos_turn + cos_course * sin_turn;
         let norm = (cos1 * cos1 + sin1 * sin1).sqrt();
@@ -318,6 +353,28 @@ mod tests {
     fn cruising(speed_mps: f64) -> FixedWing {
         let state = OwnshipState::new(Point3::origin(), Vector3::new(speed_mps, 0.0, 0.0));
         FixedWing::try_new(FixedWingConfig::default(), &state, &Vector3::zeros()).unwrap()
+    }
+
+    /// The small-angle shortcuts give libm's values bit for bit, on every
+    /// scale below the threshold and just above it (where they call libm).
+    #[test]
+    fn small_angle_shortcuts_are_libm_bit_for_bit() {
+        let mut x = SMALL_ANGLE_RAD * 4.0;
+        while x > 1e-300 {
+            for v in [x, -x, x.next_down(), -x.next_down()] {
+                assert_eq!(atan_of_small(v).to_bits(), v.atan().to_bits(), "{v:e}");
+                assert_eq!(tan_of_small(v).to_bits(), v.tan().to_bits(), "{v:e}");
+                let (s, c) = sin_cos_of_small(v);
+                let (s0, c0) = v.sin_cos();
+                assert_eq!(
+                    (s.to_bits(), c.to_bits()),
+                    (s0.to_bits(), c0.to_bits()),
+                    "{v:e}"
+                );
+            }
+            x *= 0.9;
+        }
+        assert_eq!(SMALL_ANGLE_RAD, 2f64.powi(-27));
     }
 
     /// A held lateral command gives the coordinated turn of its bank: the
