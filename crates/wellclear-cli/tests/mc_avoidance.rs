@@ -22,6 +22,18 @@ fn mc(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// The fixed-wing at its cruise, avoiding the F3442-shaped ellipsoid.
+const FIXED_WING_F3442: &[&str] = &[
+    "--vehicle",
+    "fixed-wing",
+    "--speed-mps",
+    "22",
+    "--shape",
+    "ellipsoid",
+    "--protect",
+    "astm-f3442",
+];
+
 /// Intruders overtaking the ownship from behind (approach within 20° of
 /// the same direction, 40–60 m/s against the fixed-wing's 22 m/s), all
 /// on collision courses (miss distances inside the NMAC cylinder).
@@ -42,22 +54,10 @@ fn steering_by_velocity_resolves_traffic_from_behind() {
     let config = dir.join("overtaking.toml");
     std::fs::write(&config, OVERTAKING).unwrap();
     let run = |steering: &str| {
-        mc(&[
-            "--config",
-            config.to_str().unwrap(),
-            "--encounters",
-            "24",
-            "--vehicle",
-            "fixed-wing",
-            "--speed-mps",
-            "22",
-            "--shape",
-            "ellipsoid",
-            "--protect",
-            "astm-f3442",
-            "--steering",
-            steering,
-        ])
+        let mut args = vec!["--config", config.to_str().unwrap(), "--encounters", "24"];
+        args.extend_from_slice(FIXED_WING_F3442);
+        args.extend(["--steering", steering]);
+        mc(&args)
     };
     let paper = run("waypoint");
     let nmac = &paper["configurations"][0]["by_standard"]["nmac"];
@@ -113,11 +113,55 @@ fn protect_sizes_the_ellipsoid_around_the_cylinder() {
     assert_eq!(config["arrival"], "paced", "{summary}");
 }
 
+/// `--safe-time maneuver` reaches the configuration and the report, and
+/// starting each maneuver only when the fixed-wing needs it makes fewer of
+/// them than the constant 60 s on the same encounters.
+#[test]
+fn maneuver_safe_time_starts_later_and_maneuvers_less() {
+    let run = |safe_time: &str| {
+        let mut args = vec!["--encounters", "40"];
+        args.extend_from_slice(FIXED_WING_F3442);
+        args.extend(["--steering", "velocity", "--safe-time", safe_time]);
+        args.extend(["--safe-time-factor", "5"]);
+        mc(&args)
+    };
+    let rate = |s: &serde_json::Value| s["configurations"][0]["maneuver_rate"].as_f64().unwrap();
+    let constant = run("constant");
+    let maneuver = run("maneuver");
+    assert_eq!(constant["config"]["safe_time"], "constant");
+    assert_eq!(maneuver["config"]["safe_time"], "maneuver");
+    assert_eq!(maneuver["config"]["safe_time_factor"], 5.0);
+    assert!(
+        rate(&maneuver) < rate(&constant),
+        "{} against {}",
+        rate(&maneuver),
+        rate(&constant)
+    );
+    let dir = scratch("mc-safe-time");
+    let out = wellclear(&[
+        "mc",
+        "--model",
+        "geometric",
+        "--encounters",
+        "2",
+        "--safe-time",
+        "maneuver",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("t_safe from the maneuver (8 times its least time, at most 60 s)"),
+        "{report}"
+    );
+}
+
 /// One line naming the key, exit 2, for every bad combination.
 #[test]
 fn bad_avoidance_settings_are_refused_with_one_line() {
     let dir = scratch("mc-avoidance-bad");
-    let cases: [(&str, &[&str], &str); 4] = [
+    let cases: [(&str, &[&str], &str); 6] = [
         (
             "both.toml",
             &[],
@@ -129,6 +173,12 @@ fn bad_avoidance_settings_are_refused_with_one_line() {
             "protect_horizontal_share: must be in (0, 1), got 1.5",
         ),
         ("", &["--steering", "sideways"], "invalid value 'sideways'"),
+        ("", &["--safe-time", "soon"], "invalid value 'soon'"),
+        (
+            "",
+            &["--safe-time-factor", "0.5"],
+            "safe_time_factor: safe_time_factor must be in [1, 10], got 0.5",
+        ),
         (
             "",
             &["--protect", "astm-f3442", "--safe-distance-m", "1,1,1"],

@@ -125,6 +125,62 @@ impl Named for ThreatTime {
 
 name_traits!(ThreatTime);
 
+/// How the horizon `t_safe` of condition 2 of §3.1 is set.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SafeTime {
+    /// The paper's: the constant [`AssessmentOptions::t_safe_s`] (60 s,
+    /// §4.1) for every obstacle and vehicle.
+    #[default]
+    Constant,
+    /// Derived from the maneuver the vehicle needs: an obstacle in the
+    /// collision cone becomes critical once its time to go falls below
+    /// `safe_time_factor · (τ + √(2 s / a))`, the time a vehicle of lateral
+    /// acceleration `a` and response time `τ` ([`LateralLimits`]) needs to
+    /// move its relative path by `s` sideways, with the factor to spare.
+    /// `s = (1 − m) d` is the shift that takes the relative path out of the
+    /// avoided volume: `m` the normalized miss distance, `d` the volume's
+    /// semi-axis across the path (horizontal). Never beyond `t_safe_s`; the
+    /// constant for a vehicle without limits (the double integrator), and
+    /// for an ownship already inside the volume.
+    Maneuver,
+}
+
+impl Named for SafeTime {
+    const KIND: &'static str = "safe time";
+    const ALL: &'static [Self] = &[Self::Constant, Self::Maneuver];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Constant => "constant",
+            Self::Maneuver => "maneuver",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+name_traits!(SafeTime);
+
+/// What [`SafeTime::Maneuver`] knows of the vehicle: how hard and how soon
+/// it can accelerate across its path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LateralLimits {
+    /// Largest horizontal acceleration across the path, m/s² (a
+    /// fixed-wing's `g tan(max_bank)`), finite and > 0.
+    pub max_acceleration_mps2: f64,
+    /// Time constant of its response, s, finite and ≥ 0.
+    pub response_time_s: f64,
+}
+
+/// Largest accepted [`AssessmentOptions::safe_time_factor`].
+pub const MAX_SAFE_TIME_FACTOR: f64 = 10.0;
+
+/// Default of [`AssessmentOptions::safe_time_factor`] (README, "Avoidance
+/// under limits").
+pub const DEFAULT_SAFE_TIME_FACTOR: f64 = 8.0;
+
 /// Errors of the assessment.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum AssessmentError {
@@ -137,6 +193,19 @@ pub enum AssessmentError {
     /// The escape lead time must be finite and > 0.
     #[error("escape lead time must be finite and > 0, got {0} s")]
     InvalidEscapeLeadTime(f64),
+    /// The safe-time factor must be in [1, [`MAX_SAFE_TIME_FACTOR`]].
+    #[error("safe_time_factor must be in [1, 10], got {0}")]
+    InvalidSafeTimeFactor(f64),
+    /// A lateral limit of [`SafeTime::Maneuver`] is out of its domain.
+    #[error("lateral limit {name} must be finite and {domain}, got {value}")]
+    InvalidLateralLimit {
+        /// Which limit.
+        name: &'static str,
+        /// Its domain.
+        domain: &'static str,
+        /// The value given.
+        value: f64,
+    },
     /// The release margin must be in [0, [`MAX_RELEASE_MARGIN`]].
     #[error("release_margin must be in [0, 10], got {0}")]
     InvalidReleaseMargin(f64),
@@ -199,6 +268,15 @@ pub struct AssessmentOptions {
     /// volume before the ownship turns back: the normalized miss distance
     /// must reach `1 + release_margin`. Finite, in [0, 10]. Default 0.
     pub release_margin: f64,
+    /// How `t_safe` is set: the constant `t_safe_s`, or derived from the
+    /// maneuver (then `t_safe_s` caps it).
+    pub safe_time: SafeTime,
+    /// Under [`SafeTime::Maneuver`], how many times the least maneuver's
+    /// time the ownship starts ahead. Finite, in [1, 10]. Default 8.
+    pub safe_time_factor: f64,
+    /// The vehicle's lateral limits for [`SafeTime::Maneuver`]; `None` for
+    /// a vehicle without limits. The simulator sets them from its vehicle.
+    pub lateral_limits: Option<LateralLimits>,
 }
 
 impl AssessmentOptions {
@@ -217,6 +295,29 @@ impl AssessmentOptions {
         }
         if !(0.0..=MAX_RELEASE_MARGIN).contains(&self.release_margin) {
             return Err(AssessmentError::InvalidReleaseMargin(self.release_margin));
+        }
+        if !(1.0..=MAX_SAFE_TIME_FACTOR).contains(&self.safe_time_factor) {
+            return Err(AssessmentError::InvalidSafeTimeFactor(
+                self.safe_time_factor,
+            ));
+        }
+        if let Some(limits) = &self.lateral_limits {
+            let a = limits.max_acceleration_mps2;
+            if !(a.is_finite() && a > 0.0) {
+                return Err(AssessmentError::InvalidLateralLimit {
+                    name: "max_acceleration_mps2",
+                    domain: "> 0",
+                    value: a,
+                });
+            }
+            let tau = limits.response_time_s;
+            if !(tau.is_finite() && tau >= 0.0) {
+                return Err(AssessmentError::InvalidLateralLimit {
+                    name: "response_time_s",
+                    domain: ">= 0",
+                    value: tau,
+                });
+            }
         }
         self.uncertainty.validate()
     }
@@ -278,7 +379,7 @@ impl Default for AssessmentOptions {
     /// The paper's settings: `t_safe = 60 s` (§4.1), 1 % inflation (§3.2),
     /// ellipsoid, relative motion; escape lead 1 s; the estimate taken as
     /// exact ([`UncertaintyMode::None`]); obstacles timed by their closest
-    /// approach.
+    /// approach; the constant `t_safe`.
     fn default() -> Self {
         Self {
             t_safe_s: 60.0,
@@ -289,6 +390,9 @@ impl Default for AssessmentOptions {
             uncertainty: UncertaintyOptions::default(),
             threat_time: ThreatTime::ClosestApproach,
             release_margin: DEFAULT_RELEASE_MARGIN,
+            safe_time: SafeTime::Constant,
+            safe_time_factor: DEFAULT_SAFE_TIME_FACTOR,
+            lateral_limits: None,
         }
     }
 }
@@ -594,7 +698,7 @@ fn decide_in_metric(
     if c.c12 * c.c12 < c.c22 * (c.c11 - 1.0) {
         return Ok(None);
     }
-    aiming_threat(ownship, obstacle, &geometry, time_to_go_s, options).map(Some)
+    aiming_threat(ownship, obstacle, &geometry, time_to_go_s, options)
 }
 
 /// Whether `obstacle`, avoided at the previous step and no longer
@@ -650,7 +754,7 @@ fn entry_threat(
     if !options.is_within_horizon(time_to_go_s, time_to_go_destination_s) {
         return Ok(None);
     }
-    aiming_threat(ownship, obstacle, g, time_to_go_s, options).map(Some)
+    aiming_threat(ownship, obstacle, g, time_to_go_s, options)
 }
 
 /// One obstacle relative to the ownship, in the avoided volume's metric: what
@@ -668,8 +772,10 @@ pub(crate) struct RelativeGeometry {
 }
 
 /// The critical case of [`assess_with_scale`] outside the volume: the aiming
-/// point of Eq. 28 (or the head-on fallback). Kept out of line so the common,
-/// non-critical path of every guidance step stays small.
+/// point of Eq. 28 (or the head-on fallback), or `None` while
+/// [`SafeTime::Maneuver`] says the maneuver is not yet due. Kept out of
+/// line so the common, non-critical path of every guidance step stays
+/// small (and the paper's path pays nothing for the safe-time option).
 #[inline(never)]
 pub(crate) fn aiming_threat(
     ownship: &OwnshipState,
@@ -677,7 +783,10 @@ pub(crate) fn aiming_threat(
     g: &RelativeGeometry,
     time_to_go_s: f64,
     options: &AssessmentOptions,
-) -> Result<Threat, AssessmentError> {
+) -> Result<Option<Threat>, AssessmentError> {
+    if options.safe_time == SafeTime::Maneuver && !maneuver_is_due(g, time_to_go_s, options) {
+        return Ok(None);
+    }
     let (p, v) = (&g.relative_position_m, &g.closing_velocity_mps);
     let (relative_m, kind) = match aiming_points_from_encounter(&g.metric, p, v, &g.c) {
         Ok(points) => {
@@ -689,14 +798,33 @@ pub(crate) fn aiming_threat(
         }
         Err(e) => return Err(e.into()),
     };
-    Ok(Threat {
+    Ok(Some(Threat {
         time_to_go_s,
         waypoint: Waypoint {
             position_ned_m: ownship.position_ned_m + relative_m,
             velocity_ned_mps: options.waypoint_velocity(obstacle),
         },
         kind,
-    })
+    }))
+}
+
+/// Whether an obstacle in the cone of `g`, `time_to_go_s` ahead, is within
+/// the horizon of [`SafeTime::Maneuver`] (which see); always with no
+/// [`AssessmentOptions::lateral_limits`]. The constant `t_safe_s` has
+/// already been checked.
+fn maneuver_is_due(g: &RelativeGeometry, time_to_go_s: f64, options: &AssessmentOptions) -> bool {
+    let Some(limits) = options.lateral_limits else {
+        return true;
+    };
+    let c = &g.c;
+    let miss = if c.c22 > 0.0 {
+        (c.c11 - c.c12 * c.c12 / c.c22).max(0.0).sqrt()
+    } else {
+        c.c11.sqrt()
+    };
+    let shift_m = (1.0 - miss).max(0.0) / g.metric.y.sqrt();
+    let least_s = limits.response_time_s + (2.0 * shift_m / limits.max_acceleration_mps2).sqrt();
+    time_to_go_s < options.safe_time_factor * least_s
 }
 
 /// The case of [`assess_with_scale`] inside the inflated volume: critical
@@ -831,6 +959,107 @@ mod tests {
         assert_eq!(AvoidanceShape::Sphere.to_string(), "sphere");
         assert_eq!("frozen".parse(), Ok(MovingObstacleModel::Frozen));
         assert_eq!(MovingObstacleModel::Mixed.to_string(), "mixed");
+    }
+
+    /// `maneuver` makes a collision course critical only once its time to
+    /// go is below the factor times `τ + √(2 s / a)`: s the shift out of
+    /// the volume, here its whole 100 m semi-axis (dead ahead) or half of
+    /// it (a miss of half the semi-axis); the constant and a vehicle
+    /// without limits keep the paper's 60 s.
+    #[test]
+    fn maneuver_safe_time_waits_for_the_maneuver_time() {
+        crate::named::tests::check_names::<SafeTime>();
+        assert_eq!("maneuver".parse(), Ok(SafeTime::Maneuver));
+        let options = AssessmentOptions {
+            inflation: 0.0,
+            safe_time: SafeTime::Maneuver,
+            safe_time_factor: 2.0,
+            lateral_limits: Some(LateralLimits {
+                max_acceleration_mps2: 5.0,
+                response_time_s: 0.5,
+            }),
+            ..AssessmentOptions::default()
+        };
+        let constant = AssessmentOptions {
+            safe_time: SafeTime::Constant,
+            ..options
+        };
+        let unlimited = AssessmentOptions {
+            lateral_limits: None,
+            ..options
+        };
+        let s = own([0.0; 3], [30.0, 0.0, 0.0]);
+        // Head-on at 50 m/s closing: least time 0.5 + √40 = 6.825 s, due
+        // below 13.649 s.
+        let due_s = 2.0 * (0.5 + 40f64.sqrt());
+        let critical = |options: &AssessmentOptions, time_to_go_s: f64, miss_m: f64| {
+            let o = obstacle(
+                [50.0 * time_to_go_s, miss_m, 0.0],
+                [-20.0, 0.0, 0.0],
+                [100.0; 3],
+            );
+            assess_obstacle(&s, &o, 1e3, options).unwrap().is_some()
+        };
+        for (time_to_go_s, due) in [(due_s + 0.01, false), (due_s - 0.01, true), (59.0, false)] {
+            assert_eq!(critical(&options, time_to_go_s, 0.0), due, "{time_to_go_s}");
+            assert!(critical(&constant, time_to_go_s, 0.0));
+            assert!(critical(&unlimited, time_to_go_s, 0.0));
+        }
+        // Missing by 50 m: half the shift, due below 2 (0.5 + √20) s.
+        let due_s = 2.0 * (0.5 + 20f64.sqrt());
+        assert!(!critical(&options, due_s + 0.01, 50.0));
+        assert!(critical(&options, due_s - 0.01, 50.0));
+        // A larger factor starts earlier; never beyond t_safe.
+        let patient = AssessmentOptions {
+            safe_time_factor: 10.0,
+            t_safe_s: 30.0,
+            ..options
+        };
+        assert!(critical(&patient, 29.0, 0.0));
+        assert!(!critical(&patient, 31.0, 0.0));
+    }
+
+    #[test]
+    fn safe_time_options_are_validated() {
+        for factor in [0.99, 10.01, f64::NAN, f64::INFINITY] {
+            let o = AssessmentOptions {
+                safe_time_factor: factor,
+                ..AssessmentOptions::default()
+            };
+            assert!(
+                matches!(o.validate(), Err(AssessmentError::InvalidSafeTimeFactor(_))),
+                "{factor}"
+            );
+        }
+        for (a, tau) in [
+            (0.0, 0.5),
+            (f64::NAN, 0.5),
+            (5.0, -0.1),
+            (5.0, f64::INFINITY),
+        ] {
+            let o = AssessmentOptions {
+                lateral_limits: Some(LateralLimits {
+                    max_acceleration_mps2: a,
+                    response_time_s: tau,
+                }),
+                ..AssessmentOptions::default()
+            };
+            assert!(
+                matches!(
+                    o.validate(),
+                    Err(AssessmentError::InvalidLateralLimit { .. })
+                ),
+                "{a} {tau}"
+            );
+        }
+        let o = AssessmentOptions {
+            lateral_limits: Some(LateralLimits {
+                max_acceleration_mps2: 5.0,
+                response_time_s: 0.0,
+            }),
+            ..AssessmentOptions::default()
+        };
+        assert_eq!(o.validate(), Ok(()));
     }
 
     #[test]

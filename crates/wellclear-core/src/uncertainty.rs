@@ -518,7 +518,7 @@ pub(crate) fn assess_uncertain(
             options,
         )));
     }
-    aiming_threat(ownship, obstacle, &enlarged_geometry, time_to_go_s, options).map(Some)
+    aiming_threat(ownship, obstacle, &enlarged_geometry, time_to_go_s, options)
 }
 
 #[cfg(test)]

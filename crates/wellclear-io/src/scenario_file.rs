@@ -58,7 +58,7 @@ use nalgebra::{Point3, Vector3};
 use serde::Deserialize;
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::{
-    AssessmentError, AssessmentOptions, AvoidanceShape, MovingObstacleModel, ThreatTime,
+    AssessmentError, AssessmentOptions, AvoidanceShape, MovingObstacleModel, SafeTime, ThreatTime,
 };
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::frame::GuidanceFrame;
@@ -206,6 +206,12 @@ pub struct AvoidanceSection {
     /// `closest-approach` (default, the paper's) or `entry`: which time of
     /// an encounter is compared with `t_safe`.
     pub threat_time: Option<ThreatTime>,
+    /// `constant` (default, the paper's `t_safe_s`) or `maneuver`: derived
+    /// from the maneuver the vehicle needs, capped by `t_safe_s`.
+    pub safe_time: Option<SafeTime>,
+    /// How many times the least maneuver's time `maneuver` starts ahead, in
+    /// [1, 10] (default 8).
+    pub safe_time_factor: Option<f64>,
     /// A standard (`nmac`, `astm-f3442`, `do365`) whose cylinder sizes the
     /// safe distances of every obstacle that gives none.
     pub protect: Option<Standard>,
@@ -1020,6 +1026,12 @@ impl ScenarioFile {
             },
             threat_time: avoidance.threat_time.unwrap_or(defaults.threat_time),
             release_margin: avoidance.release_margin.unwrap_or(defaults.release_margin),
+            safe_time: avoidance.safe_time.unwrap_or(defaults.safe_time),
+            safe_time_factor: avoidance
+                .safe_time_factor
+                .unwrap_or(defaults.safe_time_factor),
+            // The simulator sets them from the vehicle.
+            lateral_limits: None,
         };
         // Checked here, where the file's keys are known: the simulator's
         // fields do not name the uncertainty's.
@@ -1218,6 +1230,7 @@ pub fn toml_key(field: ScenarioField, sensors: SensorTables) -> String {
         Inflation => "avoidance.inflation".to_owned(),
         EscapeLeadTime => "avoidance.escape_lead_time_s".to_owned(),
         ReleaseMargin => "avoidance.release_margin".to_owned(),
+        SafeTimeFactor => "avoidance.safe_time_factor".to_owned(),
         SimulationRate => "simulation.rate_hz".to_owned(),
         MaxTime => "simulation.max_time_s".to_owned(),
         Sensors => "sensors".to_owned(),
@@ -1740,6 +1753,29 @@ safe_distance_m = [300.0, 250.0, 250.0]
         );
         let (s, _) = set("law = \"spn\"", "law = \"spn\"\narrival = \"paced\"").unwrap();
         assert_eq!(s.planner.arrival, Arrival::Paced);
+        let (s, _) = set(
+            "shape = \"ellipsoid\"",
+            "safe_time = \"maneuver\"\nsafe_time_factor = 3.0",
+        )
+        .unwrap();
+        assert_eq!(s.planner.assessment.safe_time, SafeTime::Maneuver);
+        assert_eq!(s.planner.assessment.safe_time_factor, 3.0);
+        let message = set("shape = \"ellipsoid\"", "safe_time_factor = 0.5")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.starts_with(
+                "f.toml: avoidance.safe_time_factor: safe_time_factor must be in [1, 10], got 0.5"
+            ),
+            "{message}"
+        );
+        let message = set("shape = \"ellipsoid\"", "safe_time = \"soon\"")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("invalid safe time \"soon\": expected constant or maneuver"),
+            "{message}"
+        );
         let message = set("shape = \"ellipsoid\"", "release_margin = -1.0")
             .unwrap_err()
             .to_string();

@@ -6,34 +6,41 @@
 
 use wellclear_core::guidance::GuidanceLaw;
 use wellclear_io::{BUILTINS, builtin};
-use wellclear_sim::{NullObserver, run};
+use wellclear_sim::{NullObserver, Scenario, run};
 
 #[test]
 fn every_builtin_reaches_its_destination_well_clear() {
     for (name, _) in BUILTINS {
         let (base, _) = builtin(name).unwrap().unwrap();
-        for law in [
-            GuidanceLaw::ProportionalNavigation,
-            GuidanceLaw::OptimalRendezvous,
-        ] {
-            let mut scenario = base.clone();
-            scenario.planner.law = law;
-            let mut cases = vec![(scenario.clone().without_noise(), 0.99)];
-            for seed in 1..=3 {
-                let mut noisy = scenario.clone();
-                noisy.sensing.seed = seed;
-                cases.push((noisy, 0.95));
-            }
-            for (case, threshold) in cases {
-                let r = run(&case, &mut NullObserver).unwrap();
-                let label = format!("{name} {}", r.label());
-                assert!(r.reached_destination, "{label}: {r:?}");
-                assert!(r.arrival_error_m.unwrap() < 2.0, "{label}: {r:?}");
-                let separation = r.min_normalized_separation.unwrap();
-                assert!(separation >= threshold, "{label}: separation {separation}");
-                assert!(r.maneuvered, "{label}: no maneuver");
-                assert!(r.cost.is_finite() && r.max_acceleration_mps2.is_finite());
-            }
+        assert_acceptance(&base, name);
+    }
+}
+
+/// The acceptance criteria, with both laws: noise-free and with noise
+/// seeds 1–3, `base` reaches its destination within 2 m, maneuvers and
+/// keeps its normalized separation ≥ 0.99 (noise-free) or ≥ 0.95.
+fn assert_acceptance(base: &Scenario, name: &str) {
+    for law in [
+        GuidanceLaw::ProportionalNavigation,
+        GuidanceLaw::OptimalRendezvous,
+    ] {
+        let mut scenario = base.clone();
+        scenario.planner.law = law;
+        let mut cases = vec![(scenario.clone().without_noise(), 0.99)];
+        for seed in 1..=3 {
+            let mut noisy = scenario.clone();
+            noisy.sensing.seed = seed;
+            cases.push((noisy, 0.95));
+        }
+        for (case, threshold) in cases {
+            let r = run(&case, &mut NullObserver).unwrap();
+            let label = format!("{name} {}", r.label());
+            assert!(r.reached_destination, "{label}: {r:?}");
+            assert!(r.arrival_error_m.unwrap() < 2.0, "{label}: {r:?}");
+            let separation = r.min_normalized_separation.unwrap();
+            assert!(separation >= threshold, "{label}: separation {separation}");
+            assert!(r.maneuvered, "{label}: no maneuver");
+            assert!(r.cost.is_finite() && r.max_acceleration_mps2.is_finite());
         }
     }
 }
@@ -177,27 +184,7 @@ fn h_and_a_fly_the_multirotor_well_clear_with_a_paced_arrival() {
         let (mut base, _) = builtin(name).unwrap().unwrap();
         base.vehicle = VehicleConfig::default_of(VehicleModel::Multirotor);
         base.planner.arrival = Arrival::Paced;
-        for law in [
-            GuidanceLaw::ProportionalNavigation,
-            GuidanceLaw::OptimalRendezvous,
-        ] {
-            let mut scenario = base.clone();
-            scenario.planner.law = law;
-            let mut cases = vec![(scenario.clone().without_noise(), 0.99)];
-            for seed in 1..=3 {
-                let mut noisy = scenario.clone();
-                noisy.sensing.seed = seed;
-                cases.push((noisy, 0.95));
-            }
-            for (case, threshold) in cases {
-                let r = run(&case, &mut NullObserver).unwrap();
-                let label = format!("{name} multirotor {}", r.label());
-                assert!(r.reached_destination, "{label}: {r:?}");
-                assert!(r.arrival_error_m.unwrap() < 2.0, "{label}: {r:?}");
-                let separation = r.min_normalized_separation.unwrap();
-                assert!(separation >= threshold, "{label}: separation {separation}");
-            }
-        }
+        assert_acceptance(&base, &format!("{name} multirotor"));
         // The README's multirotor rows, noise-free (the multirotor's
         // response calls `exp`, which a platform's libm may round
         // differently in the last bit: relative 1e-9).
@@ -274,4 +261,27 @@ fn s_and_d_fly_the_fixed_wing_with_a_paced_arrival() {
     s.vehicle = fast;
     let r = run(&s.without_noise(), &mut NullObserver).unwrap();
     assert!(!r.reached_destination, "{r:?}");
+}
+
+/// `safe_time = "maneuver"` with a factor of 5: O's fixed-wing starts its
+/// turn when its lateral limits need it (47.2 s instead of 32.8 s into the
+/// run, noise-free), and O still meets the acceptance criteria. (With the
+/// default 8 it starts at 32.8 s, as with the constant 60 s.)
+#[test]
+fn maneuver_safe_time_starts_o_later_and_keeps_it_well_clear() {
+    use wellclear_core::assessment::SafeTime;
+    let (constant, _) = builtin("O").unwrap().unwrap();
+    let mut maneuver = constant.clone();
+    maneuver.planner.assessment.safe_time = SafeTime::Maneuver;
+    maneuver.planner.assessment.safe_time_factor = 5.0;
+    assert_acceptance(&maneuver, "O maneuver");
+    let first = |s: &Scenario| {
+        run(&s.clone().without_noise(), &mut NullObserver)
+            .unwrap()
+            .first_maneuver_time_s
+            .unwrap()
+    };
+    let (early, late) = (first(&constant), first(&maneuver));
+    assert!((early - 32.787).abs() < 1e-3, "{early}");
+    assert!((late - 47.187).abs() < 1e-3, "{late}");
 }

@@ -3,14 +3,14 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use wellclear_core::assessment::{AvoidanceShape, ThreatTime};
+use wellclear_core::assessment::{AvoidanceShape, DEFAULT_SAFE_TIME_FACTOR, SafeTime, ThreatTime};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
 use wellclear_core::planner::{Arrival, Switching};
 use wellclear_core::steering::Steering;
 use wellclear_core::uncertainty::UncertaintyOptions;
 use wellclear_core::vehicle::VehicleConfig;
-use wellclear_core::volume::{DEFAULT_PROTECT_HORIZONTAL_SHARE, Standard};
+use wellclear_core::volume::{Cylinder, DEFAULT_PROTECT_HORIZONTAL_SHARE, Standard};
 use wellclear_sense::config::{SensorConfig, TrackerConfig};
 use wellclear_sim::SimError;
 use wellclear_sim::scenario::{MAX_SEED, ObstacleConfig, PathError, ScenarioField};
@@ -71,6 +71,7 @@ pub fn config_key(field: ScenarioField) -> String {
         GuidanceLaw => "guidance",
         MinTimeToGo => "min_time_to_go_s",
         SafeTime => "t_safe_s",
+        SafeTimeFactor => "safe_time_factor",
         Inflation => "inflation",
         SimulationRate => "rate_hz",
         Sensors => "sensors",
@@ -168,8 +169,13 @@ pub struct McConfig {
     /// How the destination is flown to (paced to the vehicle's climb and
     /// descent rates, or not).
     pub arrival: Arrival,
-    /// `t_safe`, s.
+    /// `t_safe`, s: the constant, or the cap of `maneuver`.
     pub t_safe_s: f64,
+    /// How `t_safe` is set: the constant `t_safe_s` or from the maneuver
+    /// the vehicle needs.
+    pub safe_time: SafeTime,
+    /// How many times the least maneuver's time `maneuver` starts ahead.
+    pub safe_time_factor: f64,
     /// Inflation of `d_safe`.
     pub inflation: f64,
     /// Time-to-go floor, s.
@@ -228,6 +234,8 @@ impl Default for McConfig {
             switching: Switching::EveryStep,
             arrival: Arrival::ConstantSpeed,
             t_safe_s: 60.0,
+            safe_time: SafeTime::Constant,
+            safe_time_factor: DEFAULT_SAFE_TIME_FACTOR,
             inflation: 0.01,
             min_time_to_go_s: GuidanceOptions::DEFAULT_MIN_TIME_TO_GO_S,
             rate_hz: 75.0,
@@ -250,8 +258,12 @@ impl Default for McConfig {
 }
 
 /// The default safe distances: the ASTM F3442 cylinder's radius and
-/// half-height, m.
-pub const DEFAULT_SAFE_DISTANCE_M: [f64; 3] = [609.6, 609.6, 76.2];
+/// half-height, m (609.6, 609.6, 76.2).
+pub const DEFAULT_SAFE_DISTANCE_M: [f64; 3] = [
+    Cylinder::ASTM_F3442.radius_m,
+    Cylinder::ASTM_F3442.radius_m,
+    Cylinder::ASTM_F3442.half_height_m,
+];
 
 /// Most encounters in one run: a merge keeps 8 bytes per encounter and run
 /// (the median cost, the separation CDFs), 4 GB at this limit with two
@@ -556,6 +568,13 @@ pub(crate) fn small() -> McConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Derived from the cylinder, the defaults are still the literals every
+    /// Monte Carlo figure of the README was measured with, bit for bit.
+    #[test]
+    fn default_safe_distances_are_the_f3442_literals() {
+        assert_eq!(DEFAULT_SAFE_DISTANCE_M, [609.6, 609.6, 76.2]);
+    }
 
     #[test]
     fn default_config_is_valid_and_bad_values_name_their_key() {

@@ -153,6 +153,8 @@ impl McConfig {
                     shape: shape.unwrap_or_default(),
                     uncertainty: self.uncertainty,
                     threat_time: self.threat_time,
+                    safe_time: self.safe_time,
+                    safe_time_factor: self.safe_time_factor,
                     ..AssessmentOptions::default()
                 },
                 // North is the world frame itself (the leg frame would be

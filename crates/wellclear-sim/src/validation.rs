@@ -79,6 +79,8 @@ pub enum ScenarioField {
     EscapeLeadTime,
     /// `planner.assessment.release_margin`.
     ReleaseMargin,
+    /// `planner.assessment.safe_time_factor`.
+    SafeTimeFactor,
     /// `simulation.rate_hz`.
     SimulationRate,
     /// `simulation.max_time_s`.
@@ -140,6 +142,7 @@ impl std::fmt::Display for ScenarioField {
             Self::Inflation => f.write_str("planner.assessment.inflation"),
             Self::EscapeLeadTime => f.write_str("planner.assessment.escape_lead_time_s"),
             Self::ReleaseMargin => f.write_str("planner.assessment.release_margin"),
+            Self::SafeTimeFactor => f.write_str("planner.assessment.safe_time_factor"),
             Self::SimulationRate => f.write_str("simulation.rate_hz"),
             Self::MaxTime => f.write_str("simulation.max_time_s"),
             Self::Sensors => f.write_str("sensing.sensors"),
@@ -198,6 +201,7 @@ impl ScenarioError {
                     AssessmentError::InvalidInflation(_) => ScenarioField::Inflation,
                     AssessmentError::InvalidEscapeLeadTime(_) => ScenarioField::EscapeLeadTime,
                     AssessmentError::InvalidReleaseMargin(_) => ScenarioField::ReleaseMargin,
+                    AssessmentError::InvalidSafeTimeFactor(_) => ScenarioField::SafeTimeFactor,
                     AssessmentError::InvalidConfidenceSigmas(_) => {
                         ScenarioField::Uncertainty("confidence_sigmas")
                     }

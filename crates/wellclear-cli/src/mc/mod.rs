@@ -10,7 +10,7 @@ mod run;
 
 use std::path::PathBuf;
 
-use wellclear_core::assessment::{AvoidanceShape, ThreatTime};
+use wellclear_core::assessment::{AvoidanceShape, SafeTime, ThreatTime};
 use wellclear_core::guidance::GuidanceLaw;
 use wellclear_core::planner::{Arrival, Switching};
 use wellclear_core::steering::Steering;
@@ -124,6 +124,24 @@ pub struct McArgs {
         )
     )]
     threat_time: Option<ThreatTime>,
+    #[arg(
+        long,
+        value_parser = names::named::<SafeTime>(),
+        help = with_default(
+            "How t_safe is set: `constant` (the paper's, the configuration's t_safe_s) or `maneuver` (from the time the vehicle needs to clear the volume, times --safe-time-factor, at most t_safe)",
+            McConfig::default().safe_time
+        )
+    )]
+    safe_time: Option<SafeTime>,
+    #[arg(
+        long,
+        value_name = "FACTOR",
+        help = with_default(
+            "Under --safe-time maneuver, how many times the least maneuver's time the ownship starts ahead, in [1, 10]",
+            McConfig::default().safe_time_factor
+        )
+    )]
+    safe_time_factor: Option<f64>,
     #[arg(
         long,
         value_parser = names::named::<Switching>(),
@@ -384,6 +402,12 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     }
     if let Some(threat_time) = args.threat_time {
         config.threat_time = threat_time;
+    }
+    if let Some(safe_time) = args.safe_time {
+        config.safe_time = safe_time;
+    }
+    if let Some(factor) = args.safe_time_factor {
+        config.safe_time_factor = factor;
     }
     if let Some(switching) = args.switching {
         config.switching = switching;

@@ -32,6 +32,7 @@ pub use multirotor::{Multirotor, MultirotorConfig};
 
 use nalgebra::{Point3, Vector3};
 
+use crate::assessment::LateralLimits;
 use crate::named::{Named, name_traits};
 use crate::{OwnshipState, all_finite};
 
@@ -301,6 +302,35 @@ impl VehicleConfig {
             Self::FixedWing(c) => Some(VerticalRateLimits {
                 max_climb_rate_mps: c.max_climb_rate_mps,
                 max_descent_rate_mps: c.max_descent_rate_mps,
+            }),
+        }
+    }
+
+    /// The largest horizontal acceleration across the path and its
+    /// response time, `None` for the double integrator (which has no
+    /// limits): what [`SafeTime::Maneuver`](crate::assessment::SafeTime::Maneuver)
+    /// times the maneuver with. A fixed-wing turns through its bank, so its
+    /// limit is `g tan(max_bank)` reached with the bank's response.
+    ///
+    /// ```
+    /// # use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
+    /// let fixed_wing = VehicleConfig::default_of(VehicleModel::FixedWing).lateral_limits().unwrap();
+    /// assert!((fixed_wing.max_acceleration_mps2 - 21.030).abs() < 1e-3); // 65° bank
+    /// assert_eq!(fixed_wing.response_time_s, 0.5);
+    /// let multirotor = VehicleConfig::default_of(VehicleModel::Multirotor).lateral_limits().unwrap();
+    /// assert_eq!(multirotor.max_acceleration_mps2, 5.0);
+    /// assert!(VehicleConfig::DoubleIntegrator.lateral_limits().is_none());
+    /// ```
+    pub fn lateral_limits(&self) -> Option<LateralLimits> {
+        match self {
+            Self::DoubleIntegrator => None,
+            Self::Multirotor(c) => Some(LateralLimits {
+                max_acceleration_mps2: c.max_horizontal_acceleration_mps2,
+                response_time_s: c.response_time_s,
+            }),
+            Self::FixedWing(c) => Some(LateralLimits {
+                max_acceleration_mps2: c.max_lateral_acceleration_mps2(),
+                response_time_s: c.bank_response_time_s,
             }),
         }
     }

@@ -1,6 +1,7 @@
 //! `report.md`: the side-by-side table of a Monte Carlo run.
 
 use wellclear_core::Named;
+use wellclear_core::assessment::SafeTime;
 use wellclear_core::volume::Standard;
 use wellclear_mc::{ConfigurationSummary, McSummary, RateSummary};
 
@@ -68,12 +69,18 @@ pub fn markdown_report(summary: &McSummary) -> String {
         }
     ));
     out.push_str(&format!(
-        "Avoidance: steering {}, threat time {}, switching {}, arrival {}, t_safe {} s, inflation {}, safe distances {}.\n\n",
+        "Avoidance: steering {}, threat time {}, switching {}, arrival {}, t_safe {}, inflation {}, safe distances {}.\n\n",
         c.steering,
         c.threat_time,
         c.switching,
         c.arrival,
-        c.t_safe_s,
+        match c.safe_time {
+            SafeTime::Constant => format!("{} s", c.t_safe_s),
+            SafeTime::Maneuver => format!(
+                "from the maneuver ({} times its least time, at most {} s)",
+                c.safe_time_factor, c.t_safe_s
+            ),
+        },
         c.inflation,
         match c.protect {
             None => "as given".to_owned(),
