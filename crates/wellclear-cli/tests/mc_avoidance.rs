@@ -89,6 +89,8 @@ fn protect_sizes_the_ellipsoid_around_the_cylinder() {
         "entry",
         "--switching",
         "hysteresis",
+        "--release-margin",
+        "0.2",
         "--arrival",
         "paced",
         "--out",
@@ -104,12 +106,13 @@ fn protect_sizes_the_ellipsoid_around_the_cylinder() {
         "{report}"
     );
     assert!(report.contains(
-        "Avoidance: steering waypoint, threat time entry, switching hysteresis, arrival paced, t_safe 60 s, inflation 0.01, safe distances containing the nmac cylinder (horizontal share 0.5)."
+        "Avoidance: steering waypoint, threat time entry, switching hysteresis (release margin 0.2), arrival paced, t_safe 60 s, inflation 0.01, safe distances containing the nmac cylinder (horizontal share 0.5)."
     ));
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     let config = &summary["config"];
     assert_eq!(config["switching"], "hysteresis", "{summary}");
+    assert_eq!(config["release_margin"], 0.2, "{summary}");
     assert_eq!(config["arrival"], "paced", "{summary}");
 }
 
@@ -161,7 +164,7 @@ fn maneuver_safe_time_starts_later_and_maneuvers_less() {
 #[test]
 fn bad_avoidance_settings_are_refused_with_one_line() {
     let dir = scratch("mc-avoidance-bad");
-    let cases: [(&str, &[&str], &str); 6] = [
+    let cases: [(&str, &[&str], &str); 7] = [
         (
             "both.toml",
             &[],
@@ -174,6 +177,11 @@ fn bad_avoidance_settings_are_refused_with_one_line() {
         ),
         ("", &["--steering", "sideways"], "invalid value 'sideways'"),
         ("", &["--safe-time", "soon"], "invalid value 'soon'"),
+        (
+            "",
+            &["--release-margin", "-1"],
+            "release_margin: release_margin must be in [0, 10], got -1",
+        ),
         (
             "",
             &["--safe-time-factor", "0.5"],

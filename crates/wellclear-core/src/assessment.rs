@@ -140,8 +140,12 @@ pub enum SafeTime {
     /// `s = (1 − m) d` is the shift that takes the relative path out of the
     /// avoided volume: `m` the normalized miss distance, `d` the volume's
     /// semi-axis across the path (horizontal). Never beyond `t_safe_s`; the
-    /// constant for a vehicle without limits (the double integrator), and
-    /// for an ownship already inside the volume.
+    /// constant for a vehicle without limits (the double integrator), for
+    /// an ownship already inside the volume, and for the hold of
+    /// [`Switching::Hysteresis`](crate::planner::Switching::Hysteresis).
+    /// With an uncertainty mode the volume is the enlarged one, so under
+    /// `probability` a path already clear of it is due only within the
+    /// factor times `τ`.
     Maneuver,
 }
 

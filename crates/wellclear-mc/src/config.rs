@@ -3,7 +3,9 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use wellclear_core::assessment::{AvoidanceShape, DEFAULT_SAFE_TIME_FACTOR, SafeTime, ThreatTime};
+use wellclear_core::assessment::{
+    AvoidanceShape, DEFAULT_RELEASE_MARGIN, DEFAULT_SAFE_TIME_FACTOR, SafeTime, ThreatTime,
+};
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
 use wellclear_core::planner::{Arrival, Switching};
@@ -95,8 +97,9 @@ pub fn config_key(field: ScenarioField) -> String {
         OwnshipPosition | OwnshipVelocity => "mission.speed_mps",
         MaxTime | DestinationPosition => "mission.mission_time_s",
         ObstacleSafeDistance(_) => "safe_distance_m",
-        EscapeLeadTime | ReleaseMargin | ArrivalTolerance | Obstacle(_) | ObstacleId(_)
-        | ObstaclePosition(_) | ObstacleVelocity(_) | ObstaclePath(_) => "encounter",
+        ReleaseMargin => "release_margin",
+        EscapeLeadTime | ArrivalTolerance | Obstacle(_) | ObstacleId(_) | ObstaclePosition(_)
+        | ObstacleVelocity(_) | ObstaclePath(_) => "encounter",
     };
     key.to_owned()
 }
@@ -166,6 +169,9 @@ pub struct McConfig {
     pub threat_time: ThreatTime,
     /// When the planner goes back from an aiming point to the destination.
     pub switching: Switching,
+    /// Under `hysteresis`, how far the way back must clear an avoided
+    /// volume (a fraction of it).
+    pub release_margin: f64,
     /// How the destination is flown to (paced to the vehicle's climb and
     /// descent rates, or not).
     pub arrival: Arrival,
@@ -232,6 +238,7 @@ impl Default for McConfig {
             steering: Steering::Waypoint,
             threat_time: ThreatTime::ClosestApproach,
             switching: Switching::EveryStep,
+            release_margin: DEFAULT_RELEASE_MARGIN,
             arrival: Arrival::ConstantSpeed,
             t_safe_s: 60.0,
             safe_time: SafeTime::Constant,

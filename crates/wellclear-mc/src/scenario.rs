@@ -155,6 +155,7 @@ impl McConfig {
                     threat_time: self.threat_time,
                     safe_time: self.safe_time,
                     safe_time_factor: self.safe_time_factor,
+                    release_margin: self.release_margin,
                     ..AssessmentOptions::default()
                 },
                 // North is the world frame itself (the leg frame would be

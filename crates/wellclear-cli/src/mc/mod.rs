@@ -153,6 +153,16 @@ pub struct McArgs {
     switching: Option<Switching>,
     #[arg(
         long,
+        value_name = "MARGIN",
+        allow_negative_numbers = true,
+        help = with_default(
+            "Under --switching hysteresis, how far the way back must clear an avoided volume before the ownship turns back, a fraction of its size, in [0, 10]",
+            McConfig::default().release_margin
+        )
+    )]
+    release_margin: Option<f64>,
+    #[arg(
+        long,
         value_parser = names::named::<Arrival>(),
         help = with_default(
             "How the destination is flown to: `constant-speed` (the paper's) or `paced` (slowed down to the vehicle's climb and descent rates when needed)",
@@ -411,6 +421,9 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     }
     if let Some(switching) = args.switching {
         config.switching = switching;
+    }
+    if let Some(margin) = args.release_margin {
+        config.release_margin = margin;
     }
     if let Some(arrival) = args.arrival {
         config.arrival = arrival;

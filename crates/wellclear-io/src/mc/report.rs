@@ -2,6 +2,7 @@
 
 use wellclear_core::Named;
 use wellclear_core::assessment::SafeTime;
+use wellclear_core::planner::Switching;
 use wellclear_core::volume::Standard;
 use wellclear_mc::{ConfigurationSummary, McSummary, RateSummary};
 
@@ -72,7 +73,10 @@ pub fn markdown_report(summary: &McSummary) -> String {
         "Avoidance: steering {}, threat time {}, switching {}, arrival {}, t_safe {}, inflation {}, safe distances {}.\n\n",
         c.steering,
         c.threat_time,
-        c.switching,
+        match c.switching {
+            Switching::Hysteresis => format!("hysteresis (release margin {})", c.release_margin),
+            other => other.to_string(),
+        },
         c.arrival,
         match c.safe_time {
             SafeTime::Constant => format!("{} s", c.t_safe_s),
