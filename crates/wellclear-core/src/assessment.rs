@@ -820,13 +820,7 @@ fn maneuver_is_due(g: &RelativeGeometry, time_to_go_s: f64, options: &Assessment
     let Some(limits) = options.lateral_limits else {
         return true;
     };
-    let c = &g.c;
-    let miss = if c.c22 > 0.0 {
-        (c.c11 - c.c12 * c.c12 / c.c22).max(0.0).sqrt()
-    } else {
-        c.c11.sqrt()
-    };
-    let shift_m = (1.0 - miss).max(0.0) / g.metric.y.sqrt();
+    let shift_m = (1.0 - g.c.miss_distance()).max(0.0) / g.metric.y.sqrt();
     let least_s = limits.response_time_s + (2.0 * shift_m / limits.max_acceleration_mps2).sqrt();
     time_to_go_s < options.safe_time_factor * least_s
 }

@@ -169,6 +169,27 @@ impl EncounterMatrix {
         self.determinant().max(0.0).sqrt()
     }
 
+    /// The normalized miss distance: the smallest normalized distance on
+    /// the line of the straight relative path, `K / √C₂₂` (the distance
+    /// now, `√C₁₁`, without relative motion). Below 1 the path crosses the
+    /// ellipsoid.
+    ///
+    /// ```
+    /// use wellclear_core::ellipsoid::EncounterMatrix;
+    /// // 3 (normalized) ahead and 0.5 aside, closing at 1 per second.
+    /// let c = EncounterMatrix { c11: 3.0 * 3.0 + 0.5 * 0.5, c12: 3.0, c22: 1.0 };
+    /// assert!((c.miss_distance() - 0.5).abs() < 1e-15);
+    /// let still = EncounterMatrix { c11: 4.0, c12: 0.0, c22: 0.0 };
+    /// assert_eq!(still.miss_distance(), 2.0);
+    /// ```
+    pub fn miss_distance(&self) -> f64 {
+        if self.c22 > 0.0 {
+            self.k() / self.c22.sqrt()
+        } else {
+            self.c11.sqrt()
+        }
+    }
+
     /// Time of the closest approach of the straight relative path in the
     /// ellipsoid metric, `C₁₂ / C₂₂` in s; `None` without relative motion.
     ///

@@ -233,17 +233,9 @@ impl MissionFrame {
     /// kept: they are read along the planner's axes.
     #[inline]
     pub fn obstacle_in_mission(&self, obstacle: &Obstacle, with_covariance: bool) -> Obstacle {
-        Obstacle {
-            id: obstacle.id,
-            position_ned_m: self.mission_from_ned_point(&obstacle.position_ned_m),
-            velocity_ned_mps: self.mission_from_ned_vector(&obstacle.velocity_ned_mps),
-            safety: obstacle.safety,
-            covariance: if with_covariance {
-                self.covariance_in_mission(&obstacle.covariance)
-            } else {
-                obstacle.covariance
-            },
-        }
+        let mut in_mission = *obstacle;
+        self.update_obstacle_in_mission(obstacle, with_covariance, &mut in_mission);
+        in_mission
     }
 
     /// [`Self::obstacle_in_mission`] written over `in_mission`, a copy kept

@@ -385,33 +385,29 @@ impl SequentialPlanner {
         destination_ned_m: &Point3<f64>,
         obstacles: &[Obstacle],
     ) -> Result<Plan, PlanError> {
-        if self.options.frame == GuidanceFrame::Leg
-            && let Some(plan) = self.plan_along_leg(ownship, destination_ned_m, obstacles)
-        {
-            return plan;
+        if self.options.frame == GuidanceFrame::Leg {
+            return self.plan_along_leg(ownship, destination_ned_m, obstacles);
         }
         self.plan_in_frame(ownship, destination_ned_m, obstacles)
     }
 
-    /// [`Self::plan`] in the leg's frame, or `None` when that frame is the
-    /// world's (a leg along +x), whose step [`Self::plan`] then takes, bit
-    /// for bit. Out of line, so that the world frame's step stays the
-    /// paper's, inlined.
+    /// [`Self::plan`] in the leg's frame, or in NED when that frame is the
+    /// world's (a leg along +x), bit for bit the world frame's step. Out of
+    /// line, so that the world frame's step stays the paper's, inlined.
     #[inline(never)]
     fn plan_along_leg(
         &mut self,
         ownship: &OwnshipState,
         destination_ned_m: &Point3<f64>,
         obstacles: &[Obstacle],
-    ) -> Option<Result<Plan, PlanError>> {
+    ) -> Result<Plan, PlanError> {
         // A NaN destination is never the current one, so its leg is built
         // (and refused) below.
         if !self
             .leg
             .is_some_and(|leg| leg.destination_ned_m == *destination_ned_m)
-            && let Err(e) = self.start_leg(ownship, destination_ned_m)
         {
-            return Some(Err(e));
+            self.start_leg(ownship, destination_ned_m)?;
         }
         let (frame, destination_in_mission_m) = match &self.leg {
             Some(Leg {
@@ -419,7 +415,7 @@ impl SequentialPlanner {
                 destination_in_mission_m,
                 ..
             }) => (*frame, *destination_in_mission_m),
-            _ => return None,
+            _ => return self.plan_in_frame(ownship, destination_ned_m, obstacles),
         };
         let with_covariance = self.options.assessment.uncertainty.mode != UncertaintyMode::None;
         // Written over the last step's copies: building them afresh copied
@@ -441,11 +437,10 @@ impl SequentialPlanner {
             &in_mission,
         );
         self.obstacles_in_mission = in_mission;
-        Some(plan.map(|plan| Plan {
-            acceleration_ned_mps2: frame.ned_from_mission_vector(&plan.acceleration_ned_mps2),
-            waypoint: frame.waypoint_in_ned(&plan.waypoint),
-            ..plan
-        }))
+        let mut plan = plan?;
+        plan.acceleration_ned_mps2 = frame.ned_from_mission_vector(&plan.acceleration_ned_mps2);
+        plan.waypoint = frame.waypoint_in_ned(&plan.waypoint);
+        Ok(plan)
     }
 
     /// Starts the leg to `destination_ned_m` from where `ownship` is,
