@@ -160,11 +160,39 @@ fn maneuver_safe_time_starts_later_and_maneuvers_less() {
     );
 }
 
+/// `--avoidance-speed within-limits` reaches the configuration, the report
+/// and the planner: on the same encounters the multirotor flies other
+/// maneuvers (other costs) than at its cruise speed, and keeps the F3442
+/// cylinder clear at least as often.
+#[test]
+fn avoidance_speed_within_the_limits_reaches_the_planner() {
+    let run = |speed: &str, dir: &std::path::Path| {
+        let mut args = vec!["--encounters", "40", "--vehicle", "multirotor"];
+        args.extend(["--speed-mps", "10", "--shape", "ellipsoid"]);
+        args.extend(["--protect", "astm-f3442", "--steering", "velocity"]);
+        args.extend(["--avoidance-speed", speed, "--out", dir.to_str().unwrap()]);
+        mc(&args)
+    };
+    let (cruise_dir, within_dir) = (scratch("mc-speed-cruise"), scratch("mc-speed-within"));
+    let cruise = run("cruise", &cruise_dir);
+    let within = run("within-limits", &within_dir);
+    assert_eq!(cruise["config"]["avoidance_speed"], "cruise");
+    assert_eq!(within["config"]["avoidance_speed"], "within-limits");
+    let cost = |s: &serde_json::Value| s["configurations"][0]["mean_cost"].as_f64().unwrap();
+    assert!(cost(&cruise) != cost(&within), "{}", cost(&cruise));
+    assert!(mitigated(&within, "astm-f3442") <= mitigated(&cruise, "astm-f3442"));
+    let report = std::fs::read_to_string(within_dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("steering velocity (at any speed within the vehicle's limits)"),
+        "{report}"
+    );
+}
+
 /// One line naming the key, exit 2, for every bad combination.
 #[test]
 fn bad_avoidance_settings_are_refused_with_one_line() {
     let dir = scratch("mc-avoidance-bad");
-    let cases: [(&str, &[&str], &str); 7] = [
+    let cases: [(&str, &[&str], &str); 8] = [
         (
             "both.toml",
             &[],
@@ -177,6 +205,7 @@ fn bad_avoidance_settings_are_refused_with_one_line() {
         ),
         ("", &["--steering", "sideways"], "invalid value 'sideways'"),
         ("", &["--safe-time", "soon"], "invalid value 'soon'"),
+        ("", &["--avoidance-speed", "fast"], "invalid value 'fast'"),
         (
             "",
             &["--release-margin", "-1"],

@@ -22,8 +22,11 @@ use crate::guidance::{
     time_to_go_s,
 };
 use crate::named::{Named, name_traits};
-use crate::steering::{Steering, hold_speed, steer_by_velocity};
+use crate::steering::{
+    AvoidanceSpeed, Steering, hold_speed, steer_by_velocity, steer_by_velocity_within,
+};
 use crate::uncertainty::{UncertaintyMode, assess_uncertain};
+use crate::vehicle::SpeedLimits;
 use crate::{OwnshipState, Waypoint};
 
 /// Slowest speed [`SequentialPlanner`] turns a vehicle back to its
@@ -137,6 +140,13 @@ pub struct PlannerOptions {
     /// [`Arrival::Paced`] keeps to (the simulator sets them from the
     /// vehicle); `None`: no limits.
     pub vertical_rate_limits: Option<crate::vehicle::VerticalRateLimits>,
+    /// The speed [`Steering::Velocity`] avoids at: the cruise speed (the
+    /// default) or any within [`Self::speed_limits`].
+    pub avoidance_speed: AvoidanceSpeed,
+    /// The vehicle's range of speeds, which
+    /// [`AvoidanceSpeed::WithinLimits`] keeps to (the simulator sets it
+    /// from the vehicle); `None`: no limits.
+    pub speed_limits: Option<SpeedLimits>,
 }
 
 impl PlannerOptions {
@@ -148,6 +158,12 @@ impl PlannerOptions {
                 if !(rate.is_finite() && rate > 0.0) {
                     return Err(PlanError::InvalidVerticalRateLimit(rate));
                 }
+            }
+        }
+        if let Some(limits) = self.speed_limits {
+            let (min, max) = (limits.min_speed_mps, limits.max_speed_mps);
+            if !(min.is_finite() && max.is_finite() && min >= 0.0 && max > min) {
+                return Err(PlanError::InvalidSpeedLimits { min, max });
             }
         }
         self.assessment
@@ -168,6 +184,8 @@ impl Default for PlannerOptions {
             steering: Steering::default(),
             arrival: Arrival::default(),
             vertical_rate_limits: None,
+            avoidance_speed: AvoidanceSpeed::default(),
+            speed_limits: None,
         }
     }
 }
@@ -223,6 +241,14 @@ pub enum PlanError {
     /// A climb or descent rate limit is not finite and > 0.
     #[error("vertical rate limits must be finite and > 0, got {0} m/s")]
     InvalidVerticalRateLimit(f64),
+    /// A speed range that is not finite with `0 ≤ min < max`.
+    #[error("speed limits must be finite with 0 <= min < max, got {min} and {max} m/s")]
+    InvalidSpeedLimits {
+        /// The smallest speed, m/s.
+        min: f64,
+        /// The largest speed, m/s.
+        max: f64,
+    },
     /// The assessment options are out of their domain.
     #[error("invalid avoidance options: {source}")]
     Options {
@@ -777,7 +803,13 @@ impl SequentialPlanner {
         let returning = OwnshipState::new(ownship.position_ned_m, command.velocity_ned_mps);
         let blocked = self.most_urgent_out_of_line(&returning, obstacles, to_destination_s)?;
         let acceleration_ned_mps2 = if blocked.is_some() {
-            hold_speed(&ownship.velocity_ned_mps, speed_mps, floor_s)
+            // Held as it is: at a speed of its own, chosen by the avoidance,
+            // or at the cruise speed.
+            let held_mps = match self.options.avoidance_speed {
+                AvoidanceSpeed::Cruise => speed_mps,
+                AvoidanceSpeed::WithinLimits => ownship.velocity_ned_mps.norm(),
+            };
+            hold_speed(&ownship.velocity_ned_mps, held_mps, floor_s)
         } else {
             command.acceleration_ned_mps2
         };
@@ -798,12 +830,21 @@ impl SequentialPlanner {
         kind: ThreatKind,
         waypoint: &Waypoint,
     ) -> Result<Plan, PlanError> {
-        let command = steer_by_velocity(
-            ownship,
-            waypoint,
-            self.options.guidance.min_time_to_go_s,
-            self.held_speed_mps(),
-        )?;
+        let floor_s = self.options.guidance.min_time_to_go_s;
+        let command = match self.options.avoidance_speed {
+            AvoidanceSpeed::Cruise => {
+                steer_by_velocity(ownship, waypoint, floor_s, self.held_speed_mps())?
+            }
+            AvoidanceSpeed::WithinLimits => steer_by_velocity_within(
+                ownship,
+                waypoint,
+                floor_s,
+                self.options
+                    .speed_limits
+                    .as_ref()
+                    .unwrap_or(&SpeedLimits::NONE),
+            )?,
+        };
         Ok(Plan {
             acceleration_ned_mps2: command.acceleration_ned_mps2,
             target: Target::Obstacle { id, kind },
@@ -1127,6 +1168,80 @@ mod tests {
         let slow = OwnshipState::new(Point3::origin(), Vector3::new(11.0, 0.0, 0.0));
         let plan = planner.plan(&slow, &destination, &[]).unwrap();
         assert!((plan.acceleration_ned_mps2.x - 5.5).abs() < 1e-12);
+    }
+
+    /// Issue 9 §3, speed changes: within its limits the ownship may change
+    /// speed as well as turn, taking the velocity nearest its own; the
+    /// speed limits are checked.
+    #[test]
+    fn velocity_steering_within_the_limits_changes_speed_too() {
+        let (own, destination, intruder) = overtaking();
+        let limits = SpeedLimits {
+            min_speed_mps: 10.0,
+            max_speed_mps: 30.0,
+        };
+        let options = PlannerOptions {
+            steering: Steering::Velocity,
+            avoidance_speed: AvoidanceSpeed::WithinLimits,
+            speed_limits: Some(limits),
+            ..Default::default()
+        };
+        let mut planner = SequentialPlanner::try_new(options).unwrap();
+        let plan = planner.plan(&own, &destination, &[intruder]).unwrap();
+        assert!(matches!(plan.target, Target::Obstacle { .. }));
+        // The same aiming point, steered to by the nearest velocity within
+        // 10–30 m/s (the function's own unit tests check "nearest").
+        let wanted = crate::steering::steer_by_velocity_within(
+            &own,
+            &plan.waypoint,
+            PlannerOptions::default().guidance.min_time_to_go_s,
+            &limits,
+        )
+        .unwrap();
+        assert_eq!(plan.acceleration_ned_mps2, wanted.acceleration_ned_mps2);
+        assert!(wanted.velocity_ned_mps.norm() >= 10.0 - 1e-9);
+        assert!(wanted.velocity_ned_mps.norm() <= 30.0 + 1e-9);
+        // Not the constant-speed turn: the speed changes.
+        assert!(
+            (wanted.velocity_ned_mps.norm() - 22.0).abs() > 0.1,
+            "{wanted:?}"
+        );
+        // Blocked on the way back, the velocity is held at its own speed
+        // (the avoidance chose it), not brought back to the cruise speed.
+        let angle = 20f64.to_radians();
+        let slow = OwnshipState::new(
+            Point3::origin(),
+            Vector3::new(15.0 * angle.cos(), -15.0 * angle.sin(), 0.0),
+        );
+        let ahead = obstacle([1200.0, 0.0, 0.0], [300.0; 3]);
+        let mut planner = SequentialPlanner::try_new(options).unwrap();
+        planner
+            .plan(&own, &Point3::new(6000.0, 0.0, 0.0), &[])
+            .unwrap();
+        let plan = planner
+            .plan(&slow, &Point3::new(6000.0, 0.0, 0.0), &[ahead])
+            .unwrap();
+        assert_eq!(plan.target, Target::Destination);
+        assert!(plan.acceleration_ned_mps2.norm() < 1e-12, "{plan:?}");
+        // Limits out of range are refused.
+        for (min, max) in [
+            (-1.0, 30.0),
+            (10.0, 10.0),
+            (f64::NAN, 30.0),
+            (0.0, f64::INFINITY),
+        ] {
+            let options = PlannerOptions {
+                speed_limits: Some(SpeedLimits {
+                    min_speed_mps: min,
+                    max_speed_mps: max,
+                }),
+                ..options
+            };
+            assert!(matches!(
+                SequentialPlanner::try_new(options),
+                Err(PlanError::InvalidSpeedLimits { .. })
+            ));
+        }
     }
 
     /// Issue 9 §3, return to course: the velocity turns back at the

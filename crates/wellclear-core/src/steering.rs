@@ -26,6 +26,7 @@ use nalgebra::Vector3;
 
 use crate::guidance::GuidanceError;
 use crate::named::{Named, name_traits};
+use crate::vehicle::SpeedLimits;
 use crate::{OwnshipState, Waypoint, all_finite};
 
 /// How the planner steers: to an obstacle's aiming point, and back to the
@@ -60,6 +61,39 @@ impl Named for Steering {
 }
 
 name_traits!(Steering);
+
+/// The speed [`Steering::Velocity`] avoids at.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum AvoidanceSpeed {
+    /// The cruise speed (the ownship's at the first step): the velocity is
+    /// only turned ([`velocity_towards`]).
+    #[default]
+    Cruise,
+    /// Any speed within the vehicle's limits: of the velocities whose
+    /// relative motion points at the aiming point, the one nearest the
+    /// current velocity ([`velocity_towards_within`]): a turn, a speed
+    /// change or both, whichever changes the velocity least (the quickest
+    /// under an acceleration limit). Back on course, the cruise speed again.
+    WithinLimits,
+}
+
+impl Named for AvoidanceSpeed {
+    const KIND: &'static str = "avoidance speed";
+    const ALL: &'static [Self] = &[Self::Cruise, Self::WithinLimits];
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Cruise => "cruise",
+            Self::WithinLimits => "within-limits",
+        }
+    }
+
+    fn index(self) -> usize {
+        self as usize
+    }
+}
+
+name_traits!(AvoidanceSpeed);
 
 /// One command of [`steer_by_velocity`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -134,6 +168,76 @@ pub fn velocity_towards(
     (velocity, (velocity - w).dot(direction))
 }
 
+/// [`AvoidanceSpeed::WithinLimits`]: of the velocities `v = v_w + s û`
+/// (`s ≥ 0`) whose motion relative to a point moving at
+/// `waypoint_velocity_ned_mps` runs along the unit `direction`, the one
+/// within `limits` nearest `current_ned_mps`. `|v − current|²` is
+/// `(s − s*)²` plus a constant, with `s* = (current − v_w)·û`, so it is
+/// the `s` of the allowed set (an interval of `|v| ≤ max`, less the
+/// interval of `|v| < min`) nearest `s*`. When no velocity within the
+/// limits points the relative motion along `direction` (a point too fast),
+/// [`velocity_towards`] at the largest speed: the quickest way out of its
+/// path. Returns the velocity and the relative speed along `direction`.
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use wellclear_core::steering::velocity_towards_within;
+/// use wellclear_core::vehicle::SpeedLimits;
+/// // A point crossing from the right at 8 m/s (flying west); the ownship
+/// // flies north at 10 m/s, to move relative to it 45° right of north.
+/// let direction = Vector3::new(1.0, 1.0, 0.0).normalize();
+/// let w = Vector3::new(0.0, -8.0, 0.0);
+/// let current = Vector3::new(10.0, 0.0, 0.0);
+/// // A multirotor (0–12 m/s) slows to 9.06 m/s and turns 6.3° right: the
+/// // least change. At its cruise speed it would turn 10.5°.
+/// let multirotor = SpeedLimits { min_speed_mps: 0.0, max_speed_mps: 12.0 };
+/// let (v, closing) = velocity_towards_within(&direction, &w, &multirotor, &current);
+/// assert!((v - Vector3::new(9.0, 1.0, 0.0)).norm() < 1e-12);
+/// assert!(((v - w) - direction * closing).norm() < 1e-12);
+/// // With a 10 m/s minimum speed it keeps 10 m/s: the constant-speed turn.
+/// let fixed_wing = SpeedLimits { min_speed_mps: 10.0, max_speed_mps: 30.0 };
+/// let (v, _) = velocity_towards_within(&direction, &w, &fixed_wing, &current);
+/// assert!((v.norm() - 10.0).abs() < 1e-12);
+/// assert!((v.y.atan2(v.x).to_degrees() - 10.5).abs() < 0.1);
+/// ```
+pub fn velocity_towards_within(
+    direction: &Vector3<f64>,
+    waypoint_velocity_ned_mps: &Vector3<f64>,
+    limits: &SpeedLimits,
+    current_ned_mps: &Vector3<f64>,
+) -> (Vector3<f64>, f64) {
+    let w = waypoint_velocity_ned_mps;
+    let along = w.dot(direction);
+    let rest = along * along - w.norm_squared();
+    // |w + s û|² = s² + 2 a s + |w|² ≤ max²: s within −a ± √(a² − |w|² + max²).
+    let upper = rest + limits.max_speed_mps * limits.max_speed_mps;
+    if upper >= 0.0 {
+        let root = upper.sqrt();
+        let (lo, hi) = ((-along - root).max(0.0), -along + root);
+        if hi >= lo {
+            let wanted_s = (current_ned_mps - w).dot(direction);
+            // |w + s û| < min inside −a ± √(a² − |w|² + min²): excluded.
+            let lower = rest + limits.min_speed_mps * limits.min_speed_mps;
+            let (gap_lo, gap_hi) = if lower > 0.0 {
+                let root = lower.sqrt();
+                (-along - root, -along + root)
+            } else {
+                (f64::INFINITY, f64::NEG_INFINITY)
+            };
+            let candidates = [(lo, hi.min(gap_lo)), (lo.max(gap_hi), hi)];
+            let best = candidates
+                .into_iter()
+                .filter(|(a, b)| a <= b)
+                .map(|(a, b)| wanted_s.clamp(a, b))
+                .min_by(|a, b| (a - wanted_s).abs().total_cmp(&(b - wanted_s).abs()));
+            if let Some(s) = best {
+                return (w + direction * s, s);
+            }
+        }
+    }
+    velocity_towards(direction, w, limits.max_speed_mps, current_ned_mps)
+}
+
 /// [`Steering::Velocity`]: turns `ownship`'s velocity towards the velocity
 /// of speed `speed_mps` whose motion relative to `waypoint` points at it
 /// ([`velocity_towards`]), at the rate that would close the angle in
@@ -164,6 +268,55 @@ pub fn steer_by_velocity(
     time_constant_s: f64,
     speed_mps: f64,
 ) -> Result<VelocityCommand, GuidanceError> {
+    steer_with(ownship, waypoint, time_constant_s, |direction, w, v| {
+        let (wanted, closing) = velocity_towards(direction, w, speed_mps, v);
+        (wanted, closing, speed_mps)
+    })
+}
+
+/// [`steer_by_velocity`] at any speed within `limits`
+/// ([`AvoidanceSpeed::WithinLimits`], [`velocity_towards_within`]): the
+/// acceleration turns the velocity and brings its speed to the wanted
+/// velocity's, both in `time_constant_s`.
+///
+/// ```
+/// use nalgebra::{Point3, Vector3};
+/// use wellclear_core::{OwnshipState, Waypoint, steering::steer_by_velocity_within};
+/// use wellclear_core::vehicle::SpeedLimits;
+/// // An intruder crossing from the right at 8 m/s, its aiming point 45°
+/// // right of north; the multirotor flies north at 10 m/s.
+/// let own = OwnshipState::new(Point3::origin(), Vector3::new(10.0, 0.0, 0.0));
+/// let aim = Waypoint {
+///     position_ned_m: Point3::new(500.0, 500.0, 0.0),
+///     velocity_ned_mps: Vector3::new(0.0, -8.0, 0.0),
+/// };
+/// let limits = SpeedLimits { min_speed_mps: 0.0, max_speed_mps: 12.0 };
+/// let c = steer_by_velocity_within(&own, &aim, 2.0, &limits).unwrap();
+/// assert!((c.velocity_ned_mps - Vector3::new(9.0, 1.0, 0.0)).norm() < 1e-9);
+/// // It brakes (towards 9.06 m/s) as it turns right.
+/// assert!(c.acceleration_ned_mps2.x < 0.0 && c.acceleration_ned_mps2.y > 0.0);
+/// ```
+pub fn steer_by_velocity_within(
+    ownship: &OwnshipState,
+    waypoint: &Waypoint,
+    time_constant_s: f64,
+    limits: &SpeedLimits,
+) -> Result<VelocityCommand, GuidanceError> {
+    steer_with(ownship, waypoint, time_constant_s, |direction, w, v| {
+        let (wanted, closing) = velocity_towards_within(direction, w, limits, v);
+        (wanted, closing, wanted.norm())
+    })
+}
+
+/// The command of [`steer_by_velocity`] for the wanted velocity, its
+/// closing speed and its speed that `choose` gives for the direction to
+/// the waypoint, the waypoint's velocity and the ownship's.
+fn steer_with(
+    ownship: &OwnshipState,
+    waypoint: &Waypoint,
+    time_constant_s: f64,
+    choose: impl Fn(&Vector3<f64>, &Vector3<f64>, &Vector3<f64>) -> (Vector3<f64>, f64, f64),
+) -> Result<VelocityCommand, GuidanceError> {
     let to_waypoint_m = waypoint.position_ned_m - ownship.position_ned_m;
     let v = ownship.velocity_ned_mps;
     if !(all_finite(&to_waypoint_m) && all_finite(&v) && all_finite(&waypoint.velocity_ned_mps)) {
@@ -178,8 +331,7 @@ pub fn steer_by_velocity(
         });
     }
     let direction = to_waypoint_m / distance_m;
-    let (wanted, closing_mps) =
-        velocity_towards(&direction, &waypoint.velocity_ned_mps, speed_mps, &v);
+    let (wanted, closing_mps, speed_mps) = choose(&direction, &waypoint.velocity_ned_mps, &v);
     let acceleration = turn_towards(&v, &wanted, speed_mps, time_constant_s);
     if !all_finite(&acceleration) {
         return Err(GuidanceError::NonFinite);
@@ -261,6 +413,100 @@ mod tests {
     fn steering_has_one_name_each() {
         crate::named::tests::check_names::<Steering>();
         assert_eq!("velocity".parse(), Ok(Steering::Velocity));
+        crate::named::tests::check_names::<AvoidanceSpeed>();
+        assert_eq!("within-limits".parse(), Ok(AvoidanceSpeed::WithinLimits));
+    }
+
+    const MULTIROTOR: SpeedLimits = SpeedLimits {
+        min_speed_mps: 0.0,
+        max_speed_mps: 12.0,
+    };
+
+    /// A point too fast for any speed within the limits is left across
+    /// its motion at the largest speed, as [`velocity_towards`] does.
+    #[test]
+    fn a_point_out_of_reach_within_the_limits_is_left_at_the_top_speed() {
+        let direction = Vector3::new(-0.6, 0.8, 0.0);
+        let w = Vector3::new(100.0, 0.0, 0.0);
+        let current = Vector3::new(10.0, 0.0, 0.0);
+        let got = velocity_towards_within(&direction, &w, &MULTIROTOR, &current);
+        assert_eq!(got, velocity_towards(&direction, &w, 12.0, &current));
+        assert!((got.0 - Vector3::new(0.0, 12.0, 0.0)).norm() < 1e-9);
+    }
+
+    /// A static aiming point dead ahead: the current velocity already
+    /// points at it, so nothing changes, at any speed within the limits.
+    #[test]
+    fn a_velocity_that_already_points_there_is_kept() {
+        let direction = Vector3::new(1.0, 0.0, 0.0);
+        let current = Vector3::new(7.0, 0.0, 0.0);
+        let (v, closing) =
+            velocity_towards_within(&direction, &Vector3::zeros(), &MULTIROTOR, &current);
+        assert_eq!((v, closing), (current, 7.0));
+        // Without limits (the double integrator's) too.
+        let (v, _) =
+            velocity_towards_within(&direction, &Vector3::zeros(), &SpeedLimits::NONE, &current);
+        assert_eq!(v, current);
+    }
+
+    /// Slowing below a fixed-wing's minimum speed is refused: the nearest
+    /// velocity at or above it, the constant-speed turn at the minimum.
+    #[test]
+    fn the_minimum_speed_is_kept() {
+        let direction = Vector3::new(1.0, 1.0, 0.0).normalize();
+        let w = Vector3::new(0.0, -8.0, 0.0);
+        let limits = SpeedLimits {
+            min_speed_mps: 10.0,
+            max_speed_mps: 30.0,
+        };
+        let current = Vector3::new(10.0, 0.0, 0.0);
+        let (v, _) = velocity_towards_within(&direction, &w, &limits, &current);
+        let (at_min, _) = velocity_towards(&direction, &w, 10.0, &current);
+        assert!((v - at_min).norm() < 1e-9, "{v} {at_min}");
+    }
+
+    proptest! {
+        /// Within the limits the wanted velocity moves relative to the
+        /// point along the direction, or is the fallback at the top speed;
+        /// it is never farther from the current velocity than any other
+        /// such velocity within the limits (checked against a fine sweep).
+        #[test]
+        fn the_velocity_within_the_limits_is_the_nearest_allowed(
+            d in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0),
+            w in (-40.0f64..40.0, -40.0f64..40.0, -5.0f64..5.0),
+            c in (-30.0f64..30.0, -30.0f64..30.0, -5.0f64..5.0),
+            min in 0.0f64..15.0,
+            span in 1.0f64..30.0,
+        ) {
+            let direction = Vector3::new(d.0, d.1, d.2);
+            prop_assume!(direction.norm() > 1e-3);
+            let direction = direction.normalize();
+            let (w, current) = (Vector3::new(w.0, w.1, w.2), Vector3::new(c.0, c.1, c.2));
+            let limits = SpeedLimits { min_speed_mps: min, max_speed_mps: min + span };
+            let (v, closing) = velocity_towards_within(&direction, &w, &limits, &current);
+            prop_assert!(all_finite(&v) && closing.is_finite());
+            let tolerance = 1e-9 * (1.0 + w.norm() + limits.max_speed_mps);
+            let allowed = |v: &Vector3<f64>| {
+                v.norm() >= min - tolerance && v.norm() <= limits.max_speed_mps + tolerance
+            };
+            let along = ((v - w) - direction * closing).norm() < 1e-7 * (1.0 + w.norm());
+            if along && closing >= 0.0 && allowed(&v) {
+                let distance = (v - current).norm();
+                for k in 0..=4000 {
+                    let s = f64::from(k) * 0.025;
+                    let other = w + direction * s;
+                    if allowed(&other) {
+                        prop_assert!(distance <= (other - current).norm() + 1e-6);
+                    }
+                }
+            } else {
+                // Out of reach: the fallback at the top speed.
+                prop_assert_eq!(
+                    (v, closing),
+                    velocity_towards(&direction, &w, limits.max_speed_mps, &current)
+                );
+            }
+        }
     }
 
     #[test]
@@ -322,12 +568,17 @@ mod tests {
             v in (-40.0f64..40.0, -40.0f64..40.0, -5.0f64..5.0),
             w in (-150.0f64..150.0, -150.0f64..150.0, -10.0f64..10.0),
             entry in proptest::bool::ANY,
+            within in proptest::bool::ANY,
         ) {
             use crate::assessment::{Obstacle, ObstacleId, ThreatTime};
             use crate::planner::{PlannerOptions, SequentialPlanner};
             let mut options = PlannerOptions { steering: Steering::Velocity, ..Default::default() };
             if entry {
                 options.assessment.threat_time = ThreatTime::Entry;
+            }
+            if within {
+                options.avoidance_speed = AvoidanceSpeed::WithinLimits;
+                options.speed_limits = Some(MULTIROTOR);
             }
             let mut planner = SequentialPlanner::try_new(options).unwrap();
             let own = OwnshipState::new(Point3::origin(), Vector3::new(v.0, v.1, v.2));

@@ -64,7 +64,7 @@ use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::frame::GuidanceFrame;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions, TerminalWeights};
 use wellclear_core::planner::{Arrival, PlannerOptions, Switching};
-use wellclear_core::steering::Steering;
+use wellclear_core::steering::{AvoidanceSpeed, Steering};
 use wellclear_core::uncertainty::{UncertaintyMode, UncertaintyOptions};
 use wellclear_core::vehicle::VehicleConfig;
 use wellclear_core::volume::{DEFAULT_PROTECT_HORIZONTAL_SHARE, Standard};
@@ -203,6 +203,10 @@ pub struct AvoidanceSection {
     /// `waypoint` (default, the paper's Eq. 24) or `velocity`: how aiming
     /// points are steered to.
     pub steering: Option<Steering>,
+    /// `cruise` (default: the velocity only turned) or `within-limits`
+    /// (any speed within the vehicle's limits): the speed `velocity`
+    /// steering avoids at.
+    pub speed: Option<AvoidanceSpeed>,
     /// `closest-approach` (default, the paper's) or `entry`: which time of
     /// an encounter is compared with `t_safe`.
     pub threat_time: Option<ThreatTime>,
@@ -1060,6 +1064,8 @@ impl ScenarioFile {
             arrival: self.guidance.arrival.unwrap_or_default(),
             // The simulator takes them from the vehicle.
             vertical_rate_limits: None,
+            avoidance_speed: avoidance.speed.unwrap_or_default(),
+            speed_limits: None,
         };
         let protected_m = self.protected_safe_distance_m(origin)?;
         let sim_defaults = SimulationConfig::default();
@@ -1791,14 +1797,23 @@ safe_distance_m = [300.0, 250.0, 250.0]
         let set = |from: &str, to: &str| parse_scenario(&VALID.replacen(from, to, 1), "f.toml");
         let (s, _) = set(
             "shape = \"ellipsoid\"",
-            "steering = \"velocity\"\nthreat_time = \"entry\"",
+            "steering = \"velocity\"\nthreat_time = \"entry\"\nspeed = \"within-limits\"",
         )
         .unwrap();
         assert_eq!(s.planner.steering, Steering::Velocity);
         assert_eq!(s.planner.assessment.threat_time, ThreatTime::Entry);
+        assert_eq!(s.planner.avoidance_speed, AvoidanceSpeed::WithinLimits);
+        let message = set("shape = \"ellipsoid\"", "speed = \"fast\"")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("invalid avoidance speed \"fast\": expected cruise or within-limits"),
+            "{message}"
+        );
         // The defaults are the paper's.
         let (s, _) = set("", "").unwrap();
         assert_eq!(s.planner.steering, Steering::Waypoint);
+        assert_eq!(s.planner.avoidance_speed, AvoidanceSpeed::Cruise);
         assert_eq!(
             s.planner.assessment.threat_time,
             ThreatTime::ClosestApproach

@@ -285,3 +285,24 @@ fn maneuver_safe_time_starts_o_later_and_keeps_it_well_clear() {
     assert!((early - 32.787).abs() < 1e-3, "{early}");
     assert!((late - 47.187).abs() < 1e-3, "{late}");
 }
+
+/// `speed = "within-limits"`: O's fixed-wing may change speed as well as
+/// turn while it avoids the overtaker, and O still meets the acceptance
+/// criteria (its noise-free costs pinned: 9.772 at the cruise speed,
+/// 11.518 within the limits).
+#[test]
+fn speed_changes_within_the_limits_keep_o_well_clear() {
+    use wellclear_core::steering::AvoidanceSpeed;
+    let (cruise, _) = builtin("O").unwrap().unwrap();
+    let mut within = cruise.clone();
+    within.planner.avoidance_speed = AvoidanceSpeed::WithinLimits;
+    assert_acceptance(&within, "O within-limits");
+    let cost = |s: &Scenario| {
+        run(&s.clone().without_noise(), &mut NullObserver)
+            .unwrap()
+            .cost
+    };
+    let (constant, changed) = (cost(&cruise), cost(&within));
+    assert!((constant - 9.772).abs() < 1e-3, "{constant}");
+    assert!((changed - 11.518).abs() < 1e-3, "{changed}");
+}

@@ -9,7 +9,7 @@ use wellclear_core::assessment::{
 use wellclear_core::ellipsoid::SafetyEllipsoid;
 use wellclear_core::guidance::{GuidanceLaw, GuidanceOptions};
 use wellclear_core::planner::{Arrival, Switching};
-use wellclear_core::steering::Steering;
+use wellclear_core::steering::{AvoidanceSpeed, Steering};
 use wellclear_core::uncertainty::UncertaintyOptions;
 use wellclear_core::vehicle::VehicleConfig;
 use wellclear_core::volume::{Cylinder, DEFAULT_PROTECT_HORIZONTAL_SHARE, Standard};
@@ -165,6 +165,9 @@ pub struct McConfig {
     pub protect_horizontal_share: f64,
     /// How aiming points are steered to.
     pub steering: Steering,
+    /// The speed `velocity` steering avoids at: the cruise speed or any
+    /// within the vehicle's limits.
+    pub avoidance_speed: AvoidanceSpeed,
     /// Which time of an encounter is compared with `t_safe`.
     pub threat_time: ThreatTime,
     /// When the planner goes back from an aiming point to the destination.
@@ -236,6 +239,7 @@ impl Default for McConfig {
             protect: None,
             protect_horizontal_share: DEFAULT_PROTECT_HORIZONTAL_SHARE,
             steering: Steering::Waypoint,
+            avoidance_speed: AvoidanceSpeed::Cruise,
             threat_time: ThreatTime::ClosestApproach,
             switching: Switching::EveryStep,
             release_margin: DEFAULT_RELEASE_MARGIN,

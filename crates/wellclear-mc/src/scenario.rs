@@ -166,6 +166,7 @@ impl McConfig {
                     GuidanceFrame::World
                 },
                 steering: self.steering,
+                avoidance_speed: self.avoidance_speed,
                 switching: self.switching,
                 arrival: self.arrival,
                 ..PlannerOptions::default()

@@ -81,6 +81,7 @@ impl<'a> Simulation<'a> {
         let mut planner_options = scenario.planner;
         planner_options.vertical_rate_limits = scenario.vehicle.vertical_rate_limits();
         planner_options.assessment.lateral_limits = scenario.vehicle.lateral_limits();
+        planner_options.speed_limits = scenario.vehicle.speed_limits();
         let planner =
             SequentialPlanner::try_new(planner_options).map_err(|source| SimError::Plan {
                 time_s: 0.0,

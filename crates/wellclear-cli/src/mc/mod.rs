@@ -13,7 +13,7 @@ use std::path::PathBuf;
 use wellclear_core::assessment::{AvoidanceShape, SafeTime, ThreatTime};
 use wellclear_core::guidance::GuidanceLaw;
 use wellclear_core::planner::{Arrival, Switching};
-use wellclear_core::steering::Steering;
+use wellclear_core::steering::{AvoidanceSpeed, Steering};
 use wellclear_core::uncertainty::UncertaintyMode;
 use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
 use wellclear_core::volume::Standard;
@@ -115,6 +115,15 @@ pub struct McArgs {
         )
     )]
     steering: Option<Steering>,
+    #[arg(
+        long,
+        value_parser = names::named::<AvoidanceSpeed>(),
+        help = with_default(
+            "The speed `--steering velocity` avoids at: `cruise` (the velocity only turned) or `within-limits` (any speed within the vehicle's limits, the least change of velocity)",
+            McConfig::default().avoidance_speed
+        )
+    )]
+    avoidance_speed: Option<AvoidanceSpeed>,
     #[arg(
         long,
         value_parser = names::named::<ThreatTime>(),
@@ -409,6 +418,9 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     }
     if let Some(steering) = args.steering {
         config.steering = steering;
+    }
+    if let Some(speed) = args.avoidance_speed {
+        config.avoidance_speed = speed;
     }
     if let Some(threat_time) = args.threat_time {
         config.threat_time = threat_time;

@@ -335,6 +335,32 @@ impl VehicleConfig {
         }
     }
 
+    /// The range of speeds, `None` for the double integrator (which has no
+    /// limits): a multirotor from hovering to its top speed, a fixed-wing
+    /// between its minimum and maximum airspeeds.
+    ///
+    /// ```
+    /// # use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
+    /// let fixed_wing = VehicleConfig::default_of(VehicleModel::FixedWing).speed_limits().unwrap();
+    /// assert_eq!((fixed_wing.min_speed_mps, fixed_wing.max_speed_mps), (10.0, 30.0));
+    /// let multirotor = VehicleConfig::default_of(VehicleModel::Multirotor).speed_limits().unwrap();
+    /// assert_eq!((multirotor.min_speed_mps, multirotor.max_speed_mps), (0.0, 12.0));
+    /// assert!(VehicleConfig::DoubleIntegrator.speed_limits().is_none());
+    /// ```
+    pub fn speed_limits(&self) -> Option<SpeedLimits> {
+        match self {
+            Self::DoubleIntegrator => None,
+            Self::Multirotor(c) => Some(SpeedLimits {
+                min_speed_mps: 0.0,
+                max_speed_mps: c.max_speed_mps,
+            }),
+            Self::FixedWing(c) => Some(SpeedLimits {
+                min_speed_mps: c.min_speed_mps,
+                max_speed_mps: c.max_speed_mps,
+            }),
+        }
+    }
+
     /// The first setting out of its range, if any.
     pub fn validate(&self) -> Result<(), VehicleError> {
         match self {
@@ -343,6 +369,25 @@ impl VehicleConfig {
             Self::FixedWing(c) => c.validate(),
         }
     }
+}
+
+/// A vehicle's range of speeds through the air, m/s (`0 ≤ min < max`):
+/// what [`AvoidanceSpeed::WithinLimits`](crate::steering::AvoidanceSpeed::WithinLimits)
+/// chooses its speed in (over ground: exact in still air).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpeedLimits {
+    /// Smallest speed, m/s (0 for a vehicle that can hover).
+    pub min_speed_mps: f64,
+    /// Largest speed, m/s.
+    pub max_speed_mps: f64,
+}
+
+impl SpeedLimits {
+    /// No limits at all (the double integrator's): `[0, ∞)`.
+    pub const NONE: Self = Self {
+        min_speed_mps: 0.0,
+        max_speed_mps: f64::INFINITY,
+    };
 }
 
 /// A vehicle's largest climb and descent rates, m/s (both > 0): what

@@ -3,6 +3,7 @@
 use wellclear_core::Named;
 use wellclear_core::assessment::SafeTime;
 use wellclear_core::planner::Switching;
+use wellclear_core::steering::{AvoidanceSpeed, Steering};
 use wellclear_core::volume::Standard;
 use wellclear_mc::{ConfigurationSummary, McSummary, RateSummary};
 
@@ -71,7 +72,12 @@ pub fn markdown_report(summary: &McSummary) -> String {
     ));
     out.push_str(&format!(
         "Avoidance: steering {}, threat time {}, switching {}, arrival {}, t_safe {}, inflation {}, safe distances {}.\n\n",
-        c.steering,
+        match (c.steering, c.avoidance_speed) {
+            (Steering::Velocity, AvoidanceSpeed::WithinLimits) => {
+                "velocity (at any speed within the vehicle's limits)".to_owned()
+            }
+            (steering, _) => steering.to_string(),
+        },
         c.threat_time,
         match c.switching {
             Switching::Hysteresis => format!("hysteresis (release margin {})", c.release_margin),
