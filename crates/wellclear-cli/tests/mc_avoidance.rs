@@ -186,6 +186,26 @@ fn avoidance_speed_within_the_limits_reaches_the_planner() {
         report.contains("steering velocity (at any speed within the vehicle's limits)"),
         "{report}"
     );
+    // With the paper's steering the option has no effect, and the report
+    // says so rather than nothing.
+    let waypoint_dir = scratch("mc-speed-waypoint");
+    let out = wellclear(&[
+        "mc",
+        "--model",
+        "geometric",
+        "--encounters",
+        "2",
+        "--avoidance-speed",
+        "within-limits",
+        "--out",
+        waypoint_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let report = std::fs::read_to_string(waypoint_dir.join("report.md")).unwrap();
+    assert!(
+        report.contains("steering waypoint (avoidance speed within-limits unused"),
+        "{report}"
+    );
 }
 
 /// One line naming the key, exit 2, for every bad combination.

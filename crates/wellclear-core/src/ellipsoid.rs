@@ -170,7 +170,8 @@ impl EncounterMatrix {
     }
 
     /// The normalized miss distance: the smallest normalized distance on
-    /// the line of the straight relative path, `K / √C₂₂` (the distance
+    /// the line of the straight relative path, `K / √C₂₂`, computed as
+    /// `√(C₁₁ − C₁₂²/C₂₂)` (no product `C₁₁ C₂₂` to overflow; the distance
     /// now, `√C₁₁`, without relative motion). Below 1 the path crosses the
     /// ellipsoid.
     ///
@@ -184,7 +185,7 @@ impl EncounterMatrix {
     /// ```
     pub fn miss_distance(&self) -> f64 {
         if self.c22 > 0.0 {
-            self.k() / self.c22.sqrt()
+            (self.c11 - self.c12 * self.c12 / self.c22).max(0.0).sqrt()
         } else {
             self.c11.sqrt()
         }

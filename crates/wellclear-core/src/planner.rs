@@ -162,7 +162,8 @@ impl PlannerOptions {
         }
         if let Some(limits) = self.speed_limits {
             let (min, max) = (limits.min_speed_mps, limits.max_speed_mps);
-            if !(min.is_finite() && max.is_finite() && min >= 0.0 && max > min) {
+            // `max` may be +∞: `SpeedLimits::NONE`, no top speed.
+            if !(min.is_finite() && min >= 0.0 && max > min) {
                 return Err(PlanError::InvalidSpeedLimits { min, max });
             }
         }
@@ -241,8 +242,8 @@ pub enum PlanError {
     /// A climb or descent rate limit is not finite and > 0.
     #[error("vertical rate limits must be finite and > 0, got {0} m/s")]
     InvalidVerticalRateLimit(f64),
-    /// A speed range that is not finite with `0 ≤ min < max`.
-    #[error("speed limits must be finite with 0 <= min < max, got {min} and {max} m/s")]
+    /// A speed range that is not `0 ≤ min < max` (`min` finite).
+    #[error("speed limits must be 0 <= min < max with a finite min, got {min} and {max} m/s")]
     InvalidSpeedLimits {
         /// The smallest speed, m/s.
         min: f64,
@@ -787,7 +788,8 @@ impl SequentialPlanner {
     /// [`Steering::Velocity`] back to the destination when no obstacle is
     /// critical: the velocity is turned straight at it, unless that velocity
     /// would make an obstacle critical again; then the current velocity is
-    /// held (at the cruise speed) until the turn back is clear. This is the
+    /// held (at the cruise speed, or at its own under
+    /// [`AvoidanceSpeed::WithinLimits`]) until the turn back is clear. This is the
     /// hysteresis of the return: without it the ownship turns back into the
     /// collision cone it just left, and rides its edge.
     fn return_by_velocity(
@@ -1228,7 +1230,7 @@ mod tests {
             (-1.0, 30.0),
             (10.0, 10.0),
             (f64::NAN, 30.0),
-            (0.0, f64::INFINITY),
+            (0.0, f64::NAN),
         ] {
             let options = PlannerOptions {
                 speed_limits: Some(SpeedLimits {
@@ -1242,6 +1244,12 @@ mod tests {
                 Err(PlanError::InvalidSpeedLimits { .. })
             ));
         }
+        // No top speed is a range too (the double integrator's).
+        let unlimited = PlannerOptions {
+            speed_limits: Some(SpeedLimits::NONE),
+            ..options
+        };
+        assert!(SequentialPlanner::try_new(unlimited).is_ok());
     }
 
     /// Issue 9 §3, return to course: the velocity turns back at the

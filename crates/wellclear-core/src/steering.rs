@@ -73,7 +73,8 @@ pub enum AvoidanceSpeed {
     /// relative motion points at the aiming point, the one nearest the
     /// current velocity ([`velocity_towards_within`]): a turn, a speed
     /// change or both, whichever changes the velocity least (the quickest
-    /// under an acceleration limit). Back on course, the cruise speed again.
+    /// for an acceleration limit alike in every direction, as a
+    /// multirotor's). Back on course, the cruise speed again.
     WithinLimits,
 }
 
@@ -103,8 +104,10 @@ pub struct VelocityCommand {
     /// The velocity steered to, NED, m/s.
     pub velocity_ned_mps: Vector3<f64>,
     /// Time to the aiming point along the relative velocity steered to, s
-    /// (0 at the aiming point; at the ownship's speed when that velocity
-    /// does not close on it): finite.
+    /// (0 at the aiming point; when that velocity does not close on it, at
+    /// the speed steered at, or under [`AvoidanceSpeed::WithinLimits`] at
+    /// the faster of the wanted and the ownship's speeds, at least 1 m/s):
+    /// finite.
     pub time_to_go_s: f64,
 }
 
@@ -218,7 +221,7 @@ pub fn velocity_towards_within(
             let wanted_s = (current_ned_mps - w).dot(direction);
             // |w + s û| < min inside −a ± √(a² − |w|² + min²): excluded.
             let lower = rest + limits.min_speed_mps * limits.min_speed_mps;
-            let (gap_lo, gap_hi) = if lower > 0.0 {
+            let (gap_lo, gap_hi) = if limits.min_speed_mps > 0.0 && lower > 0.0 {
                 let root = lower.sqrt();
                 (-along - root, -along + root)
             } else {
@@ -270,7 +273,7 @@ pub fn steer_by_velocity(
 ) -> Result<VelocityCommand, GuidanceError> {
     steer_with(ownship, waypoint, time_constant_s, |direction, w, v| {
         let (wanted, closing) = velocity_towards(direction, w, speed_mps, v);
-        (wanted, closing, speed_mps)
+        (wanted, closing, speed_mps, speed_mps)
     })
 }
 
@@ -304,18 +307,23 @@ pub fn steer_by_velocity_within(
 ) -> Result<VelocityCommand, GuidanceError> {
     steer_with(ownship, waypoint, time_constant_s, |direction, w, v| {
         let (wanted, closing) = velocity_towards_within(direction, w, limits, v);
-        (wanted, closing, wanted.norm())
+        // A velocity that does not close (it may be the point's own, or
+        // a hover) is timed at the faster of it and the ownship's, and at
+        // least 1 m/s: a time to go, not 10¹¹ s.
+        let timing_mps = wanted.norm().max(v.norm()).max(1.0);
+        (wanted, closing, wanted.norm(), timing_mps)
     })
 }
 
-/// The command of [`steer_by_velocity`] for the wanted velocity, its
-/// closing speed and its speed that `choose` gives for the direction to
-/// the waypoint, the waypoint's velocity and the ownship's.
+/// The command of [`steer_by_velocity`] for what `choose` gives, from the
+/// direction to the waypoint, the waypoint's velocity and the ownship's:
+/// the wanted velocity, its closing speed, the speed to bring the ownship
+/// to, and the speed a wanted velocity that does not close is timed at.
 fn steer_with(
     ownship: &OwnshipState,
     waypoint: &Waypoint,
     time_constant_s: f64,
-    choose: impl Fn(&Vector3<f64>, &Vector3<f64>, &Vector3<f64>) -> (Vector3<f64>, f64, f64),
+    choose: impl Fn(&Vector3<f64>, &Vector3<f64>, &Vector3<f64>) -> (Vector3<f64>, f64, f64, f64),
 ) -> Result<VelocityCommand, GuidanceError> {
     let to_waypoint_m = waypoint.position_ned_m - ownship.position_ned_m;
     let v = ownship.velocity_ned_mps;
@@ -331,7 +339,8 @@ fn steer_with(
         });
     }
     let direction = to_waypoint_m / distance_m;
-    let (wanted, closing_mps, speed_mps) = choose(&direction, &waypoint.velocity_ned_mps, &v);
+    let (wanted, closing_mps, speed_mps, timing_mps) =
+        choose(&direction, &waypoint.velocity_ned_mps, &v);
     let acceleration = turn_towards(&v, &wanted, speed_mps, time_constant_s);
     if !all_finite(&acceleration) {
         return Err(GuidanceError::NonFinite);
@@ -340,12 +349,12 @@ fn steer_with(
         acceleration_ned_mps2: acceleration,
         velocity_ned_mps: wanted,
         // Finite: a wanted velocity that does not close on the point (out of
-        // reach) is timed at the ownship's own speed.
+        // reach) is timed at `timing_mps`.
         time_to_go_s: distance_m
             / if closing_mps > 0.0 {
                 closing_mps
             } else {
-                speed_mps.max(1e-9)
+                timing_mps.max(1e-9)
             },
     })
 }
@@ -447,6 +456,25 @@ mod tests {
         let (v, _) =
             velocity_towards_within(&direction, &Vector3::zeros(), &SpeedLimits::NONE, &current);
         assert_eq!(v, current);
+    }
+
+    /// With no minimum speed a hover can be chosen exactly: a point coming
+    /// straight down the direction at the ownship's speed, the ownship
+    /// stopped, needs no change at all (regression: rounding once cut a
+    /// gap of about 10⁻⁷ |w| around the hover).
+    #[test]
+    fn a_hover_is_reachable_without_a_minimum_speed() {
+        for (x, y, z) in [
+            (1.0, 2.0, 3.0),
+            (0.3, -0.7, 0.1),
+            (-2.0, 0.5, 1.5),
+            (0.6, 0.8, 0.0),
+        ] {
+            let direction = Vector3::new(x, y, z).normalize();
+            let w = direction * -5.0;
+            let (v, _) = velocity_towards_within(&direction, &w, &MULTIROTOR, &Vector3::zeros());
+            assert!(v.norm() < 1e-12, "{direction}: {v}");
+        }
     }
 
     /// Slowing below a fixed-wing's minimum speed is refused: the nearest

@@ -206,7 +206,7 @@ mod tests {
             "name description guidance.law guidance.m guidance.n guidance.min_time_to_go_s guidance.frame guidance.arrival \
              avoidance.t_safe_s avoidance.inflation avoidance.shape avoidance.moving_obstacles \
              avoidance.switching avoidance.release_margin avoidance.escape_lead_time_s avoidance.uncertainty \
-             avoidance.confidence_sigmas avoidance.probability_threshold avoidance.steering avoidance.speed \
+             avoidance.confidence_sigmas avoidance.probability_threshold avoidance.steering avoidance.avoidance_speed \
              avoidance.threat_time avoidance.safe_time avoidance.safe_time_factor avoidance.protect avoidance.protect_horizontal_share simulation.rate_hz \
              simulation.max_time_s simulation.avoidance sensor.rate_hz sensor.position_sigma_m \
              sensor.velocity_sigma_mps sensor.seed sensor.extrapolate sensors.kind \

@@ -206,7 +206,7 @@ pub struct AvoidanceSection {
     /// `cruise` (default: the velocity only turned) or `within-limits`
     /// (any speed within the vehicle's limits): the speed `velocity`
     /// steering avoids at.
-    pub speed: Option<AvoidanceSpeed>,
+    pub avoidance_speed: Option<AvoidanceSpeed>,
     /// `closest-approach` (default, the paper's) or `entry`: which time of
     /// an encounter is compared with `t_safe`.
     pub threat_time: Option<ThreatTime>,
@@ -1064,7 +1064,7 @@ impl ScenarioFile {
             arrival: self.guidance.arrival.unwrap_or_default(),
             // The simulator takes them from the vehicle.
             vertical_rate_limits: None,
-            avoidance_speed: avoidance.speed.unwrap_or_default(),
+            avoidance_speed: avoidance.avoidance_speed.unwrap_or_default(),
             speed_limits: None,
         };
         let protected_m = self.protected_safe_distance_m(origin)?;
@@ -1797,13 +1797,13 @@ safe_distance_m = [300.0, 250.0, 250.0]
         let set = |from: &str, to: &str| parse_scenario(&VALID.replacen(from, to, 1), "f.toml");
         let (s, _) = set(
             "shape = \"ellipsoid\"",
-            "steering = \"velocity\"\nthreat_time = \"entry\"\nspeed = \"within-limits\"",
+            "steering = \"velocity\"\nthreat_time = \"entry\"\navoidance_speed = \"within-limits\"",
         )
         .unwrap();
         assert_eq!(s.planner.steering, Steering::Velocity);
         assert_eq!(s.planner.assessment.threat_time, ThreatTime::Entry);
         assert_eq!(s.planner.avoidance_speed, AvoidanceSpeed::WithinLimits);
-        let message = set("shape = \"ellipsoid\"", "speed = \"fast\"")
+        let message = set("shape = \"ellipsoid\"", "avoidance_speed = \"fast\"")
             .unwrap_err()
             .to_string();
         assert!(

@@ -336,8 +336,9 @@ impl VehicleConfig {
     }
 
     /// The range of speeds, `None` for the double integrator (which has no
-    /// limits): a multirotor from hovering to its top speed, a fixed-wing
-    /// between its minimum and maximum airspeeds.
+    /// limits): a multirotor from hovering to its top horizontal speed
+    /// (taken for the whole velocity: conservative when it climbs), a
+    /// fixed-wing between its minimum and maximum airspeeds.
     ///
     /// ```
     /// # use wellclear_core::vehicle::{VehicleConfig, VehicleModel};

@@ -76,7 +76,11 @@ pub fn markdown_report(summary: &McSummary) -> String {
             (Steering::Velocity, AvoidanceSpeed::WithinLimits) => {
                 "velocity (at any speed within the vehicle's limits)".to_owned()
             }
-            (steering, _) => steering.to_string(),
+            (Steering::Waypoint, AvoidanceSpeed::WithinLimits) => {
+                "waypoint (avoidance speed within-limits unused: it applies to velocity steering)"
+                    .to_owned()
+            }
+            (steering, AvoidanceSpeed::Cruise) => steering.to_string(),
         },
         c.threat_time,
         match c.switching {
