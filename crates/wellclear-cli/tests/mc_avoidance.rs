@@ -39,6 +39,18 @@ const FIXED_WING_F3442: &[&str] = &[
 /// on collision courses (miss distances inside the NMAC cylinder).
 const OVERTAKING: &str = "[geometry]\napproach_deg = [-20.0, 20.0]\nhmd_m = [0.0, 100.0]\nvmd_m = [-20.0, 20.0]\n[geometric]\nspeed_mps = [40.0, 60.0]\n";
 
+/// The `report.md` of `mc --model geometric --encounters 2` with `args`,
+/// written into a scratch folder named by `tag`.
+fn report_of(tag: &str, args: &[&str]) -> String {
+    let dir = scratch(tag);
+    let mut all = vec!["mc", "--model", "geometric", "--encounters", "2"];
+    all.extend_from_slice(args);
+    all.extend(["--out", dir.to_str().unwrap()]);
+    let out = wellclear(&all);
+    assert!(out.status.success(), "{all:?}: {}", text(&out.stderr));
+    std::fs::read_to_string(dir.join("report.md")).unwrap()
+}
+
 fn mitigated(summary: &serde_json::Value, standard: &str) -> u64 {
     summary["configurations"][0]["by_standard"][standard]["mitigated_count"]
         .as_u64()
@@ -140,20 +152,7 @@ fn maneuver_safe_time_starts_later_and_maneuvers_less() {
         rate(&maneuver),
         rate(&constant)
     );
-    let dir = scratch("mc-safe-time");
-    let out = wellclear(&[
-        "mc",
-        "--model",
-        "geometric",
-        "--encounters",
-        "2",
-        "--safe-time",
-        "maneuver",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", text(&out.stderr));
-    let report = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let report = report_of("mc-safe-time", &["--safe-time", "maneuver"]);
     assert!(
         report.contains("t_safe from the maneuver (8 times its least time, at most 60 s)"),
         "{report}"
@@ -188,20 +187,7 @@ fn avoidance_speed_within_the_limits_reaches_the_planner() {
     );
     // With the paper's steering the option has no effect, and the report
     // says so rather than nothing.
-    let waypoint_dir = scratch("mc-speed-waypoint");
-    let out = wellclear(&[
-        "mc",
-        "--model",
-        "geometric",
-        "--encounters",
-        "2",
-        "--avoidance-speed",
-        "within-limits",
-        "--out",
-        waypoint_dir.to_str().unwrap(),
-    ]);
-    assert!(out.status.success(), "{}", text(&out.stderr));
-    let report = std::fs::read_to_string(waypoint_dir.join("report.md")).unwrap();
+    let report = report_of("mc-speed-waypoint", &["--avoidance-speed", "within-limits"]);
     assert!(
         report.contains("steering waypoint (avoidance speed within-limits unused"),
         "{report}"

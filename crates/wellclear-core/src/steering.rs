@@ -272,8 +272,13 @@ pub fn steer_by_velocity(
     speed_mps: f64,
 ) -> Result<VelocityCommand, GuidanceError> {
     steer_with(ownship, waypoint, time_constant_s, |direction, w, v| {
-        let (wanted, closing) = velocity_towards(direction, w, speed_mps, v);
-        (wanted, closing, speed_mps, speed_mps)
+        let (velocity_ned_mps, closing_mps) = velocity_towards(direction, w, speed_mps, v);
+        Wanted {
+            velocity_ned_mps,
+            closing_mps,
+            speed_mps,
+            timing_mps: speed_mps,
+        }
     })
 }
 
@@ -306,24 +311,42 @@ pub fn steer_by_velocity_within(
     limits: &SpeedLimits,
 ) -> Result<VelocityCommand, GuidanceError> {
     steer_with(ownship, waypoint, time_constant_s, |direction, w, v| {
-        let (wanted, closing) = velocity_towards_within(direction, w, limits, v);
-        // A velocity that does not close (it may be the point's own, or
-        // a hover) is timed at the faster of it and the ownship's, and at
-        // least 1 m/s: a time to go, not 10¹¹ s.
-        let timing_mps = wanted.norm().max(v.norm()).max(1.0);
-        (wanted, closing, wanted.norm(), timing_mps)
+        let (velocity_ned_mps, closing_mps) = velocity_towards_within(direction, w, limits, v);
+        let speed_mps = velocity_ned_mps.norm();
+        Wanted {
+            velocity_ned_mps,
+            closing_mps,
+            speed_mps,
+            // A velocity that does not close (it may be the point's own, or
+            // a hover) is timed at the faster of it and the ownship's, and
+            // at least 1 m/s: a time to go, not 10¹¹ s.
+            timing_mps: speed_mps.max(v.norm()).max(1.0),
+        }
     })
 }
 
-/// The command of [`steer_by_velocity`] for what `choose` gives, from the
-/// direction to the waypoint, the waypoint's velocity and the ownship's:
-/// the wanted velocity, its closing speed, the speed to bring the ownship
-/// to, and the speed a wanted velocity that does not close is timed at.
+/// The velocity [`steer_with`] steers to, as its caller chose it.
+struct Wanted {
+    velocity_ned_mps: Vector3<f64>,
+    /// Its speed relative to the waypoint along the direction to it, m/s.
+    closing_mps: f64,
+    /// The speed to bring the ownship to, m/s.
+    speed_mps: f64,
+    /// The speed a velocity that does not close is timed at, m/s.
+    timing_mps: f64,
+}
+
+/// The command of [`steer_by_velocity`] for the velocity `choose` gives
+/// from the direction to the waypoint, the waypoint's velocity and the
+/// ownship's. Inlined, with the turn: each of its two callers is one
+/// function on the velocity-steering step, as before the speed choice was
+/// passed in (out of line they cost 1.5 % of a fixed-wing encounter).
+#[inline(always)]
 fn steer_with(
     ownship: &OwnshipState,
     waypoint: &Waypoint,
     time_constant_s: f64,
-    choose: impl Fn(&Vector3<f64>, &Vector3<f64>, &Vector3<f64>) -> (Vector3<f64>, f64, f64, f64),
+    choose: impl Fn(&Vector3<f64>, &Vector3<f64>, &Vector3<f64>) -> Wanted,
 ) -> Result<VelocityCommand, GuidanceError> {
     let to_waypoint_m = waypoint.position_ned_m - ownship.position_ned_m;
     let v = ownship.velocity_ned_mps;
@@ -339,22 +362,26 @@ fn steer_with(
         });
     }
     let direction = to_waypoint_m / distance_m;
-    let (wanted, closing_mps, speed_mps, timing_mps) =
-        choose(&direction, &waypoint.velocity_ned_mps, &v);
-    let acceleration = turn_towards(&v, &wanted, speed_mps, time_constant_s);
+    let wanted = choose(&direction, &waypoint.velocity_ned_mps, &v);
+    let acceleration = turn_towards(
+        &v,
+        &wanted.velocity_ned_mps,
+        wanted.speed_mps,
+        time_constant_s,
+    );
     if !all_finite(&acceleration) {
         return Err(GuidanceError::NonFinite);
     }
     Ok(VelocityCommand {
         acceleration_ned_mps2: acceleration,
-        velocity_ned_mps: wanted,
+        velocity_ned_mps: wanted.velocity_ned_mps,
         // Finite: a wanted velocity that does not close on the point (out of
         // reach) is timed at `timing_mps`.
         time_to_go_s: distance_m
-            / if closing_mps > 0.0 {
-                closing_mps
+            / if wanted.closing_mps > 0.0 {
+                wanted.closing_mps
             } else {
-                timing_mps.max(1e-9)
+                wanted.timing_mps.max(1e-9)
             },
     })
 }
@@ -381,6 +408,7 @@ pub fn hold_speed(velocity: &Vector3<f64>, speed_mps: f64, time_constant_s: f64)
 
 /// The acceleration that turns `velocity` towards `wanted` at `θ/τ` and
 /// brings its speed to `speed_mps` in `τ` ([`hold_speed`]).
+#[inline(always)]
 fn turn_towards(
     velocity: &Vector3<f64>,
     wanted: &Vector3<f64>,

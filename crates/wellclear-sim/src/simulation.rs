@@ -76,8 +76,9 @@ impl<'a> Simulation<'a> {
     pub fn try_new(scenario: &'a Scenario) -> Result<Self, SimError> {
         let warnings = scenario.validate()?;
         // The planner keeps to the vehicle's climb and descent rates
-        // (`Arrival::Paced`) and times its maneuvers by its lateral limits
-        // (`SafeTime::Maneuver`); the double integrator has neither.
+        // (`Arrival::Paced`) and speed range (`AvoidanceSpeed::WithinLimits`)
+        // and times its maneuvers by its lateral limits (`SafeTime::Maneuver`);
+        // the double integrator has none of them.
         let mut planner_options = scenario.planner;
         planner_options.vertical_rate_limits = scenario.vehicle.vertical_rate_limits();
         planner_options.assessment.lateral_limits = scenario.vehicle.lateral_limits();
