@@ -305,6 +305,9 @@ pub struct SequentialPlanner {
     /// The ownship's speed at the first step after a reset, m/s: what
     /// [`Steering::Velocity`] holds.
     cruise_speed_mps: Option<f64>,
+    /// Whether an obstacle has been a threat since the last reset
+    /// ([`Self::threatened`]).
+    threatened: bool,
 }
 
 impl SequentialPlanner {
@@ -332,6 +335,7 @@ impl SequentialPlanner {
             leg: None,
             obstacles_in_mission: Vec::new(),
             cruise_speed_mps: None,
+            threatened: false,
         })
     }
 
@@ -343,9 +347,54 @@ impl SequentialPlanner {
     /// Forgets any latched aiming point or avoided obstacle and the current
     /// leg.
     pub fn reset(&mut self) {
-        self.forget();
+        self.forget_obstacles();
         self.leg = None;
         self.cruise_speed_mps = None;
+    }
+
+    /// Whether an obstacle has been a threat since the last reset: critical
+    /// (the most urgent one steered around, or one whose aiming point could
+    /// not be flown to), or, under [`Steering::Velocity`], in the way of the
+    /// return to the destination. Until one is, every plan is bit for bit the
+    /// plan of the same steps with no obstacles at all, and so is the state
+    /// plans depend on (latch, avoided obstacle, leg, cruise speed): the
+    /// obstacles' assessments are all the planner has done with them. A mitigated run and an
+    /// unmitigated one share their steps up to here
+    /// (`wellclear_sim::paired`).
+    ///
+    /// ```
+    /// use nalgebra::{Point3, Vector3};
+    /// use wellclear_core::{OwnshipState, assessment::{Obstacle, ObstacleId},
+    ///     ellipsoid::SafetyEllipsoid, planner::{PlannerOptions, SequentialPlanner}};
+    /// let mut planner = SequentialPlanner::try_new(PlannerOptions::default()).unwrap();
+    /// let own = OwnshipState::new(Point3::origin(), Vector3::new(32.0, 0.0, 0.0));
+    /// let destination = Point3::new(8000.0, 0.0, 0.0);
+    /// let safe = SafetyEllipsoid::try_new(Vector3::new(600.0, 600.0, 250.0)).unwrap();
+    /// let at = |x: f64, y: f64, vx: f64| {
+    ///     Obstacle::exact(ObstacleId(1), Point3::new(x, y, 0.0), Vector3::new(vx, 0.0, 0.0), safe)
+    /// };
+    /// let alone = planner.clone().plan(&own, &destination, &[]).unwrap();
+    /// // 5 km to the side, flying along: no threat, and the plan without it.
+    /// assert_eq!(planner.plan(&own, &destination, &[at(2000.0, 5000.0, 32.0)]).unwrap(), alone);
+    /// assert!(!planner.threatened());
+    /// // Head-on at 4 km: a threat, steered around.
+    /// assert_ne!(planner.plan(&own, &destination, &[at(4000.0, 0.0, -40.0)]).unwrap(), alone);
+    /// assert!(planner.threatened());
+    /// planner.forget_obstacles();
+    /// assert!(!planner.threatened());
+    /// ```
+    pub fn threatened(&self) -> bool {
+        self.threatened
+    }
+
+    /// Forgets what the obstacles made of the planner: any latched aiming
+    /// point, the avoided obstacle, and whether one was a threat. The leg
+    /// and the cruise speed stay. Called in the step of the first threat
+    /// ([`Self::threatened`]), it gives the planner the same steps with no
+    /// obstacles would have: its plans go on as that planner's would.
+    pub fn forget_obstacles(&mut self) {
+        self.forget();
+        self.threatened = false;
     }
 
     /// The speed [`Steering::Velocity`] holds: the ownship's at the first
@@ -793,7 +842,7 @@ impl SequentialPlanner {
     /// hysteresis of the return: without it the ownship turns back into the
     /// collision cone it just left, and rides its edge.
     fn return_by_velocity(
-        &self,
+        &mut self,
         ownship: &OwnshipState,
         destination: &Waypoint,
         obstacles: &[Obstacle],
@@ -867,7 +916,7 @@ impl SequentialPlanner {
     /// [`Steering::Velocity`]: the destination's time to go is undefined,
     /// so every critical obstacle within `t_safe` counts.
     fn avoid_turned_away(
-        &self,
+        &mut self,
         ownship: &OwnshipState,
         obstacles: &[Obstacle],
     ) -> Result<Option<Plan>, PlanError> {
@@ -912,18 +961,22 @@ impl SequentialPlanner {
     /// [`Self::most_urgent`] with the assessment of the uncertainty mode,
     /// branched on once per call, not per obstacle: the `none` loop is the
     /// paper's, unchanged.
+    /// Marks the planner [`Self::threatened`] when one is found: every
+    /// use of the obstacles goes through here.
     #[inline(always)]
     fn most_urgent_in_mode<'a>(
-        &self,
+        &mut self,
         ownship: &OwnshipState,
         obstacles: &'a [Obstacle],
         to_destination_s: f64,
     ) -> Result<Option<(&'a Obstacle, Threat)>, PlanError> {
-        if self.options.assessment.uncertainty.mode == UncertaintyMode::None {
+        let best = if self.options.assessment.uncertainty.mode == UncertaintyMode::None {
             self.most_urgent::<true>(ownship, obstacles, to_destination_s)
         } else {
             self.most_urgent::<false>(ownship, obstacles, to_destination_s)
-        }
+        }?;
+        self.threatened |= best.is_some();
+        Ok(best)
     }
 
     /// [`Self::most_urgent_in_mode`] out of line, for the steps off the
@@ -933,7 +986,7 @@ impl SequentialPlanner {
     /// encounter.
     #[inline(never)]
     fn most_urgent_out_of_line<'a>(
-        &self,
+        &mut self,
         ownship: &OwnshipState,
         obstacles: &'a [Obstacle],
         to_destination_s: f64,
@@ -1813,6 +1866,85 @@ mod tests {
                     );
                 }
                 (north, turned) => proptest::prop_assert_eq!(north.is_err(), turned.is_err()),
+            }
+        }
+
+        /// Until the planner is threatened its plans are, bit for bit, the
+        /// plans of no obstacles; in the step it first is,
+        /// `forget_obstacles` gives back the planner of no obstacles, whose
+        /// plans go on the same (`wellclear_sim::paired` splits the
+        /// unmitigated run off there).
+        #[test]
+        fn until_threatened_the_plans_are_those_of_no_obstacles(
+            obstacle_x in 300.0f64..4000.0,
+            obstacle_yz in proptest::array::uniform2(-800.0f64..800.0),
+            obstacle_velocity in proptest::array::uniform3(-40.0f64..40.0),
+            own_velocity in proptest::array::uniform3(-5.0f64..30.0),
+            turn_deg in -60.0f64..60.0,
+            mode in proptest::sample::select(UncertaintyMode::ALL.to_vec()),
+            steering in proptest::sample::select(Steering::ALL.to_vec()),
+            avoidance_speed in proptest::sample::select(AvoidanceSpeed::ALL.to_vec()),
+            switching in proptest::sample::select(Switching::ALL.to_vec()),
+            arrival in proptest::sample::select(Arrival::ALL.to_vec()),
+            frame in proptest::sample::select(GuidanceFrame::ALL.to_vec()),
+        ) {
+            let options = PlannerOptions {
+                frame,
+                assessment: AssessmentOptions {
+                    uncertainty: crate::uncertainty::UncertaintyOptions {
+                        mode,
+                        ..Default::default()
+                    },
+                    ..AssessmentOptions::default()
+                },
+                steering,
+                avoidance_speed,
+                switching,
+                arrival,
+                vertical_rate_limits: Some(crate::vehicle::VerticalRateLimits {
+                    max_climb_rate_mps: 3.0,
+                    max_descent_rate_mps: 1.5,
+                }),
+                speed_limits: Some(SpeedLimits { min_speed_mps: 10.0, max_speed_mps: 30.0 }),
+                ..PlannerOptions::default()
+            };
+            let destination = Point3::new(6000.0, 2000.0, -300.0);
+            let obstacle = Obstacle {
+                covariance: nalgebra::Matrix6::<f64>::identity() * 100.0,
+                ..Obstacle::exact(
+                    ObstacleId(3),
+                    Point3::new(obstacle_x, obstacle_yz[0], obstacle_yz[1]),
+                    Vector3::from(obstacle_velocity),
+                    SafetyEllipsoid::try_new(Vector3::new(600.0, 600.0, 250.0)).unwrap(),
+                )
+            };
+            // Twelve steps of a second, turning by `turn_deg` each.
+            let mut own = OwnshipState::new(Point3::origin(), Vector3::from(own_velocity));
+            let mut with = SequentialPlanner::try_new(options).unwrap();
+            let mut without = with.clone();
+            let bits = |plan: Result<Plan, PlanError>| format!("{plan:?}");
+            let mut split = false;
+            for _ in 0..12 {
+                let alone = bits(without.plan(&own, &destination, &[]));
+                if split {
+                    proptest::prop_assert_eq!(bits(with.plan(&own, &destination, &[])), alone);
+                } else {
+                    let planned = bits(with.plan(&own, &destination, &[obstacle]));
+                    if with.threatened() {
+                        // Back to the state before this step, and this
+                        // step again without the obstacle.
+                        with.forget_obstacles();
+                        proptest::prop_assert!(!with.threatened());
+                        proptest::prop_assert_eq!(bits(with.plan(&own, &destination, &[])), alone);
+                        split = true;
+                    } else {
+                        proptest::prop_assert_eq!(planned, alone);
+                    }
+                }
+                own = OwnshipState::new(
+                    own.position_ned_m + own.velocity_ned_mps,
+                    yaw(turn_deg.to_radians()) * own.velocity_ned_mps,
+                );
             }
         }
     }

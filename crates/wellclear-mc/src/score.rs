@@ -2,7 +2,8 @@
 //! mitigated run per shape.
 
 use wellclear_sim::monitor::WellClearMonitor;
-use wellclear_sim::{Scenario, StepObserver, run};
+use wellclear_sim::paired::{MonitoredRun, run_paired};
+use wellclear_sim::{RunSummary, Scenario, StepObserver, run};
 
 use crate::config::{McConfig, McError, config_error};
 use crate::encounter::Encounter;
@@ -17,8 +18,19 @@ pub fn score_run<O: StepObserver>(
 ) -> Result<RunOutcome, McError> {
     let mut observers = (WellClearMonitor::new(scenario.obstacles.len()), extra);
     let summary = run(scenario, &mut observers).map_err(|source| McError::Sim { index, source })?;
-    let m = observers.0.metrics().first().copied().unwrap_or_default();
-    Ok(RunOutcome {
+    Ok(outcome_of(&summary, &observers.0))
+}
+
+/// The outcome of a run of [`wellclear_sim::paired::run_paired`].
+fn monitored_outcome(run: &MonitoredRun) -> RunOutcome {
+    outcome_of(&run.summary, &run.monitor)
+}
+
+/// The outcome of a run: its summary and what its monitor saw of the
+/// (first and only) intruder.
+fn outcome_of(summary: &RunSummary, monitor: &WellClearMonitor) -> RunOutcome {
+    let m = monitor.metrics().first().copied().unwrap_or_default();
+    RunOutcome {
         violated: m.violated,
         min_horizontal_m: m.min_horizontal_m,
         vertical_at_min_horizontal_m: m.vertical_at_min_horizontal_m,
@@ -27,7 +39,7 @@ pub fn score_run<O: StepObserver>(
         maneuvered: summary.maneuvered,
         first_maneuver_s: summary.first_maneuver_time_s,
         reached: summary.reached_destination,
-    })
+    }
 }
 
 /// Flies `encounter` unmitigated and then mitigated with each shape; truth
@@ -45,15 +57,16 @@ pub fn run_encounter(
         let outcome = score_run(&first, &mut shadow, encounter.index)?;
         (outcome, shadow.outcome())
     } else {
-        // A vehicle with limits, or a wind: the unmitigated run is flown.
+        // A vehicle with limits, or a wind: the unmitigated run is flown,
+        // from the first threat to the mitigated run on.
         let unmitigated = config.scenario(encounter, None)?;
+        let pair = run_paired(&first, &unmitigated).map_err(|source| McError::Sim {
+            index: encounter.index,
+            source,
+        })?;
         (
-            score_run(&first, &mut wellclear_sim::NullObserver, encounter.index)?,
-            score_run(
-                &unmitigated,
-                &mut wellclear_sim::NullObserver,
-                encounter.index,
-            )?,
+            monitored_outcome(&pair.mitigated),
+            monitored_outcome(&pair.unmitigated),
         )
     };
     let mut mitigated = vec![MitigatedRun {

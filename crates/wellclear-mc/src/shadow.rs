@@ -162,7 +162,9 @@ mod tests {
         }
     }
 
-    /// A vehicle with limits, or a wind, flies the unmitigated run.
+    /// A vehicle with limits, or a wind, flies the unmitigated run (split
+    /// off the mitigated one at its first threat, `wellclear_sim::paired`):
+    /// both runs are the runs flown alone.
     #[test]
     fn limited_vehicles_and_wind_fly_the_unmitigated_run() {
         use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
@@ -178,19 +180,28 @@ mod tests {
         let mut windy = small();
         windy.wind.gust_sigma_mps = 1.0;
         assert!(!windy.shadows_unmitigated());
-        for config in [fixed_wing, windy] {
+        let by_velocity = McConfig {
+            steering: wellclear_core::steering::Steering::Velocity,
+            switching: wellclear_core::planner::Switching::Hysteresis,
+            arrival: wellclear_core::planner::Arrival::Paced,
+            ..fixed_wing.clone()
+        };
+        for config in [fixed_wing, windy, by_velocity] {
             config.validate().unwrap();
             let source = config.source().unwrap();
             for index in 0..5 {
                 let e = Encounters::Generated(&source).get(&config, index).unwrap();
-                let direct = run_encounter(&config, &e).unwrap().unmitigated;
-                let flown = score_run(
-                    &config.scenario(&e, None).unwrap(),
-                    &mut wellclear_sim::NullObserver,
-                    index,
-                )
-                .unwrap();
-                assert_eq!(direct, flown, "{index}");
+                let outcome = run_encounter(&config, &e).unwrap();
+                let alone = |shape| {
+                    let scenario = config.scenario(&e, shape).unwrap();
+                    score_run(&scenario, &mut wellclear_sim::NullObserver, index).unwrap()
+                };
+                assert_eq!(outcome.unmitigated, alone(None), "{index}");
+                assert_eq!(
+                    outcome.mitigated[0].outcome,
+                    alone(Some(config.shapes[0])),
+                    "{index}"
+                );
             }
         }
     }

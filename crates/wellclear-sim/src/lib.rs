@@ -10,6 +10,7 @@
 
 mod metrics;
 pub mod monitor;
+pub mod paired;
 pub mod perception;
 pub mod plausibility;
 pub mod reproduction;

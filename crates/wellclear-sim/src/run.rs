@@ -34,6 +34,10 @@ pub enum SimError {
         /// Why.
         source: PlanError,
     },
+    /// Two scenarios handed to [`crate::paired::run_paired`] that are not a
+    /// mitigated run and its unmitigated twin.
+    #[error("not a mitigated and an unmitigated run of one scenario: {0}")]
+    NotPaired(&'static str),
 }
 
 /// What an observer sees at each step, before the ownship moves.

@@ -169,9 +169,24 @@ impl<'a> Simulation<'a> {
     /// Flies one guidance step, reporting it to `observer`. After a step
     /// that did not return [`StepOutcome::Continue`], further calls do
     /// nothing and return the same outcome.
+    #[inline]
     pub fn step<O: StepObserver + ?Sized>(
         &mut self,
         observer: &mut O,
+    ) -> Result<StepOutcome, SimError> {
+        self.step_then(observer, |_, _| {})
+    }
+
+    /// [`Self::step`], calling `planned` once the planner has planned the
+    /// step and before anything else of it happens (the metrics, the
+    /// observer, the flight): the simulation it sees is the one before the
+    /// step but for the planner's and the perception's state and the truth
+    /// (the obstacles already at this step's time).
+    #[inline(always)]
+    pub(crate) fn step_then<O: StepObserver + ?Sized>(
+        &mut self,
+        observer: &mut O,
+        planned: impl FnOnce(&Self, &O),
     ) -> Result<StepOutcome, SimError> {
         if self.done {
             return Ok(self.final_outcome());
@@ -212,6 +227,7 @@ impl<'a> Simulation<'a> {
             .planner
             .plan(&self.own, &destination, seen)
             .map_err(|source| SimError::Plan { time_s, source })?;
+        planned(self, observer);
         self.metrics.record_separation(
             time_s,
             self.mission.as_ref(),
@@ -303,6 +319,46 @@ impl<'a> Simulation<'a> {
         self.own = next;
         self.time_s = self.step as f64 * self.dt;
         Ok(StepOutcome::Continue)
+    }
+
+    /// This run as it was before its current step, flown from there on
+    /// without avoidance under `scenario`: this run's scenario with
+    /// `simulation.avoidance = false` (checked by [`crate::paired`], whose
+    /// job this is). Valid only while the planner has not been
+    /// [`SequentialPlanner::threatened`] before this step: its plans so far
+    /// were then the ones of no obstacles, and its state is restored by
+    /// [`SequentialPlanner::forget_obstacles`]. The perception starts
+    /// afresh: a run without avoidance never senses.
+    pub(crate) fn unmitigated_twin<'b>(
+        &self,
+        scenario: &'b Scenario,
+    ) -> Result<Simulation<'b>, SimError> {
+        let mut planner = self.planner.clone();
+        planner.forget_obstacles();
+        Ok(Simulation {
+            scenario,
+            warnings: scenario.validate()?,
+            planner,
+            perception: Perception::try_new(scenario).map_err(SimError::Perception)?,
+            dt: self.dt,
+            max_time_s: self.max_time_s,
+            vehicle: self.vehicle,
+            wind: self.wind.clone(),
+            mission: self.mission,
+            own: self.own,
+            step: self.step,
+            time_s: self.time_s,
+            truth: self.truth.clone(),
+            truth_velocity: self.truth_velocity.clone(),
+            separation: self.separation.clone(),
+            metrics: self.metrics.clone(),
+            done: self.done,
+        })
+    }
+
+    /// The planner, in its state after the last step planned.
+    pub fn planner(&self) -> &SequentialPlanner {
+        &self.planner
     }
 
     fn final_outcome(&self) -> StepOutcome {
