@@ -358,8 +358,8 @@ impl SequentialPlanner {
     /// return to the destination. Until one is, every plan is bit for bit the
     /// plan of the same steps with no obstacles at all, and so is the state
     /// plans depend on (latch, avoided obstacle, leg, cruise speed): the
-    /// obstacles' assessments are all the planner has done with them. A mitigated run and an
-    /// unmitigated one share their steps up to here
+    /// obstacles' assessments are all the planner has done with them. A
+    /// mitigated run and an unmitigated one share their steps up to here
     /// (`wellclear_sim::paired`).
     ///
     /// ```
@@ -961,6 +961,7 @@ impl SequentialPlanner {
     /// [`Self::most_urgent`] with the assessment of the uncertainty mode,
     /// branched on once per call, not per obstacle: the `none` loop is the
     /// paper's, unchanged.
+    ///
     /// Marks the planner [`Self::threatened`] when one is found: every
     /// use of the obstacles goes through here.
     #[inline(always)]

@@ -2,7 +2,7 @@
 //! mitigated run per shape.
 
 use wellclear_sim::monitor::WellClearMonitor;
-use wellclear_sim::paired::{MonitoredRun, run_paired};
+use wellclear_sim::paired::run_paired;
 use wellclear_sim::{RunSummary, Scenario, StepObserver, run};
 
 use crate::config::{McConfig, McError, config_error};
@@ -19,11 +19,6 @@ pub fn score_run<O: StepObserver>(
     let mut observers = (WellClearMonitor::new(scenario.obstacles.len()), extra);
     let summary = run(scenario, &mut observers).map_err(|source| McError::Sim { index, source })?;
     Ok(outcome_of(&summary, &observers.0))
-}
-
-/// The outcome of a run of [`wellclear_sim::paired::run_paired`].
-fn monitored_outcome(run: &MonitoredRun) -> RunOutcome {
-    outcome_of(&run.summary, &run.monitor)
 }
 
 /// The outcome of a run: its summary and what its monitor saw of the
@@ -64,9 +59,10 @@ pub fn run_encounter(
             index: encounter.index,
             source,
         })?;
+        let (mitigated, unmitigated) = (&pair.mitigated, &pair.unmitigated);
         (
-            monitored_outcome(&pair.mitigated),
-            monitored_outcome(&pair.unmitigated),
+            outcome_of(&mitigated.summary, &mitigated.monitor),
+            outcome_of(&unmitigated.summary, &unmitigated.monitor),
         )
     };
     let mut mitigated = vec![MitigatedRun {

@@ -14,7 +14,7 @@ use wellclear_core::planner::{Arrival, PlannerOptions, Switching};
 use wellclear_core::steering::Steering;
 use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
 use wellclear_sim::monitor::WellClearMonitor;
-use wellclear_sim::paired::{MonitoredRun, run_paired};
+use wellclear_sim::paired::{MonitoredRun, PairedRuns, run_paired};
 use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensingConfig, SimulationConfig};
 use wellclear_sim::wind::WindConfig;
 use wellclear_sim::{Scenario, SimError, run};
@@ -124,8 +124,8 @@ impl Case {
         (mitigated, unmitigated)
     }
 
-    /// Flies the pair both ways; returns the split time.
-    fn check(&self) -> f64 {
+    /// Flies the pair both ways; returns the pair.
+    fn check(&self) -> PairedRuns {
         let (mitigated, unmitigated) = self.pair();
         let pair = run_paired(&mitigated, &unmitigated).unwrap();
         assert_eq!(
@@ -138,7 +138,7 @@ impl Case {
             flown_alone(&unmitigated),
             "{self:?}"
         );
-        pair.split_time_s
+        pair
     }
 }
 
@@ -149,10 +149,8 @@ fn a_head_on_pair_splits_at_the_first_threat_and_matches_its_runs_alone() {
         VehicleModel::Multirotor,
         VehicleModel::FixedWing,
     ] {
-        let case = Case::head_on(vehicle);
-        let split_s = case.check();
-        let (mitigated, unmitigated) = case.pair();
-        let pair = run_paired(&mitigated, &unmitigated).unwrap();
+        let pair = Case::head_on(vehicle).check();
+        let split_s = pair.split_time_s;
         // Every-step switching of the paper: the first threat is the
         // first maneuver, and the unmitigated run never maneuvers.
         let first = pair.mitigated.summary.first_maneuver_time_s.unwrap();
@@ -168,9 +166,8 @@ fn a_pair_without_a_threat_splits_at_the_end() {
         intruder_right_m: 8000.0,
         ..Case::head_on(VehicleModel::FixedWing)
     };
-    let split_s = case.check();
-    let (mitigated, unmitigated) = case.pair();
-    let pair = run_paired(&mitigated, &unmitigated).unwrap();
+    let pair = case.check();
+    let split_s = pair.split_time_s;
     assert!(!pair.mitigated.summary.maneuvered);
     // At its last step, the one that arrived.
     let flight_time_s = pair.mitigated.summary.flight_time_s;
@@ -245,7 +242,7 @@ fn each_option_splits_mid_run_and_matches_its_runs_alone() {
         },
     ];
     for case in cases {
-        let split_s = case.check();
+        let split_s = case.check().split_time_s;
         assert!(split_s > 1.0 && split_s < 90.0, "{case:?}: {split_s}");
     }
 }
