@@ -6,6 +6,7 @@
 // Everything on stdout goes through `out!` (stdout.rs), which cannot
 // panic on a closed pipe; clippy's `print_stdout` keeps it that way.
 
+mod airsim;
 mod demo;
 mod load;
 mod mc;
@@ -51,6 +52,9 @@ enum Command {
     /// Track recorded measurements: a CSV of position, ADS-B, camera and
     /// radar measurements in, track states out (CSV on stdout or --out).
     Track(track::TrackArgs),
+    /// Fly a scenario in AirSim, Colosseum or Cosys-AirSim (the paper's H
+    /// and A), the ownship an AirSim multirotor.
+    Airsim(Box<airsim::AirSimArgs>),
     /// Monte Carlo safety evaluation: NMAC and loss-of-well-clear risk ratios
     /// over many encounters, unmitigated against mitigated.
     #[command(args_conflicts_with_subcommands = true)]
@@ -98,6 +102,7 @@ fn main() -> ExitCode {
         Command::Demo(args) => demo::demo(&args),
         Command::Probe(args) => probe::run(&args),
         Command::Track(args) => track::run(&args),
+        Command::Airsim(args) => airsim::run(&args),
         Command::Mc { action: None, args } => mc::run(&args),
         Command::Mc {
             action: Some(McAction::Merge(args)),

@@ -7,7 +7,9 @@ use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
 use wellclear_io::scenario_file::{SensorTables, toml_key};
 use wellclear_sim::RunSummary;
 
-use crate::load::load_scenario;
+use wellclear_io::OutputFolder;
+
+use crate::load::{Loaded, load_scenario};
 use crate::names;
 use crate::outputs::{TrajectoryArgs, check_trajectory_size, fly, prepare_out_dir, write_outputs};
 
@@ -17,6 +19,19 @@ pub struct RunArgs {
     /// Scenario: a TOML file, `-` for stdin, or a built-in name (see
     /// `wellclear scenarios`).
     scenario: String,
+    #[command(flatten)]
+    choices: ScenarioChoices,
+    #[command(flatten)]
+    report: ReportArgs,
+    /// Override a scenario key before running, e.g. `--set avoidance.shape=sphere`
+    /// or `--set 'obstacle[0].safe_distance_m=[600.0,600.0,100.0]'` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+}
+
+/// What `run` and `airsim` may change of a loaded scenario.
+#[derive(Debug, clap::Args)]
+pub struct ScenarioChoices {
     /// Override the scenario's guidance law.
     #[arg(long, value_parser = names::guidance_law())]
     guidance: Option<GuidanceLaw>,
@@ -37,6 +52,53 @@ pub struct RunArgs {
     /// (`--set vehicle.KEY=VALUE` sets one of its settings instead).
     #[arg(long, value_name = "MODEL", value_parser = names::named::<VehicleModel>())]
     vehicle: Option<VehicleModel>,
+}
+
+impl ScenarioChoices {
+    /// Applies the choices to `loaded`, checking the scenario again where
+    /// they changed what was checked.
+    pub fn apply(&self, loaded: &mut Loaded) -> anyhow::Result<()> {
+        let scenario = &mut loaded.scenario;
+        if let Some(guidance) = self.guidance {
+            scenario.planner.law = guidance;
+        }
+        if let Some(seed) = self.seed {
+            scenario.sensing.seed = seed;
+        }
+        if let Some(set) = &self.sensor {
+            scenario.sensing.sensors = set
+                .0
+                .iter()
+                .map(|kind| wellclear_sense::SensorConfig::default_of(*kind))
+                .collect();
+            // The scenario was checked with its own sensors.
+            scenario
+                .validate()
+                .map_err(|e| crate::BadInput(format!("--sensor {set}: {e}")))?;
+        }
+        if let Some(model) = self.vehicle {
+            scenario.vehicle = VehicleConfig::default_of(model);
+            // Only the vehicle changed: its errors name the vehicle's or the
+            // ownship's velocity, whose keys do not depend on the sensor tables.
+            scenario.validate().map_err(|e| {
+                let key = toml_key(e.field, SensorTables::Paper);
+                crate::BadInput(format!(
+                    "{}: --vehicle {model}: {key}: {}",
+                    loaded.origin, e.reason
+                ))
+            })?;
+        }
+        if self.no_noise {
+            loaded.scenario = loaded.scenario.clone().without_noise();
+        }
+        Ok(())
+    }
+}
+
+/// How `run` and `airsim` report a run: the summary on stdout, as text or
+/// JSON, and the files of an output folder.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     json: bool,
@@ -45,10 +107,45 @@ pub struct RunArgs {
     out: Option<PathBuf>,
     #[command(flatten)]
     trajectory: TrajectoryArgs,
-    /// Override a scenario key before running, e.g. `--set avoidance.shape=sphere`
-    /// or `--set 'obstacle[0].safe_distance_m=[600.0,600.0,100.0]'` (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    overrides: Vec<String>,
+}
+
+impl ReportArgs {
+    /// The folder of `--out` (`None` without it), prepared once the
+    /// trajectory is known to fit, before anything is flown.
+    pub fn prepare(&self, loaded: &Loaded) -> anyhow::Result<Option<OutputFolder>> {
+        let Some(dir) = &self.out else {
+            return Ok(None);
+        };
+        check_trajectory_size(
+            &loaded.scenario,
+            &loaded.origin,
+            self.trajectory.trajectory_every,
+        )?;
+        Ok(Some(prepare_out_dir(dir)?))
+    }
+
+    /// One trajectory row every this many steps, recorded only for `--out`.
+    pub fn record_every(&self) -> Option<u64> {
+        self.out.as_ref().map(|_| self.trajectory.trajectory_every)
+    }
+
+    /// Prints the summary: JSON, or `preface` then the lines for a person.
+    pub fn print(
+        &self,
+        summary: &RunSummary,
+        implausible: &[String],
+        preface: &str,
+    ) -> anyhow::Result<()> {
+        if self.json {
+            crate::out!("{}\n", wellclear_io::output::summary_json(summary)?)?;
+            return Ok(());
+        }
+        crate::out!("{preface}{}", human_summary(summary, implausible))?;
+        if let Some(dir) = &self.out {
+            crate::out!("outputs written to {}\n", dir.display())?;
+        }
+        Ok(())
+    }
 }
 
 /// `wellclear run`: everything is checked (the scenario, the output folder,
@@ -56,63 +153,16 @@ pub struct RunArgs {
 /// whole or not at all.
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let mut loaded = load_scenario(&args.scenario, &args.overrides)?;
-    let scenario = &mut loaded.scenario;
-    if let Some(guidance) = args.guidance {
-        scenario.planner.law = guidance;
-    }
-    if let Some(seed) = args.seed {
-        scenario.sensing.seed = seed;
-    }
-    if let Some(set) = &args.sensor {
-        scenario.sensing.sensors = set
-            .0
-            .iter()
-            .map(|kind| wellclear_sense::SensorConfig::default_of(*kind))
-            .collect();
-        // The scenario was checked with its own sensors.
-        scenario
-            .validate()
-            .map_err(|e| crate::BadInput(format!("--sensor {set}: {e}")))?;
-    }
-    if let Some(model) = args.vehicle {
-        scenario.vehicle = VehicleConfig::default_of(model);
-        // Only the vehicle changed: its errors name the vehicle's or the
-        // ownship's velocity, whose keys do not depend on the sensor tables.
-        scenario.validate().map_err(|e| {
-            let key = toml_key(e.field, SensorTables::Paper);
-            crate::BadInput(format!(
-                "{}: --vehicle {model}: {key}: {}",
-                loaded.origin, e.reason
-            ))
-        })?;
-    }
-    if args.no_noise {
-        *scenario = scenario.clone().without_noise();
-    }
-    let every = args.trajectory.trajectory_every;
-    let folder = match &args.out {
-        Some(dir) => {
-            check_trajectory_size(&loaded.scenario, &loaded.origin, every)?;
-            Some(prepare_out_dir(dir)?)
-        }
-        None => None,
-    };
+    args.choices.apply(&mut loaded)?;
+    let folder = args.report.prepare(&loaded)?;
     loaded.print_warnings();
-    let record_every = args.out.as_ref().map(|_| every);
+    let record_every = args.report.record_every();
     let flight = fly(&loaded.scenario, &loaded.origin, record_every, true)?;
     if let Some(folder) = folder {
         write_outputs(folder.path(), &loaded.scenario, &flight)?;
         folder.keep();
     }
-    if args.json {
-        crate::out!("{}\n", wellclear_io::output::summary_json(&flight.summary)?)?;
-    } else {
-        crate::out!("{}", human_summary(&flight.summary, &flight.implausible))?;
-        if let Some(dir) = &args.out {
-            crate::out!("outputs written to {}\n", dir.display())?;
-        }
-    }
-    Ok(())
+    args.report.print(&flight.summary, &flight.implausible, "")
 }
 
 /// A few lines for a person: what flew, how it ended, what it cost, each

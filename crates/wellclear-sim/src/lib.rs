@@ -24,5 +24,5 @@ pub mod wind;
 
 pub use run::{NullObserver, RunSummary, SimError, StepObserver, StepRecord, run};
 pub use scenario::Scenario;
-pub use simulation::{Simulation, StepOutcome};
+pub use simulation::{Flight, FlightStep, Simulation, StepOutcome};
 pub use trajectory::TrajectoryRecorder;

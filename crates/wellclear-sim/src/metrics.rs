@@ -187,6 +187,7 @@ impl RunMetrics {
             target_switches: self.target_switches,
             max_acceleration_mps2: self.max_acceleration_squared.sqrt(),
             warnings: warnings.iter().map(ToString::to_string).collect(),
+            incomplete: None,
         }
     }
 }

@@ -38,6 +38,21 @@ pub enum SimError {
     /// mitigated run and its unmitigated twin.
     #[error("not a mitigated and an unmitigated run of one scenario: {0}")]
     NotPaired(&'static str),
+    /// An outside [`crate::simulation::Flight`] could not fly a step.
+    #[error("flight failed at t = {time_s} s: {message}")]
+    Flight {
+        /// Simulation time, s.
+        time_s: f64,
+        /// Why, one line.
+        message: String,
+    },
+}
+
+/// The simulator's own vehicle never fails a step.
+impl From<std::convert::Infallible> for SimError {
+    fn from(never: std::convert::Infallible) -> Self {
+        match never {}
+    }
 }
 
 /// What an observer sees at each step, before the ownship moves.
@@ -182,6 +197,11 @@ pub struct RunSummary {
     pub max_acceleration_mps2: f64,
     /// Warnings raised by the scenario.
     pub warnings: Vec<String>,
+    /// Why the run stopped before its end (an outside flight's link
+    /// failed): the results cover the steps flown until then. Absent
+    /// from the JSON of a whole run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub incomplete: Option<String>,
 }
 
 impl RunSummary {

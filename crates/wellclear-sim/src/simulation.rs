@@ -18,6 +18,8 @@
 //! maximum time. Normalized separations are measured along the planner's
 //! axes, as the planner reads the safe distances.
 
+use std::convert::Infallible;
+
 use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::Obstacle;
@@ -33,6 +35,33 @@ use wellclear_core::vehicle::{Vehicle, VehicleCommand, VehicleModel};
 
 /// Still air: the wind of a scenario without one.
 const STILL_AIR: Vector3<f64> = Vector3::new(0.0, 0.0, 0.0);
+
+/// What an outside [`Flight`] is handed each step.
+#[derive(Clone, Copy, Debug)]
+pub struct FlightStep<'a> {
+    /// Time at the step's start, s.
+    pub time_s: f64,
+    /// The step's length, s.
+    pub dt_s: f64,
+    /// The ownship's state at the step's start.
+    pub ownship: &'a OwnshipState,
+    /// The planner's command, world NED, m/s²; always finite.
+    pub acceleration_ned_mps2: &'a Vector3<f64>,
+    /// The obstacles' true positions at `time_s`, world NED, m (index `i`
+    /// is the scenario's obstacle `i`).
+    pub obstacle_positions_ned_m: &'a [Point3<f64>],
+    /// Their true velocities, world NED, m/s.
+    pub obstacle_velocities_ned_mps: &'a [Vector3<f64>],
+}
+
+/// Flies the ownship outside the simulator ([`Simulation::step_flown_by`]):
+/// an AirSim vehicle, an autopilot's simulator.
+pub trait Flight {
+    /// Flies `step`'s command over `step.dt_s` and returns the ownship's
+    /// state reached (world NED), or why it could not (one line: the link
+    /// failed, the vehicle refused).
+    fn fly(&mut self, step: &FlightStep<'_>) -> Result<OwnshipState, String>;
+}
 
 /// Whether a run goes on after a step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -188,6 +217,82 @@ impl<'a> Simulation<'a> {
         observer: &mut O,
         planned: impl FnOnce(&Self, &O),
     ) -> Result<StepOutcome, SimError> {
+        self.step_flying(observer, planned, |simulation, u| simulation.fly_vehicle(u))
+    }
+
+    /// [`Self::step`] with the ownship flown by `flight` (an AirSim
+    /// vehicle, an autopilot) instead of the scenario's vehicle: it is
+    /// handed the step's command and the obstacles' true states and returns
+    /// the state reached after `dt`; everything else of the step (sensing,
+    /// planning, metrics, the observer, arrival) is the simulator's own.
+    /// The scenario's wind is not applied (the flight has its own air).
+    pub fn step_flown_by<O: StepObserver + ?Sized, F: Flight + ?Sized>(
+        &mut self,
+        observer: &mut O,
+        flight: &mut F,
+    ) -> Result<StepOutcome, SimError> {
+        self.step_flying(
+            observer,
+            |_, _| {},
+            |simulation, acceleration| {
+                let step = FlightStep {
+                    time_s: simulation.time_s,
+                    dt_s: simulation.dt,
+                    ownship: &simulation.own,
+                    acceleration_ned_mps2: acceleration,
+                    obstacle_positions_ned_m: &simulation.truth,
+                    obstacle_velocities_ned_mps: &simulation.truth_velocity,
+                };
+                let next = flight.fly(&step).map_err(|message| SimError::Flight {
+                    time_s: simulation.time_s,
+                    message,
+                })?;
+                if !next.is_finite() {
+                    return Err(SimError::Flight {
+                        time_s: simulation.time_s,
+                        message: "the flight reported a non-finite state".to_owned(),
+                    });
+                }
+                let flown =
+                    (next.velocity_ned_mps - simulation.own.velocity_ned_mps) / simulation.dt;
+                simulation.metrics.record_flown(&flown);
+                Ok((next, false))
+            },
+        )
+    }
+
+    /// Sets the ownship's state before the first step: where an outside
+    /// [`Flight`] really is when the run starts (a vehicle never starts
+    /// exactly on the scenario's state). Refused after the first step and
+    /// for a non-finite state.
+    pub fn start_from(&mut self, ownship: OwnshipState) -> Result<(), SimError> {
+        let refused = if self.step != 0 {
+            Some("the start state can only be set before the first step")
+        } else if !ownship.is_finite() {
+            Some("the start state is not finite")
+        } else {
+            None
+        };
+        if let Some(why) = refused {
+            return Err(SimError::Flight {
+                time_s: self.time_s,
+                message: why.to_owned(),
+            });
+        }
+        self.own = ownship;
+        Ok(())
+    }
+
+    /// One step, the ownship flown by `fly` (the scenario's vehicle or an
+    /// outside [`Flight`]), which returns the state reached and whether it
+    /// flew the command exactly as the double integrator does.
+    #[inline(always)]
+    fn step_flying<O: StepObserver + ?Sized, E: Into<SimError>>(
+        &mut self,
+        observer: &mut O,
+        planned: impl FnOnce(&Self, &O),
+        fly: impl FnOnce(&mut Self, &Vector3<f64>) -> Result<(OwnshipState, bool), E>,
+    ) -> Result<StepOutcome, SimError> {
         if self.done {
             return Ok(self.final_outcome());
         }
@@ -255,28 +360,7 @@ impl<'a> Simulation<'a> {
         self.metrics.record_command(time_s, self.dt, &plan);
 
         let u = plan.acceleration_ned_mps2;
-        // The double integrator directly, in still air (the Monte Carlo's
-        // every step: no dispatch, no wind); it flies the planner's finite
-        // command exactly, which the metrics took as the acceleration flown.
-        let (next, exact) = match (&mut self.vehicle, &mut self.wind) {
-            (Vehicle::DoubleIntegrator(v), None) => (v.step_in_still_air(&u, self.dt), true),
-            (vehicle, wind) => {
-                let air = wind.as_ref().map_or(STILL_AIR, Wind::now_ned_mps);
-                let flown = vehicle.step(&VehicleCommand::Acceleration(u), &air, self.dt);
-                // The acceleration flown through the air; a gust moves the
-                // aircraft over ground but is not its acceleration.
-                self.metrics.record_flown(&flown);
-                let air = match wind {
-                    Some(wind) => {
-                        let airspeed = (vehicle.ownship(&air).velocity_ned_mps - air).norm();
-                        wind.advance(airspeed, self.dt);
-                        wind.now_ned_mps()
-                    }
-                    None => air,
-                };
-                (vehicle.ownship(&air), false)
-            }
-        };
+        let (next, exact) = fly(self, &u).map_err(Into::into)?;
         self.step += 1;
         // Positions along the planner's x (rotated about the origin, so in
         // the world frame the NED x itself).
@@ -354,6 +438,44 @@ impl<'a> Simulation<'a> {
             metrics: self.metrics.clone(),
             done: self.done,
         })
+    }
+
+    /// Flies the scenario's vehicle over the step under `u`, in the wind.
+    #[inline(always)]
+    fn fly_vehicle(&mut self, u: &Vector3<f64>) -> Result<(OwnshipState, bool), Infallible> {
+        let u = *u;
+        // The double integrator directly, in still air (the Monte Carlo's
+        // every step: no dispatch, no wind); it flies the planner's finite
+        // command exactly, which the metrics took as the acceleration flown.
+        Ok(match (&mut self.vehicle, &mut self.wind) {
+            (Vehicle::DoubleIntegrator(v), None) => (v.step_in_still_air(&u, self.dt), true),
+            (vehicle, wind) => {
+                let air = wind.as_ref().map_or(STILL_AIR, Wind::now_ned_mps);
+                let flown = vehicle.step(&VehicleCommand::Acceleration(u), &air, self.dt);
+                // The acceleration flown through the air; a gust moves the
+                // aircraft over ground but is not its acceleration.
+                self.metrics.record_flown(&flown);
+                let air = match wind {
+                    Some(wind) => {
+                        let airspeed = (vehicle.ownship(&air).velocity_ned_mps - air).norm();
+                        wind.advance(airspeed, self.dt);
+                        wind.now_ned_mps()
+                    }
+                    None => air,
+                };
+                (vehicle.ownship(&air), false)
+            }
+        })
+    }
+
+    /// The scenario flown.
+    pub fn scenario(&self) -> &Scenario {
+        self.scenario
+    }
+
+    /// The guidance step, s.
+    pub fn dt_s(&self) -> f64 {
+        self.dt
     }
 
     /// The planner, in its state after the last step planned.
