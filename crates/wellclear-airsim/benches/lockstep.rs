@@ -487,22 +487,34 @@ fn bench_iteration_h(c: &mut Criterion) {
         "the canned state must make H's intruder critical"
     );
 
-    let mut restart = |_: &mut AirSimClient| start;
     run = Run::new(&scenario, start);
-    c.bench_function("lockstep/iteration_h", |b| {
-        b.iter_custom(|iters| {
-            time_steps(
-                iters,
-                &mut client,
-                &scenario,
-                &options,
-                &mut run,
-                &mut restart,
-            )
-        });
-    });
+    bench_steps(
+        c,
+        "lockstep/iteration_h",
+        &mut client,
+        &scenario,
+        &options,
+        &mut run,
+        |_: &mut AirSimClient| start,
+    );
     drop(client);
     server.join();
+}
+
+/// Benchmarks `name`: guidance steps of `run` through `client`, a run
+/// that ends restarted from `restart`'s state (not timed).
+fn bench_steps<'s>(
+    c: &mut Criterion,
+    name: &str,
+    client: &mut AirSimClient,
+    scenario: &'s Scenario,
+    options: &AirSimOptions,
+    run: &mut Run<'s>,
+    mut restart: impl FnMut(&mut AirSimClient) -> OwnshipState,
+) {
+    c.bench_function(name, |b| {
+        b.iter_custom(|iters| time_steps(iters, client, scenario, options, run, &mut restart));
+    });
 }
 
 // --- lockstep/iteration_h_standin ----------------------------------------
@@ -558,20 +570,17 @@ fn bench_iteration_h_standin(c: &mut Criterion) {
     assert!(client.arm_disarm(true, OWNSHIP).unwrap());
     assert!(client.takeoff(20.0, OWNSHIP).unwrap());
     client.sim_pause(true).unwrap();
-    let mut restart = |client: &mut AirSimClient| standin_start(client, &scenario, &options);
+    let restart = |client: &mut AirSimClient| standin_start(client, &scenario, &options);
     let mut run = Run::new(&scenario, restart(&mut client));
-    c.bench_function("lockstep/iteration_h_standin", |b| {
-        b.iter_custom(|iters| {
-            time_steps(
-                iters,
-                &mut client,
-                &scenario,
-                &options,
-                &mut run,
-                &mut restart,
-            )
-        });
-    });
+    bench_steps(
+        c,
+        "lockstep/iteration_h_standin",
+        &mut client,
+        &scenario,
+        &options,
+        &mut run,
+        restart,
+    );
     drop(client);
     server.shutdown();
 }

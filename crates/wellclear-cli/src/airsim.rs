@@ -92,17 +92,9 @@ fn options_of(args: &AirSimArgs) -> anyhow::Result<(AirSimOptions, Duration)> {
         ))
         .into());
     }
-    let origin = match args.origin_ned[..] {
-        [] => Vector3::from(DEFAULT_ORIGIN_NED_M),
-        [n, e, d] => Vector3::new(n, e, d),
-        _ => {
-            return Err(BadInput(format!(
-                "--origin-ned: expected N,E,D (3 values), got {}",
-                args.origin_ned.len()
-            ))
-            .into());
-        }
-    };
+    let origin = Vector3::from(
+        crate::names::ned_triple("--origin-ned", &args.origin_ned)?.unwrap_or(DEFAULT_ORIGIN_NED_M),
+    );
     if !origin.iter().all(|x| x.is_finite() && x.abs() <= 1e6) {
         return Err(BadInput(format!(
             "--origin-ned {},{},{}: each must be finite and within 1000 km",

@@ -97,3 +97,17 @@ where
         Some(Box::new(self.shown.iter().map(|s| PossibleValue::new(*s))))
     }
 }
+
+/// The three values of an `N,E,D` option (`flag` names it in the error),
+/// `None` when it was not given: clap splits the list, this checks its
+/// length.
+pub fn ned_triple(flag: &str, values: &[f64]) -> Result<Option<[f64; 3]>, crate::BadInput> {
+    match values {
+        [] => Ok(None),
+        [n, e, d] => Ok(Some([*n, *e, *d])),
+        _ => Err(crate::BadInput(format!(
+            "{flag}: expected N,E,D (3 values), got {}",
+            values.len()
+        ))),
+    }
+}

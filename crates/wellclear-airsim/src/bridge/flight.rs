@@ -21,7 +21,7 @@ use wellclear_sim::{FlightStep, Scenario};
 use super::placement::Placement;
 use super::{AirSimOptions, BridgeError, IntruderKind};
 use crate::client::AirSimClient;
-use crate::types::{DrivetrainType, Vector3r, YawMode};
+use crate::types::{DrivetrainType, Pose, Vector3r, YawMode};
 
 /// How long a `moveByVelocity` set-point is held, in guidance steps: longer
 /// than one, so that a late next set-point never lets the vehicle drop
@@ -149,6 +149,52 @@ impl<'c> AirSimFlight<'c> {
         }
     }
 
+    /// Finds the spawn points of the ownship and of the intruder vehicles; a
+    /// vehicle whose spawn could not be found is named in the returned notes
+    /// (taken to have spawned at the PlayerStart).
+    pub(super) fn find_spawns(&mut self) -> Result<Vec<String>, BridgeError> {
+        let mut notes = Vec::new();
+        let mut note = |name: &str, found: bool| {
+            if !found {
+                notes.push(format!(
+                    "AirSim: simGetObjectPose({name:?}) found no actor; its spawn is taken to be the PlayerStart"
+                ));
+            }
+        };
+        if self.vehicle_name.is_empty() {
+            // AirSim's default vehicle is its first; its actor has its name.
+            self.vehicle_name =
+                self.client
+                    .list_vehicles()?
+                    .into_iter()
+                    .next()
+                    .ok_or_else(|| {
+                        BridgeError::Vehicle("listVehicles: AirSim has no vehicle".to_owned())
+                    })?;
+        }
+        let own = self.vehicle_name.clone();
+        let (spawn, found) = self.spawn_of(&own)?;
+        self.spawn_ned_m = spawn;
+        note(&own, found);
+        if self.intruder_kind == IntruderKind::Vehicle {
+            for i in 0..self.intruders.len() {
+                let name = self.intruders[i].name.clone();
+                let (spawn, found) = self.spawn_of(&name)?;
+                self.intruders[i].spawn_ned_m = spawn;
+                note(&name, found);
+            }
+        }
+        Ok(notes)
+    }
+
+    /// Teleports the ownship to the world pose `pose`.
+    pub(super) fn place_ownship(&mut self, pose: &Pose) -> Result<(), BridgeError> {
+        let pose = in_own_frame(pose, &self.spawn_ned_m);
+        self.client
+            .sim_set_vehicle_pose(&pose, true, &self.vehicle_name)?;
+        Ok(())
+    }
+
     /// Moves every shown intruder to its true pose at this step.
     pub(super) fn place_intruders(
         &mut self,
@@ -162,14 +208,13 @@ impl<'c> AirSimFlight<'c> {
             ) else {
                 continue;
             };
-            let mut pose = self.placement.pose_of(p, v);
+            let pose = self.placement.pose_of(p, v);
             match self.intruder_kind {
-                IntruderKind::Vehicle => {
-                    pose.position =
-                        Vector3r::from_ned(&(pose.position.to_ned() - intruder.spawn_ned_m));
-                    self.client
-                        .sim_set_vehicle_pose(&pose, true, &intruder.name)?
-                }
+                IntruderKind::Vehicle => self.client.sim_set_vehicle_pose(
+                    &in_own_frame(&pose, &intruder.spawn_ned_m),
+                    true,
+                    &intruder.name,
+                )?,
                 IntruderKind::Object => {
                     if !self
                         .client
@@ -236,6 +281,15 @@ impl<'c> AirSimFlight<'c> {
             std::thread::sleep(wait);
         }
         Ok(())
+    }
+}
+
+/// A world pose in the own frame of a vehicle spawned at `spawn_ned_m`, in
+/// which AirSim's vehicle poses are.
+fn in_own_frame(pose: &Pose, spawn_ned_m: &Vector3<f64>) -> Pose {
+    Pose {
+        position: Vector3r::from_ned(&(pose.position.to_ned() - spawn_ned_m)),
+        orientation: pose.orientation,
     }
 }
 

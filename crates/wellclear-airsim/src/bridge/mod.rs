@@ -22,7 +22,7 @@ pub use flight::{AirSimFlight, ShownIntruder};
 pub use placement::{DEFAULT_ORIGIN_NED_M, Placement};
 
 use crate::client::{AirSimClient, ClientError};
-use crate::types::{LandedState, Vector3r};
+use crate::types::LandedState;
 
 /// How the intruders appear in AirSim.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -209,7 +209,7 @@ pub fn fly_in_airsim(
     let mut flight = AirSimFlight::new(client, scenario, options)?;
     let mut simulation = Simulation::try_new(scenario)?;
     take_off(&mut flight, options)?;
-    let mut notes = find_spawns(&mut flight)?;
+    let mut notes = flight.find_spawns()?;
     run_up(&mut flight, scenario, options)?;
     simulation.start_from(flight.read_ownship()?)?;
 
@@ -297,11 +297,8 @@ fn run_up(
 ) -> Result<(), BridgeError> {
     let start = &scenario.ownship;
     let behind = start.position_ned_m - start.velocity_ned_mps * options.run_up_s;
-    let mut pose = options.placement.pose_of(&behind, &start.velocity_ned_mps);
-    // simSetVehiclePose is in the vehicle's own frame, whose origin is its spawn.
-    pose.position = Vector3r::from_ned(&(pose.position.to_ned() - flight.spawn_ned_m));
-    let name = flight.vehicle_name.clone();
-    flight.client.sim_set_vehicle_pose(&pose, true, &name)?;
+    let pose = options.placement.pose_of(&behind, &start.velocity_ned_mps);
+    flight.place_ownship(&pose)?;
     let truth: Vec<_> = scenario.obstacles.iter().map(|o| o.state_at(0.0)).collect();
     let (positions, velocities): (Vec<_>, Vec<_>) = truth.into_iter().unzip();
     flight.place_intruders(&positions, &velocities)?;
@@ -312,44 +309,6 @@ fn run_up(
         flight.started = None;
     }
     Ok(())
-}
-
-/// Finds the spawn points of the ownship and of the intruder vehicles; a
-/// vehicle whose spawn could not be found is named in the returned notes
-/// (taken to have spawned at the PlayerStart).
-fn find_spawns(flight: &mut AirSimFlight<'_>) -> Result<Vec<String>, BridgeError> {
-    let mut notes = Vec::new();
-    let mut note = |name: &str, found: bool| {
-        if !found {
-            notes.push(format!(
-                "AirSim: simGetObjectPose({name:?}) found no actor; its spawn is taken to be the PlayerStart"
-            ));
-        }
-    };
-    if flight.vehicle_name.is_empty() {
-        // AirSim's default vehicle is its first; its actor has its name.
-        flight.vehicle_name = flight
-            .client
-            .list_vehicles()?
-            .into_iter()
-            .next()
-            .ok_or_else(|| {
-                BridgeError::Vehicle("listVehicles: AirSim has no vehicle".to_owned())
-            })?;
-    }
-    let own = flight.vehicle_name.clone();
-    let (spawn, found) = flight.spawn_of(&own)?;
-    flight.spawn_ned_m = spawn;
-    note(&own, found);
-    if flight.intruder_kind == IntruderKind::Vehicle {
-        for i in 0..flight.intruders.len() {
-            let name = flight.intruders[i].name.clone();
-            let (spawn, found) = flight.spawn_of(&name)?;
-            flight.intruders[i].spawn_ned_m = spawn;
-            note(&name, found);
-        }
-    }
-    Ok(notes)
 }
 
 /// After a whole run: the ownship hovers and a lockstep simulator runs on.

@@ -401,14 +401,8 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     if let Some(speed) = args.speed_mps {
         config.mission.speed_mps = speed;
     }
-    if !args.wind_mps.is_empty() {
-        let [n, e, d] = args.wind_mps[..] else {
-            return Err(bad(format!(
-                "--wind-mps: expected N,E,D (3 values), got {}",
-                args.wind_mps.len()
-            )));
-        };
-        config.wind.mean_ned_mps = [n, e, d].into();
+    if let Some(wind) = crate::names::ned_triple("--wind-mps", &args.wind_mps)? {
+        config.wind.mean_ned_mps = wind.into();
     }
     if let Some(sigma) = args.gust_sigma_mps {
         config.wind.gust_sigma_mps = sigma;
