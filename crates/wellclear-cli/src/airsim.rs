@@ -8,10 +8,12 @@ use std::time::Duration;
 use anyhow::Context;
 use nalgebra::Vector3;
 use wellclear_airsim::bridge::{
-    AirSimOptions, DEFAULT_ORIGIN_NED_M, IntruderKind, Placement, check_scenario, fly_in_airsim,
+    AirSimOptions, AirSimRun, DEFAULT_ORIGIN_NED_M, DetectionAddress, DetectionReceiver,
+    DetectionReport, IntruderKind, Placement, check_scenario, detection_camera, fly_in_airsim_with,
 };
 use wellclear_airsim::client::AirSimClient;
 use wellclear_airsim::rpc::DEFAULT_PORT;
+use wellclear_core::named::Named;
 
 use crate::BadInput;
 use crate::load::load_scenario;
@@ -65,6 +67,13 @@ pub struct AirSimArgs {
     /// scenario's multirotor's response_time_s, 0.67 s).
     #[arg(long, value_name = "S")]
     velocity_response_s: Option<f64>,
+    /// Take the intruder detections from an external tracker, as JSON
+    /// datagrams {"time_s", "azimuth_rad", "elevation_rad", "range_m"?}
+    /// (AirSim's clock, world NED angles) on this UDP port, instead of the
+    /// scenario's first camera's model (docs/airsim.md); `udp:PORT` listens
+    /// on 127.0.0.1.
+    #[arg(long, value_name = "udp:[HOST:]PORT")]
+    detections: Option<String>,
     /// Time-out of each RPC, s; the take-off, which AirSim answers when it
     /// is done, is given 90 % of it, at most 20 s.
     #[arg(long, value_name = "S", default_value_t = 30.0)]
@@ -130,11 +139,12 @@ pub fn run(args: &AirSimArgs) -> anyhow::Result<()> {
     let (options, timeout) = options_of(args)?;
     check_scenario(&loaded.scenario, &options)
         .map_err(|e| BadInput(format!("{}: {e}", loaded.origin)))?;
+    let detections = detections_of(args, &loaded)?;
     let folder = args.report.prepare(&loaded)?;
     loaded.print_warnings();
     let mut client = AirSimClient::connect(&args.address, timeout)
         .with_context(|| format!("connecting to AirSim at {}", args.address))?;
-    let flown = fly_in_airsim(&mut client, &loaded.scenario, &options)
+    let flown = fly_in_airsim_with(&mut client, &loaded.scenario, &options, detections)
         .with_context(|| format!("flying {} in AirSim", loaded.origin))?;
     if let Some(folder) = folder {
         wellclear_io::write_run_outputs(
@@ -144,17 +154,102 @@ pub fn run(args: &AirSimArgs) -> anyhow::Result<()> {
             &flown.summary,
         )
         .with_context(|| format!("writing outputs to {}", folder.path().display()))?;
+        if flown.detections.is_some() {
+            let path = folder.path().join("summary.json");
+            let text = serde_json::to_string_pretty(&summary_value(&flown)?)? + "\n";
+            wellclear_io::atomic::write_atomically(&path, text.as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
         folder.keep();
     }
-    let server = format!(
+    let mut preface = format!(
         "AirSim server version {} ({})\n",
         client.server_version(),
         client.flavour()
     );
-    args.report
-        .print(&flown.summary, &flown.implausible, &server)?;
+    match &flown.detections {
+        Some(_) if args.report.is_json() => {
+            crate::out!(
+                "{}\n",
+                serde_json::to_string_pretty(&summary_value(&flown)?)?
+            )?;
+        }
+        detections => {
+            if let Some(report) = detections {
+                preface.push_str(&detections_line(report));
+            }
+            args.report
+                .print(&flown.summary, &flown.implausible, &preface)?;
+        }
+    }
     match &flown.summary.incomplete {
         Some(why) => Err(anyhow::anyhow!("the run is incomplete: {why}")),
         None => Ok(()),
     }
+}
+
+/// The `--detections` socket, bound before anything connects (a bad
+/// address, a port in use or a scenario without a camera is exit 2).
+fn detections_of(
+    args: &AirSimArgs,
+    loaded: &crate::load::Loaded,
+) -> anyhow::Result<Option<DetectionReceiver>> {
+    let Some(text) = &args.detections else {
+        return Ok(None);
+    };
+    let address: DetectionAddress = text
+        .parse()
+        .map_err(|e| BadInput(format!("--detections {e}")))?;
+    detection_camera(&loaded.scenario).map_err(|e| BadInput(format!("{}: {e}", loaded.origin)))?;
+    let receiver =
+        DetectionReceiver::bind(&address).map_err(|e| BadInput(format!("--detections {e}")))?;
+    Ok(Some(receiver))
+}
+
+/// The run's summary with its `detections` (their counts per reason).
+fn summary_value(flown: &AirSimRun) -> anyhow::Result<serde_json::Value> {
+    let mut value = serde_json::to_value(&flown.summary)?;
+    if let (Some(report), Some(object)) = (&flown.detections, value.as_object_mut()) {
+        let counts = &report.counts;
+        let rejected: serde_json::Map<String, serde_json::Value> = counts
+            .rejected
+            .iter()
+            .map(|(reason, n)| (reason.name().to_owned(), (*n).into()))
+            .collect();
+        object.insert(
+            "detections".to_owned(),
+            serde_json::json!({
+                "address": report.address,
+                "clock_origin_s": report.clock_origin_s,
+                "received": counts.received,
+                "accepted": counts.accepted,
+                "pending": counts.pending,
+                "rejected": rejected,
+            }),
+        );
+    }
+    Ok(value)
+}
+
+/// The human summary's line of the detections.
+fn detections_line(report: &DetectionReport) -> String {
+    let counts = &report.counts;
+    let rejected: Vec<String> = counts
+        .rejected
+        .iter()
+        .filter(|(_, n)| **n > 0)
+        .map(|(reason, n)| format!("{reason} {n}"))
+        .collect();
+    format!(
+        "detections on {}: {} received, {} to the tracker, {} rejected{}\n",
+        report.address,
+        counts.received,
+        counts.accepted,
+        counts.rejected_total(),
+        if rejected.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", rejected.join(", "))
+        }
+    )
 }

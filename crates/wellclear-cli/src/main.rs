@@ -9,6 +9,7 @@
 mod airsim;
 mod demo;
 mod load;
+mod mavlink;
 mod mc;
 mod names;
 mod outputs;
@@ -55,6 +56,10 @@ enum Command {
     /// Fly a scenario in AirSim, Colosseum or Cosys-AirSim (the paper's H
     /// and A), the ownship an AirSim multirotor.
     Airsim(Box<airsim::AirSimArgs>),
+    /// Be the companion computer of a PX4 or ArduPilot autopilot over
+    /// MAVLink: ADS-B traffic in, avoidance set-points and COLLISION
+    /// reports out.
+    Mavlink(Box<mavlink::MavlinkArgs>),
     /// Monte Carlo safety evaluation: NMAC and loss-of-well-clear risk ratios
     /// over many encounters, unmitigated against mitigated.
     #[command(args_conflicts_with_subcommands = true)]
@@ -103,6 +108,7 @@ fn main() -> ExitCode {
         Command::Probe(args) => probe::run(&args),
         Command::Track(args) => track::run(&args),
         Command::Airsim(args) => airsim::run(&args),
+        Command::Mavlink(args) => mavlink::run(&args),
         Command::Mc { action: None, args } => mc::run(&args),
         Command::Mc {
             action: Some(McAction::Merge(args)),

@@ -124,6 +124,11 @@ impl ReportArgs {
         Ok(Some(prepare_out_dir(dir)?))
     }
 
+    /// Whether the summary is printed as JSON (`--json`).
+    pub fn is_json(&self) -> bool {
+        self.json
+    }
+
     /// One trajectory row every this many steps, recorded only for `--out`.
     pub fn record_every(&self) -> Option<u64> {
         self.out.as_ref().map(|_| self.trajectory.trajectory_every)

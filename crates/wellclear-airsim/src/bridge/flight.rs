@@ -18,6 +18,7 @@ use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
 use wellclear_sim::{FlightStep, Scenario};
 
+use super::detections::DetectionReceiver;
 use super::placement::Placement;
 use super::{AirSimOptions, BridgeError, IntruderKind};
 use crate::client::AirSimClient;
@@ -71,6 +72,10 @@ pub struct AirSimFlight<'c> {
     pub(super) velocity_response_s: f64,
     /// Wall-clock pacing without lockstep: when the run started.
     pub(super) started: Option<Instant>,
+    /// AirSim's clock at the last `getMultirotorState`, ns.
+    pub(super) timestamp_ns: u64,
+    /// External detections (`--detections`), drained after every step.
+    pub(super) detections: Option<DetectionReceiver>,
 }
 
 impl<'c> AirSimFlight<'c> {
@@ -112,12 +117,15 @@ impl<'c> AirSimFlight<'c> {
             lockstep: options.lockstep,
             velocity_response_s: super::velocity_response_s(scenario, options),
             started: None,
+            timestamp_ns: 0,
+            detections: None,
         })
     }
 
     /// The ownship's state now, in the scenario's frame.
     pub(super) fn read_ownship(&mut self) -> Result<OwnshipState, BridgeError> {
         let state = self.client.get_multirotor_state(&self.vehicle_name)?;
+        self.timestamp_ns = state.timestamp;
         let k = &state.kinematics_estimated;
         let world = Point3::from(k.position.to_ned() + self.spawn_ned_m);
         let own = OwnshipState::new(
@@ -310,6 +318,16 @@ impl AirSimFlight<'_> {
             step.ownship.velocity_ned_mps + step.acceleration_ned_mps2 * self.velocity_response_s;
         self.command_velocity(&setpoint_ned_mps, SETPOINT_HOLD_STEPS * step.dt_s)?;
         self.advance(step.dt_s, step.time_s + step.dt_s)?;
-        self.read_ownship()
+        let own = self.read_ownship()?;
+        let now_s = self.clock_s();
+        if let Some(detections) = &mut self.detections {
+            detections.drain(now_s, own.position_ned_m);
+        }
+        Ok(own)
+    }
+
+    /// AirSim's clock at the last state read, s.
+    pub(super) fn clock_s(&self) -> f64 {
+        self.timestamp_ns as f64 * 1e-9
     }
 }

@@ -7,17 +7,26 @@
 //! `run_up_s` behind its start on its initial velocity and flies that
 //! velocity for `run_up_s`, so that it crosses its start moving as the
 //! scenario says; the run starts from the state AirSim then reports.
+//!
+//! With external detections ([`fly_in_airsim_with`], [`detections`]) the
+//! scenario's first camera is replaced by what a tracker outside sends.
 
+pub mod detections;
 mod flight;
 mod placement;
 
 use wellclear_core::named::{Named, ParseNameError};
 use wellclear_core::vehicle::{MultirotorConfig, VehicleConfig, VehicleModel};
 use wellclear_sense::SensorConfig;
+use wellclear_sense::config::CameraSensor;
 use wellclear_sim::plausibility::PlausibilityCheck;
 use wellclear_sim::trajectory::TrajectoryRow;
 use wellclear_sim::{RunSummary, Scenario, SimError, Simulation, StepOutcome, TrajectoryRecorder};
 
+pub use detections::{
+    DetectionAddress, DetectionCounts, DetectionError, DetectionReceiver, DetectionReport,
+    Rejection, check_time, parse_datagram,
+};
 pub use flight::{AirSimFlight, ShownIntruder};
 pub use placement::{DEFAULT_ORIGIN_NED_M, Placement};
 
@@ -137,6 +146,8 @@ pub struct AirSimRun {
     pub rows: Vec<TrajectoryRow>,
     /// The plausibility warnings of the run.
     pub implausible: Vec<String>,
+    /// What the external detections came to (`None` without them).
+    pub detections: Option<DetectionReport>,
 }
 
 impl AirSimRun {
@@ -198,6 +209,29 @@ pub fn check_scenario(scenario: &Scenario, options: &AirSimOptions) -> Result<()
     Ok(())
 }
 
+/// The index of the sensor external detections replace: the scenario's
+/// first camera.
+///
+/// # Errors
+/// A scenario without a camera.
+pub fn detection_camera(scenario: &Scenario) -> Result<(usize, CameraSensor), BridgeError> {
+    scenario
+        .sensing
+        .sensors
+        .iter()
+        .enumerate()
+        .find_map(|(index, sensor)| match sensor {
+            SensorConfig::Camera(camera) => Some((index, *camera)),
+            _ => None,
+        })
+        .ok_or_else(|| {
+            BridgeError::Scenario(format!(
+                "--detections replaces a camera sensor, and the scenario's sensors are {}: add one (--sensor camera)",
+                scenario.sensing.label()
+            ))
+        })
+}
+
 /// Flies `scenario` in AirSim through `client` (module docs). A link that
 /// fails during the run ends it early: the run so far is returned, its
 /// summary marked `incomplete`; a failure before the run is an error.
@@ -206,12 +240,38 @@ pub fn fly_in_airsim(
     scenario: &Scenario,
     options: &AirSimOptions,
 ) -> Result<AirSimRun, BridgeError> {
+    fly_in_airsim_with(client, scenario, options, None)
+}
+
+/// [`fly_in_airsim`], with the scenario's first camera
+/// ([`detection_camera`]) replaced by the detections `detections` receives
+/// ([`detections`]): drained after every step, handed to the tracker at
+/// the camera's frames.
+///
+/// # Errors
+/// As [`fly_in_airsim`]; a scenario without a camera, given detections.
+pub fn fly_in_airsim_with(
+    client: &mut AirSimClient,
+    scenario: &Scenario,
+    options: &AirSimOptions,
+    detections: Option<DetectionReceiver>,
+) -> Result<AirSimRun, BridgeError> {
     let mut flight = AirSimFlight::new(client, scenario, options)?;
     let mut simulation = Simulation::try_new(scenario)?;
+    if let Some(receiver) = &detections {
+        let (index, camera) = detection_camera(scenario)?;
+        simulation.set_frame_sensor(index, Box::new(receiver.sensor(&camera)))?;
+    }
+    flight.detections = detections;
     take_off(&mut flight, options)?;
     let mut notes = flight.find_spawns()?;
     run_up(&mut flight, scenario, options)?;
-    simulation.start_from(flight.read_ownship()?)?;
+    let start = flight.read_ownship()?;
+    let now_s = flight.clock_s();
+    if let Some(receiver) = &mut flight.detections {
+        receiver.start(now_s, start.position_ned_m);
+    }
+    simulation.start_from(start)?;
 
     let mut check = PlausibilityCheck::new(scenario);
     let mut recorder = options.record_every.map(TrajectoryRecorder::with_stride);
@@ -245,6 +305,7 @@ pub fn fly_in_airsim(
         summary,
         rows: recorder.map(|r| r.rows).unwrap_or_default(),
         implausible,
+        detections: flight.detections.as_ref().map(DetectionReceiver::report),
     })
 }
 
