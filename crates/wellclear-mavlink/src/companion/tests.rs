@@ -939,3 +939,23 @@ fn a_hundred_intruders_all_confirm() {
     assert_eq!((status.adsb_before_home, status.adsb_accepted), (100, 300));
     assert_eq!(status.takeovers, 0);
 }
+
+/// Failsafe: traffic that falls silent. Its track coasts (predicted on at
+/// its velocity, still avoided) for the tracker's `delete_after_s`, 4 s,
+/// then is dropped.
+#[test]
+fn silent_traffic_coasts_then_is_dropped() {
+    let mut h = px4();
+    h.intruders.push(Intruder {
+        icao: 0x300000,
+        position: Point3::new(6000.0, 3000.0, -300.0),
+        velocity: Vector3::new(0.0, -30.0, 0.0),
+    });
+    h.run_until(6.0);
+    assert_eq!(h.companion.status().tracks_confirmed, 1);
+    h.intruders.clear();
+    h.run_until(8.0);
+    assert_eq!(h.companion.status().tracks_confirmed, 1, "coasting");
+    h.run_until(12.0);
+    assert_eq!(h.companion.status().tracks_confirmed, 0, "dropped");
+}
