@@ -34,7 +34,8 @@ const MAX_DESTINATION_RANGE_M: f64 = 100_000.0;
 pub struct MavlinkArgs {
     /// The link, as the mavlink crate spells it: `udpin:0.0.0.0:14540`
     /// (PX4 SITL's offboard port), `udpout:127.0.0.1:14580`,
-    /// `tcpout:127.0.0.1:5760` (ArduPilot SITL), `tcpin:…`.
+    /// `tcpout:127.0.0.1:5760` (ArduPilot SITL), `tcpin:…`,
+    /// `serial:/dev/ttyACM0:57600`.
     #[arg(long, value_name = "URL")]
     connect: String,
     /// The autopilot's firmware: `auto` reads it from its HEARTBEAT.

@@ -499,16 +499,94 @@ fn bad_arguments_exit_2_with_one_line() {
 }
 
 #[test]
-fn an_unreachable_or_unsupported_link_exits_1_with_one_line() {
+fn an_unreachable_link_exits_1_with_one_line() {
     let closed = std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
         .unwrap();
     let tcp = format!("tcpout:{closed}");
-    for connect in [tcp.as_str(), "serial:/dev/ttyACM0:57600"] {
+    for connect in [tcp.as_str(), "serial:/dev/wellclear-no-such-port:57600"] {
         let output = wellclear(&["mavlink", "--connect", connect, "--connect-timeout-s", "1"]);
         let text = stderr(&output);
         assert_eq!(output.status.code(), Some(1), "{connect}: {text}");
         assert_eq!(text.trim_end().lines().count(), 1, "{connect}: {text}");
+        assert!(text.contains(connect), "{connect}: {text}");
     }
+}
+
+/// The companion on a serial port: a pseudo-terminal pair, whose other end
+/// plays a PX4 that only sends its heartbeat.
+#[cfg(unix)]
+#[test]
+fn the_companion_talks_over_a_serial_port() {
+    use mavlink::dialects::common::{HEARTBEAT_DATA, MavAutopilot, MavModeFlag, MavState, MavType};
+    use serialport::SerialPort as _;
+    use std::io::{Read as _, Write as _};
+    use wellclear_mavlink::MavMessage;
+    use wellclear_mavlink::wire::{Identity, Wire};
+
+    let (mut autopilot, port) = serialport::TTYPort::pair().unwrap();
+    let path = port.name().unwrap();
+    drop(port);
+    let connect = format!("serial:{path}:57600");
+    let companion = Command::new(binary())
+        .args([
+            "mavlink",
+            "--connect",
+            &connect,
+            "--max-time-s",
+            "3",
+            "--json",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut wire = Wire::new(
+        Identity {
+            system_id: 1,
+            component_id: 1,
+        },
+        None,
+    );
+    let heartbeat = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: (4 << 16) | (4 << 24),
+        mavtype: MavType::MAV_TYPE_QUADROTOR,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+        base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+            | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED,
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    });
+    autopilot
+        .set_timeout(std::time::Duration::from_millis(50))
+        .unwrap();
+    let (mut frame, mut bytes, mut received) = (Vec::new(), [0u8; 512], Vec::new());
+    let mut companion_heartbeats = 0;
+    let started = std::time::Instant::now();
+    while started.elapsed() < std::time::Duration::from_secs(4) {
+        frame.clear();
+        wire.encode(&heartbeat, &mut frame);
+        // The companion may not have opened the port yet: then it is lost.
+        let _ = autopilot.write_all(&frame);
+        if let Ok(count) = autopilot.read(&mut bytes) {
+            received.clear();
+            wire.decode_stream(&bytes[..count], &mut received);
+            companion_heartbeats += received
+                .iter()
+                .filter(|r| {
+                    r.header.component_id == 191 && matches!(r.message, MavMessage::HEARTBEAT(_))
+                })
+                .count();
+        }
+    }
+    let output = companion.wait_with_output().unwrap();
+    assert!(output.status.success(), "{}", stderr(&output));
+    let summary: Value = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(summary["companion"]["autopilot"], "px4", "{summary}");
+    assert!(
+        summary["frames_received"].as_u64().unwrap() >= 10,
+        "{summary}"
+    );
+    assert!(companion_heartbeats >= 2, "{companion_heartbeats}");
 }

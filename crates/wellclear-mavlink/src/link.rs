@@ -1,5 +1,5 @@
 //! The connections to the autopilot, spelt as the `mavlink` crate and
-//! MAVProxy spell them, over `std::net` only.
+//! MAVProxy spell them, over `std::net` (and the `serialport` crate).
 //!
 //! | Address | What it does |
 //! |---|---|
@@ -7,7 +7,7 @@
 //! | `udpout:127.0.0.1:14580` | binds an ephemeral port, connected to the address (only its datagrams arrive) |
 //! | `tcpout:127.0.0.1:5760` | connects to the address |
 //! | `tcpin:0.0.0.0:5760` | listens on the address and accepts one client |
-//! | `serial:/dev/ttyACM0:57600` | parses, but is not built in ([`LinkError::Unsupported`]) |
+//! | `serial:/dev/ttyACM0:57600` | opens the serial port at the baud rate (8N1, no flow control): a byte stream, as TCP |
 //!
 //! Hosts are IP literals (IPv6 in brackets, `udpin:[::1]:14540`) or
 //! `localhost` (127.0.0.1): no name resolution, so that a link never waits
@@ -50,7 +50,7 @@ pub enum LinkAddress {
     TcpIn(SocketAddr),
     /// TCP, connecting to this address.
     TcpOut(SocketAddr),
-    /// A serial port at a baud rate (parsed, not opened).
+    /// A serial port at a baud rate.
     Serial {
         /// The device, e.g. `/dev/ttyACM0`.
         path: String,
@@ -174,20 +174,16 @@ pub enum LinkError {
         /// The link's address.
         address: String,
     },
-    /// A kind of link that is not built in (serial).
-    #[error("{address}: {reason}")]
-    Unsupported {
-        /// The link's address.
-        address: String,
-        /// Why, and what to do instead.
-        reason: String,
-    },
 }
 
 /// The socket under a [`Link`].
 enum Socket {
     Udp(UdpSocket),
     Tcp(TcpStream),
+    /// A serial port (8N1, no flow control): a byte stream like TCP, which
+    /// never "closes" (a cable pulled is silence, handled by the
+    /// companion's link-lost failsafe; a device gone is an I/O error).
+    Serial(Box<dyn serialport::SerialPort>),
 }
 
 /// An open connection: whole datagrams (UDP) or a byte stream (TCP).
@@ -204,7 +200,7 @@ impl Link {
     ///
     /// # Errors
     /// [`LinkError::Io`] if a socket cannot be bound, connected or accepted
-    /// in time; [`LinkError::Unsupported`] for a serial port.
+    /// in time, or a serial port cannot be opened.
     pub fn open(address: &LinkAddress, connect_timeout: Duration) -> Result<Self, LinkError> {
         let io = |source: std::io::Error| LinkError::Io {
             address: address.to_string(),
@@ -231,11 +227,12 @@ impl Link {
                 Socket::Tcp(accept_one(local, connect_timeout).map_err(io)?),
                 None,
             ),
-            LinkAddress::Serial { .. } => {
-                return Err(LinkError::Unsupported {
-                    address: address.to_string(),
-                    reason: "serial links are not built in: bridge with mavlink-router or mavproxy to udp".to_owned(),
-                });
+            LinkAddress::Serial { path, baud } => {
+                let port = serialport::new(path, *baud)
+                    .timeout(MIN_READ_TIMEOUT)
+                    .open()
+                    .map_err(|e| io(e.into()))?;
+                (Socket::Serial(port), None)
             }
         };
         if let Socket::Tcp(stream) = &socket {
@@ -274,7 +271,8 @@ impl Link {
     pub fn recv(&mut self, timeout: Duration, buffer: &mut Vec<u8>) -> Result<usize, LinkError> {
         buffer.clear();
         buffer.resize(MAX_READ_BYTES, 0);
-        let timeout = Some(timeout.max(MIN_READ_TIMEOUT));
+        let wait = timeout.max(MIN_READ_TIMEOUT);
+        let timeout = Some(wait);
         let result =
             match &mut self.socket {
                 Socket::Udp(socket) => socket.set_read_timeout(timeout).and_then(|()| {
@@ -292,6 +290,10 @@ impl Link {
                     Ok(0) => Err(ErrorKind::UnexpectedEof.into()),
                     other => other,
                 }),
+                Socket::Serial(port) => port
+                    .set_timeout(wait)
+                    .map_err(std::io::Error::from)
+                    .and_then(|()| port.read(buffer)),
             };
         let count = match result {
             Ok(count) => count,
@@ -320,6 +322,7 @@ impl Link {
             },
             (Socket::Udp(socket), _) => socket.send(bytes).map(|_| ()),
             (Socket::Tcp(stream), _) => stream.write_all(bytes),
+            (Socket::Serial(port), _) => port.write_all(bytes),
         };
         match result {
             Ok(()) => Ok(true),
@@ -332,6 +335,7 @@ impl Link {
         match &self.socket {
             Socket::Udp(socket) => socket.local_addr().ok(),
             Socket::Tcp(stream) => stream.local_addr().ok(),
+            Socket::Serial(_) => None,
         }
     }
 
@@ -341,6 +345,7 @@ impl Link {
         match &self.socket {
             Socket::Udp(_) => self.peer,
             Socket::Tcp(stream) => stream.peer_addr().ok(),
+            Socket::Serial(_) => None,
         }
     }
 
@@ -485,13 +490,48 @@ mod tests {
         );
     }
 
+    /// A pseudo-terminal pair stands in for the autopilot's serial port.
+    #[cfg(unix)]
     #[test]
-    fn serial_is_unsupported() {
-        let Err(err) = Link::open(&parse("serial:/dev/ttyACM0:57600"), WAIT) else {
-            panic!("serial opened");
+    fn serial_ports_carry_bytes_both_ways() {
+        use serialport::SerialPort as _;
+        let (mut autopilot, port) = serialport::TTYPort::pair().unwrap();
+        let path = port.name().unwrap();
+        drop(port);
+        let mut link = Link::open(&parse(&format!("serial:{path}:57600")), WAIT).unwrap();
+        assert!(!link.is_datagram());
+        assert_eq!((link.local_addr(), link.peer_addr()), (None, None));
+        autopilot.write_all(b"to the companion").unwrap();
+        let mut buffer = Vec::new();
+        let mut received = Vec::new();
+        while received.len() < 16 {
+            recv_some(&mut link, &mut buffer);
+            received.extend_from_slice(&buffer);
+        }
+        assert_eq!(received, b"to the companion");
+        assert!(link.send(b"to the autopilot").unwrap());
+        let mut back = [0u8; 16];
+        autopilot.set_timeout(WAIT).unwrap();
+        autopilot.read_exact(&mut back).unwrap();
+        assert_eq!(&back, b"to the autopilot");
+        // Nothing arriving is a quiet wait, not an error.
+        assert_eq!(
+            link.recv(Duration::from_millis(20), &mut buffer).unwrap(),
+            0
+        );
+    }
+
+    #[test]
+    fn a_missing_serial_port_is_an_io_error_naming_it() {
+        let Err(err) = Link::open(&parse("serial:/dev/wellclear-no-such-port:57600"), WAIT) else {
+            panic!("opened");
         };
-        assert!(matches!(err, LinkError::Unsupported { .. }));
-        assert!(err.to_string().contains("mavlink-router"), "{err}");
+        assert!(matches!(err, LinkError::Io { .. }), "{err:?}");
+        assert!(
+            err.to_string()
+                .starts_with("serial:/dev/wellclear-no-such-port:57600: "),
+            "{err}"
+        );
     }
 
     #[test]
