@@ -62,6 +62,21 @@ pub const SIGNATURE_BYTES: usize = 13;
 /// signature.
 pub const MAX_FRAME_BYTES: usize = HEADER_BYTES + 255 + 2 + SIGNATURE_BYTES;
 
+/// A message's `time_boot_ms` for a time in seconds since start: rounded
+/// milliseconds, wrapping at 2³² ms (49.7 days) like an autopilot's boot
+/// clock; a negative or NaN time is 0.
+///
+/// ```
+/// use wellclear_mavlink::wire::time_boot_ms;
+/// assert_eq!(time_boot_ms(1.2345), 1235);
+/// assert_eq!(time_boot_ms(4_294_967.296), 0);
+/// assert_eq!((time_boot_ms(-1.0), time_boot_ms(f64::NAN)), (0, 0));
+/// ```
+pub fn time_boot_ms(time_s: f64) -> u32 {
+    // `as u64` saturates; the wrap keeps the low 32 bits.
+    ((time_s.max(0.0) * 1000.0).round() as u64 % (1u64 << 32)) as u32
+}
+
 /// The incompatibility flag of a signed frame.
 const IFLAG_SIGNED: u8 = 0x01;
 /// 60 s in the signature timestamp's 10 µs units.

@@ -661,8 +661,7 @@ fn setpoint_message(
         SetpointKind::Acceleration => (Vector3::zeros(), *value, ACCELERATION_TYPE_MASK),
     };
     MavMessage::SET_POSITION_TARGET_LOCAL_NED(SET_POSITION_TARGET_LOCAL_NED_DATA {
-        // Milliseconds of companion time, wrapping like a boot clock.
-        time_boot_ms: ((t.max(0.0) * 1000.0) as u64 % (1u64 << 32)) as u32,
+        time_boot_ms: crate::wire::time_boot_ms(t),
         x: 0.0,
         y: 0.0,
         z: 0.0,

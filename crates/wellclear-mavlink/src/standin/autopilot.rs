@@ -951,9 +951,7 @@ impl Autopilot {
     }
 
     fn time_boot_ms(&self) -> u32 {
-        (self.time_s * 1000.0)
-            .round()
-            .clamp(0.0, f64::from(u32::MAX)) as u32
+        crate::wire::time_boot_ms(self.time_s)
     }
 
     fn heartbeat(&self) -> MavMessage {

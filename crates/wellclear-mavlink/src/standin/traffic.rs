@@ -302,7 +302,7 @@ impl Traffic {
         }
         if self.faults.nan_fields && self.nan.due(time_s) {
             out.push(MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
-                time_boot_ms: (time_s * 1000.0).round().clamp(0.0, f64::from(u32::MAX)) as u32,
+                time_boot_ms: crate::wire::time_boot_ms(time_s),
                 x: f32::NAN,
                 y: f32::NAN,
                 z: f32::NAN,
