@@ -90,6 +90,10 @@ const VERTICAL_LEG_HORIZONTAL: f64 = 1e-9;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MissionFrame {
     mission_from_ned: Rotation3<f64>,
+    /// Its transpose, `ned_from_mission`, kept so that both rotations read
+    /// their matrix column by column from contiguous memory (the products
+    /// are the same; only the layout differs).
+    ned_from_mission: Matrix3<f64>,
 }
 
 impl MissionFrame {
@@ -134,6 +138,7 @@ impl MissionFrame {
         let matrix = Matrix3::from_rows(&[x.transpose(), y.transpose(), z.transpose()]);
         Ok(Self {
             mission_from_ned: Rotation3::from_matrix_unchecked(matrix),
+            ned_from_mission: matrix.transpose(),
         })
     }
 
@@ -175,37 +180,34 @@ impl MissionFrame {
     /// rotating the rest.
     #[inline]
     pub fn along_leg(&self, vector_ned: &Vector3<f64>) -> f64 {
-        self.mission_from_ned
-            .matrix()
-            .row(0)
-            .transpose()
-            .dot(vector_ned)
+        // Mission x's row of the column-major matrix, dotted left to right
+        // as nalgebra's dot product does.
+        let (m, v) = (self.mission_from_ned.matrix().as_slice(), vector_ned);
+        m[0] * v.x + m[3] * v.y + m[6] * v.z
     }
 
     /// A NED vector in the mission frame.
     #[inline]
     pub fn mission_from_ned_vector(&self, vector_ned: &Vector3<f64>) -> Vector3<f64> {
-        self.mission_from_ned * vector_ned
+        times(self.mission_from_ned.matrix(), vector_ned)
     }
 
     /// A mission-frame vector in NED.
     #[inline]
     pub fn ned_from_mission_vector(&self, vector_mission: &Vector3<f64>) -> Vector3<f64> {
-        self.mission_from_ned
-            .inverse_transform_vector(vector_mission)
+        times(&self.ned_from_mission, vector_mission)
     }
 
     /// A NED point in the mission frame (rotated about the origin).
     #[inline]
     pub fn mission_from_ned_point(&self, point_ned_m: &Point3<f64>) -> Point3<f64> {
-        self.mission_from_ned * point_ned_m
+        Point3::from(self.mission_from_ned_vector(&point_ned_m.coords))
     }
 
     /// A mission-frame point in NED.
     #[inline]
     pub fn ned_from_mission_point(&self, point_mission_m: &Point3<f64>) -> Point3<f64> {
-        self.mission_from_ned
-            .inverse_transform_point(point_mission_m)
+        Point3::from(self.ned_from_mission_vector(&point_mission_m.coords))
     }
 
     /// The ownship's NED state in the mission frame.
@@ -271,6 +273,23 @@ impl MissionFrame {
         }
         rotated
     }
+}
+
+/// `m v` written out, column by column: `(m₀ v₀ + m₁ v₁) + m₂ v₂` with
+/// `mⱼ` the columns. Bit for bit nalgebra's `Rotation3 * v` (its
+/// matrix-vector product accumulates the columns in that order) and, for
+/// `m = rᵀ`, its `r.inverse_transform_vector(v)` (each component the dot
+/// product of a column of `r` with `v`, left to right: the same sums). The
+/// generic products cost the leg frame's planning step twice these.
+#[inline(always)]
+fn times(m: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    // Column-major: m[(i, j)] is m[3 j + i].
+    let m = m.as_slice();
+    Vector3::new(
+        m[0] * v.x + m[3] * v.y + m[6] * v.z,
+        m[1] * v.x + m[4] * v.y + m[7] * v.z,
+        m[2] * v.x + m[5] * v.y + m[8] * v.z,
+    )
 }
 
 /// A NED vector in the planner's frame: `frame`'s, or NED itself when
@@ -433,6 +452,50 @@ mod tests {
         );
     }
 
+    /// Bit for bit the rotations of nalgebra, signed zeros included.
+    fn same_bits(a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
+        a.iter()
+            .zip(b.iter())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    #[test]
+    fn rotations_are_nalgebras_bit_for_bit_with_zeros() {
+        let legs = [
+            p(0.0, 9.0, 0.0),
+            p(-3.0, 0.0, 0.0),
+            p(0.0, 0.0, -5.0),
+            p(1.0, -2.0, 0.5),
+        ];
+        let values = [0.0, -0.0, 1.0, -1.0, 3.5e-310, 1e300];
+        for leg in legs {
+            let frame = MissionFrame::try_along_leg(&Point3::origin(), &leg).unwrap();
+            let r = frame.mission_from_ned();
+            for &a in &values {
+                for &b in &values {
+                    for &c in &values {
+                        let v = Vector3::new(a, b, c);
+                        assert!(same_bits(&frame.mission_from_ned_vector(&v), &(r * v)));
+                        assert!(same_bits(
+                            &frame.ned_from_mission_vector(&v),
+                            &r.inverse_transform_vector(&v)
+                        ));
+                        assert!(same_bits(
+                            &frame.mission_from_ned_point(&Point3::from(v)).coords,
+                            &(r * Point3::from(v)).coords
+                        ));
+                        assert!(same_bits(
+                            &frame.ned_from_mission_point(&Point3::from(v)).coords,
+                            &r.inverse_transform_point(&Point3::from(v)).coords
+                        ));
+                        let along = r.matrix().row(0).transpose().dot(&v);
+                        assert_eq!(frame.along_leg(&v).to_bits(), along.to_bits());
+                    }
+                }
+            }
+        }
+    }
+
     proptest! {
         #[test]
         fn points_and_vectors_round_trip(
@@ -457,6 +520,14 @@ mod tests {
             prop_assert!((frame.leg_direction_ned() - leg / leg.norm()).norm() <= 1e-12);
             // Mission y is horizontal.
             prop_assert!(frame.ned_from_mission_vector(&Vector3::y()).z.abs() <= 1e-12);
+            // Bit for bit nalgebra's products.
+            let r = frame.mission_from_ned();
+            prop_assert!(same_bits(&frame.mission_from_ned_vector(&v), &(r * v)));
+            prop_assert!(same_bits(&frame.ned_from_mission_vector(&v), &r.inverse_transform_vector(&v)));
+            prop_assert_eq!(
+                frame.along_leg(&v).to_bits(),
+                r.matrix().row(0).transpose().dot(&v).to_bits()
+            );
         }
     }
 }

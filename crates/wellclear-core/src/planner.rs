@@ -281,7 +281,22 @@ struct Leg {
     destination_ned_m: Point3<f64>,
     /// The destination in the leg's frame (once, not every step).
     destination_in_mission_m: Point3<f64>,
+    /// The waypoint of that destination turned back into NED by the frame
+    /// (once, not every step): a plan's waypoint when it is that one, bit
+    /// for bit. Without a frame, the destination's waypoint.
+    destination_back_in_ned: Waypoint,
     frame: Option<MissionFrame>,
+}
+
+/// Whether two waypoints hold the same bits (`−0` differs from `0`): a
+/// rotation then gives the same bits too.
+#[inline(always)]
+fn same_bits(a: &Waypoint, b: &Waypoint) -> bool {
+    let bits = |w: &Waypoint| {
+        let (p, v) = (&w.position_ned_m, &w.velocity_ned_mps);
+        [p.x, p.y, p.z, v.x, v.y, v.z].map(f64::to_bits)
+    };
+    bits(a) == bits(b)
 }
 
 /// The sequential (SPN/SOR) planner. Holds the latch of
@@ -481,42 +496,64 @@ impl SequentialPlanner {
         // (and refused) below.
         if !self
             .leg
+            .as_ref()
             .is_some_and(|leg| leg.destination_ned_m == *destination_ned_m)
         {
             self.start_leg(ownship, destination_ned_m)?;
         }
-        let (frame, destination_in_mission_m) = match &self.leg {
-            Some(Leg {
-                frame: Some(frame),
-                destination_in_mission_m,
-                ..
-            }) => (*frame, *destination_in_mission_m),
-            _ => return self.plan_in_frame(ownship, destination_ned_m, obstacles),
+        // The frame is borrowed, not copied: a copy held across the step
+        // was spilled, and the rotations read it back from the stack.
+        let Some(Leg {
+            frame: Some(frame),
+            destination_in_mission_m,
+            ..
+        }) = &self.leg
+        else {
+            return self.plan_in_frame(ownship, destination_ned_m, obstacles);
         };
         let with_covariance = self.options.assessment.uncertainty.mode != UncertaintyMode::None;
         // Written over the last step's copies: building them afresh copied
-        // every covariance each step.
-        let mut in_mission = std::mem::take(&mut self.obstacles_in_mission);
-        in_mission.truncate(obstacles.len());
+        // every covariance each step. A new obstacle's copy starts as the
+        // obstacle itself (its covariance kept when it is not rotated).
+        let in_mission = &mut self.obstacles_in_mission;
+        if in_mission.len() < obstacles.len() {
+            in_mission.extend_from_slice(&obstacles[in_mission.len()..]);
+        } else {
+            in_mission.truncate(obstacles.len());
+        }
         for (obstacle, copy) in obstacles.iter().zip(in_mission.iter_mut()) {
             frame.update_obstacle_in_mission(obstacle, with_covariance, copy);
         }
-        let kept = in_mission.len();
-        in_mission.extend(
-            obstacles[kept..]
-                .iter()
-                .map(|o| frame.obstacle_in_mission(o, with_covariance)),
-        );
-        let plan = self.plan_in_frame(
-            &frame.ownship_in_mission(ownship),
-            &destination_in_mission_m,
-            &in_mission,
-        );
+        let ownship_in_mission = frame.ownship_in_mission(ownship);
+        let destination_in_mission_m = *destination_in_mission_m;
+        let in_mission = std::mem::take(&mut self.obstacles_in_mission);
+        let plan = self.plan_in_frame(&ownship_in_mission, &destination_in_mission_m, &in_mission);
         self.obstacles_in_mission = in_mission;
-        let mut plan = plan?;
-        plan.acceleration_ned_mps2 = frame.ned_from_mission_vector(&plan.acceleration_ned_mps2);
-        plan.waypoint = frame.waypoint_in_ned(&plan.waypoint);
-        Ok(plan)
+        // The plan in NED, built field by field in the caller's slot. The
+        // step keeps the leg, and so its frame. Most steps fly to the
+        // destination, whose waypoint in NED is the leg's.
+        match (plan, &self.leg) {
+            (
+                Ok(plan),
+                Some(Leg {
+                    frame: Some(frame),
+                    destination_in_mission_m,
+                    destination_back_in_ned,
+                    ..
+                }),
+            ) => Ok(Plan {
+                acceleration_ned_mps2: frame.ned_from_mission_vector(&plan.acceleration_ned_mps2),
+                target: plan.target,
+                waypoint: if same_bits(&plan.waypoint, &Waypoint::fixed(*destination_in_mission_m))
+                {
+                    *destination_back_in_ned
+                } else {
+                    frame.waypoint_in_ned(&plan.waypoint)
+                },
+                time_to_go_s: plan.time_to_go_s,
+            }),
+            (plan, _) => plan,
+        }
     }
 
     /// Starts the leg to `destination_ned_m` from where `ownship` is,
@@ -535,11 +572,14 @@ impl SequentialPlanner {
             destination_ned_m,
         )?;
         self.forget();
+        let destination_in_mission_m = frame.map_or(*destination_ned_m, |f| {
+            f.mission_from_ned_point(destination_ned_m)
+        });
+        let destination = Waypoint::fixed(destination_in_mission_m);
         self.leg = Some(Leg {
             destination_ned_m: *destination_ned_m,
-            destination_in_mission_m: frame.map_or(*destination_ned_m, |f| {
-                f.mission_from_ned_point(destination_ned_m)
-            }),
+            destination_in_mission_m,
+            destination_back_in_ned: frame.map_or(destination, |f| f.waypoint_in_ned(&destination)),
             frame,
         });
         Ok(())
@@ -1752,6 +1792,70 @@ mod tests {
             planner.plan(&north, &Point3::origin(), &[]),
             Err(PlanError::Frame(_))
         ));
+    }
+
+    /// The leg's step is its frame's step turned back, bit for bit: the
+    /// waypoint kept for the destination and the rotations written out
+    /// give what rotating the frame's plan with nalgebra gives, both when
+    /// flying to the destination and when avoiding.
+    #[test]
+    fn a_leg_plan_is_its_frames_plan_turned_back_bit_for_bit() {
+        let options = PlannerOptions {
+            frame: GuidanceFrame::Leg,
+            ..PlannerOptions::default()
+        };
+        let destination = Point3::new(2100.0, 5300.0, -140.0);
+        let own = OwnshipState::new(
+            Point3::new(30.0, 40.0, -100.0),
+            Vector3::new(11.0, 27.0, 0.3),
+        );
+        let obstacle = Obstacle::exact(
+            ObstacleId(4),
+            Point3::new(600.0, 1400.0, -90.0),
+            Vector3::new(-3.0, -10.0, 0.0),
+            SafetyEllipsoid::try_new(Vector3::new(300.0, 300.0, 100.0)).unwrap(),
+        );
+        let bits = |w: &Waypoint, a: &Vector3<f64>| {
+            let (p, v) = (&w.position_ned_m, &w.velocity_ned_mps);
+            [p.x, p.y, p.z, v.x, v.y, v.z, a.x, a.y, a.z].map(f64::to_bits)
+        };
+        for obstacles in [vec![], vec![obstacle]] {
+            let mut leg = SequentialPlanner::try_new(options).unwrap();
+            let plan = leg.plan(&own, &destination, &obstacles).unwrap();
+            let frame = *leg.mission_frame().unwrap();
+            let r = frame.mission_from_ned();
+            let in_frame: Vec<Obstacle> = obstacles
+                .iter()
+                .map(|o| Obstacle {
+                    position_ned_m: r * o.position_ned_m,
+                    velocity_ned_mps: r * o.velocity_ned_mps,
+                    ..*o
+                })
+                .collect();
+            let mut alone = SequentialPlanner::try_new(options).unwrap();
+            let expected = alone
+                .plan_in_frame(
+                    &OwnshipState::new(r * own.position_ned_m, r * own.velocity_ned_mps),
+                    &(r * destination),
+                    &in_frame,
+                )
+                .unwrap();
+            assert_eq!(plan.target, expected.target);
+            assert_eq!(plan.time_to_go_s.to_bits(), expected.time_to_go_s.to_bits());
+            let waypoint = Waypoint {
+                position_ned_m: r.inverse_transform_point(&expected.waypoint.position_ned_m),
+                velocity_ned_mps: r.inverse_transform_vector(&expected.waypoint.velocity_ned_mps),
+            };
+            let acceleration = r.inverse_transform_vector(&expected.acceleration_ned_mps2);
+            assert_eq!(
+                bits(&plan.waypoint, &plan.acceleration_ned_mps2),
+                bits(&waypoint, &acceleration),
+                "{} obstacles",
+                obstacles.len()
+            );
+            let avoiding = matches!(plan.target, Target::Obstacle { .. });
+            assert_eq!(avoiding, !obstacles.is_empty());
+        }
     }
 
     proptest::proptest! {
