@@ -20,48 +20,138 @@
 //! A lateral demand beyond `g tan(max_bank)` scales the whole command down
 //! (the avoidance's direction kept); the responses approach their limited
 //! commands and never pass them, so nothing winds up.
+//!
+//! **How a step is computed.** The turn needs only `tan φ`, so the bank is
+//! carried as its tangent. The first-order response is the bank angle's
+//! (`φ₁ = φ₀ + r (φ_c − φ₀)`, `r = 1 − e^(−dt/τ)`), taken through the
+//! tangent addition formulas: with `u = tan(φ_c − φ₀) = (tan φ_c − tan φ₀)
+//! / (1 + tan φ_c tan φ₀)`, the half-step's turn of the bank has the
+//! tangent `e = tan((r/2) atan u)`, and `tan φ̄` of the step's mean bank
+//! and `tan φ₁` of its end follow from `tan φ₀` and `e`. Once a bank is
+//! held `u` is small (below 1/16), and there a series of `tan((r/2) atan
+//! u)` in `u`, and one of `sin` and `cos` for the course's turn, give them
+//! to within an ulp or two of libm without its calls (and without the
+//! latency of a call, which a step of the course waits for); larger
+//! angles call libm. The model is the one above; only rounding differs
+//! from evaluating it with libm throughout (a property test compares them).
 
 use nalgebra::{Point3, Vector3};
 
 use super::{
-    Decay, ENVELOPE_MARGIN, STANDARD_GRAVITY_MPS2, VehicleError, check_positive,
-    check_vertical_rate,
+    ENVELOPE_MARGIN, STANDARD_GRAVITY_MPS2, VehicleError, check_positive, check_vertical_rate,
 };
 use crate::OwnshipState;
 
-/// Below this magnitude `atan x`, `tan x` and `sin x` round to `x` itself
-/// and `cos x` to 1 (their next terms, `x³/3`, `x³/6` and `x²/2`, are
-/// below half an ulp), which is what libm returns: straight flight, whose
-/// bank and turn are this small, skips the three calls bit for bit.
-const SMALL_ANGLE_RAD: f64 = 7.450_580_596_923_828e-9; // 2⁻²⁷
+/// Below this magnitude (rad, or a tangent) the series below are used;
+/// their first omitted terms are then below 1e-17 relative.
+const SERIES_LIMIT: f64 = 0.0625; // 1/16
 
-/// `x.atan()`, bit for bit, without the call for a small `x`.
-#[inline]
-fn atan_of_small(x: f64) -> f64 {
-    if x.abs() < SMALL_ANGLE_RAD {
-        x
-    } else {
-        x.atan()
-    }
+/// `c₀ + c₁ s + c₂ s² + c₃ s³` by Estrin's scheme (two independent halves:
+/// shorter latency than Horner's, which the course's step waits for).
+#[inline(always)]
+fn cubic(s: f64, c: [f64; 4]) -> f64 {
+    (c[0] + c[1] * s) + (s * s) * (c[2] + c[3] * s)
 }
 
-/// `x.tan()`, bit for bit, without the call for a small `x`.
-#[inline]
-fn tan_of_small(x: f64) -> f64 {
-    if x.abs() < SMALL_ANGLE_RAD {
-        x
-    } else {
-        x.tan()
-    }
-}
+/// Below this magnitude the short forms of the series are used (their
+/// first omitted terms below 3e-17 relative): a held bank or a steady
+/// turn, where the step waits for them.
+const SHORT_SERIES_LIMIT: f64 = 2.441_406_25e-4; // 2⁻¹²
 
-/// `x.sin_cos()`, bit for bit, without the call for a small `x`.
+/// `(sin x, cos x)`: the series to `x⁹` and `x⁸` for `|x| ≤ 1/16` (first
+/// omitted terms below 1e-19), to `x³` and `x⁴` below 2⁻¹², libm beyond.
 #[inline]
 fn sin_cos_of_small(x: f64) -> (f64, f64) {
-    if x.abs() < SMALL_ANGLE_RAD {
-        (x, 1.0)
-    } else {
-        x.sin_cos()
+    let x2 = x * x;
+    if x.abs() <= SHORT_SERIES_LIMIT {
+        // Grouped for the shortest chain of dependent operations.
+        let sin = x - (x * (1.0 / 6.0)) * x2;
+        let cos = (1.0 - 0.5 * x2) + (x2 * x2) * (1.0 / 24.0);
+        return (sin, cos);
+    }
+    if x.abs() > SERIES_LIMIT {
+        return x.sin_cos();
+    }
+    let sin = x
+        + (x * x2)
+            * cubic(
+                x2,
+                [-1.0 / 6.0, 1.0 / 120.0, -1.0 / 5040.0, 1.0 / 362_880.0],
+            );
+    let cos = 1.0 + x2 * cubic(x2, [-0.5, 1.0 / 24.0, -1.0 / 720.0, 1.0 / 40_320.0]);
+    (sin, cos)
+}
+
+/// What a step of `dt_s` needs of the responses, kept for the last step
+/// length (the simulation's step is constant, and `exp` would be a third
+/// of a step): the decays `e^(−dt/τ)` of the airspeed and the climb rate,
+/// and for the bank (module docs) `k = r/2`, half the share
+/// `r = 1 − e^(−dt/τ)` of the way to the command covered, with the series
+/// of `tan(k atan u)`, which takes the tangent of the angle to the command
+/// to the tangent of the half-step's turn of the bank.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct StepFactors {
+    dt_s: f64,
+    inverse_dt: f64,
+    speed_decay: f64,
+    climb_decay: f64,
+    /// `k = r / 2`.
+    half_rise: f64,
+    /// `a₁, a₃, …, a₁₃` of `tan(k atan u) = Σ aₙ uⁿ` (odd n).
+    series: [f64; 7],
+}
+
+impl StepFactors {
+    const fn new() -> Self {
+        Self {
+            dt_s: 0.0,
+            inverse_dt: 0.0,
+            speed_decay: 1.0,
+            climb_decay: 1.0,
+            half_rise: 0.0,
+            series: [0.0; 7],
+        }
+    }
+
+    /// Recomputed when `dt_s` changed. The series' coefficients solve
+    /// `(1 + u²) y′ = k (1 + y²)`, which `y = tan(k atan u)` satisfies:
+    /// `(m+1) a_{m+1} = k (δ_{m0} + Σ_{i+j=m} aᵢ aⱼ) − (m−1) a_{m−1}`.
+    #[inline]
+    fn update(&mut self, dt_s: f64, config: &FixedWingConfig) {
+        if dt_s != self.dt_s {
+            self.dt_s = dt_s;
+            self.inverse_dt = 1.0 / dt_s;
+            self.speed_decay = (-dt_s / config.speed_response_time_s).exp();
+            self.climb_decay = (-dt_s / config.flight_path_response_time_s).exp();
+            // `exp_m1` keeps r exact for steps far shorter than τ.
+            let k = -0.5 * (-dt_s / config.bank_response_time_s).exp_m1();
+            self.half_rise = k;
+            // By odd power: odd[j] is the coefficient of u^(2j+1).
+            let mut odd = [0.0; 7];
+            odd[0] = k;
+            for j in 1..odd.len() {
+                let m = 2 * j; // the even power matched
+                let product: f64 = (0..j).map(|i| odd[i] * odd[j - 1 - i]).sum();
+                odd[j] = (k * product - (m - 1) as f64 * odd[j - 1]) / (m + 1) as f64;
+            }
+            self.series = odd;
+        }
+    }
+
+    /// `tan(k atan u)` for `|u| ≤ 1/16` (first omitted term below 1e-18
+    /// relative), to `u⁵` below 2⁻¹².
+    #[inline(always)]
+    fn tan_of_share(&self, u: f64) -> f64 {
+        let a = &self.series;
+        let u2 = u * u;
+        if u.abs() <= SHORT_SERIES_LIMIT {
+            // Grouped for the shortest chain of dependent operations.
+            return a[0] * u + (u * u2) * (a[1] + a[2] * u2);
+        }
+        let u8 = (u2 * u2) * (u2 * u2);
+        let low = cubic(u2, [a[0], a[1], a[2], a[3]]);
+        let high = cubic(u2, [a[4], a[5], a[6], 0.0]);
+        u * (low + u8 * high)
     }
 }
 
@@ -170,7 +260,6 @@ impl FixedWingConfig {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FixedWing {
     config: FixedWingConfig,
-    max_bank_rad: f64,
     position_ned_m: Point3<f64>,
     airspeed_mps: f64,
     /// Course through the air as a unit vector (cos χ, sin χ), χ from north
@@ -178,15 +267,19 @@ pub struct FixedWing {
     course: (f64, f64),
     /// Climb rate through the air, `V sin γ`, m/s, positive up.
     climb_rate_mps: f64,
-    bank_rad: f64,
+    /// Horizontal airspeed, `V cos γ`, m/s (kept: the step's frame needs
+    /// `cos γ`, which would otherwise cost a square root).
+    horizontal_airspeed_mps: f64,
+    /// `tan φ` of the bank angle φ (all the turn needs; see the module docs).
+    tan_bank: f64,
+    /// `tan(max_bank)`.
+    max_tan_bank: f64,
     /// `g tan(max_bank)`, m/s².
     max_lateral_mps2: f64,
     /// The air velocity of the state above (kept: the trapezoidal position
     /// step needs the start's, and the planner asks for it every step).
     air_velocity_ned_mps: Vector3<f64>,
-    decay_speed: Decay,
-    decay_bank: Decay,
-    decay_flight_path: Decay,
+    factors: StepFactors,
 }
 
 impl FixedWing {
@@ -218,19 +311,20 @@ impl FixedWing {
             config.max_descent_rate_mps,
         )?;
         let airspeed_mps = speed.clamp(config.min_speed_mps, config.max_speed_mps);
+        let max_lateral_mps2 = config.max_lateral_acceleration_mps2();
         Ok(Self {
             config,
-            max_bank_rad: config.max_bank_deg.to_radians(),
             position_ned_m: state.position_ned_m,
             airspeed_mps,
             course: course_of(&air),
             climb_rate_mps: climb,
-            bank_rad: 0.0,
-            max_lateral_mps2: config.max_lateral_acceleration_mps2(),
+            // Below the minimum speed (validated), so positive.
+            horizontal_airspeed_mps: (airspeed_mps * airspeed_mps - climb * climb).sqrt(),
+            tan_bank: 0.0,
+            max_tan_bank: max_lateral_mps2 / STANDARD_GRAVITY_MPS2,
+            max_lateral_mps2,
             air_velocity_ned_mps: air,
-            decay_speed: Decay::new(),
-            decay_bank: Decay::new(),
-            decay_flight_path: Decay::new(),
+            factors: StepFactors::new(),
         })
     }
 
@@ -246,7 +340,7 @@ impl FixedWing {
 
     /// Bank angle, rad (positive right wing down: turning right).
     pub fn bank_rad(&self) -> f64 {
-        self.bank_rad
+        self.tan_bank.atan()
     }
 
     /// One step of `dt_s` under the commanded `acceleration` (module docs):
@@ -263,60 +357,94 @@ impl FixedWing {
         let c = &self.config;
         let (cos_course, sin_course) = self.course;
         let speed0 = self.airspeed_mps;
-        let sin_path = self.climb_rate_mps / speed0;
-        let cos_path = (1.0 - sin_path * sin_path).sqrt();
-        let along = Vector3::new(cos_path * cos_course, cos_path * sin_course, -sin_path);
-        let right = Vector3::new(-sin_course, cos_course, 0.0);
-        let up = Vector3::new(-sin_path * cos_course, -sin_path * sin_course, -cos_path);
+        let inverse_speed0 = 1.0 / speed0;
+        let sin_path = self.climb_rate_mps * inverse_speed0;
+        let cos_path = self.horizontal_airspeed_mps * inverse_speed0;
+        // Along t̂, l̂ and n̂ (module docs), through the horizontal component
+        // along the course.
+        let a_course = acceleration.x * cos_course + acceleration.y * sin_course;
         let (mut a_along, mut a_right, mut a_up) = (
-            acceleration.dot(&along),
-            acceleration.dot(&right),
-            acceleration.dot(&up),
+            cos_path * a_course - sin_path * acceleration.z,
+            acceleration.y * cos_course - acceleration.x * sin_course,
+            -sin_path * a_course - cos_path * acceleration.z,
         );
         if a_right.abs() > self.max_lateral_mps2 {
             let scale = self.max_lateral_mps2 / a_right.abs();
             (a_along, a_right, a_up) = (a_along * scale, a_right * scale, a_up * scale);
         }
 
-        let speed_command =
-            (speed0 + a_along * c.speed_response_time_s).clamp(c.min_speed_mps, c.max_speed_mps);
-        let (decay, _) = self.decay_speed.factors(dt_s, c.speed_response_time_s);
-        let speed1 = speed_command + (speed0 - speed_command) * decay;
+        self.factors.update(dt_s, &self.config);
+        let factors = &self.factors;
+        let speed_command = within(
+            speed0 + a_along * c.speed_response_time_s,
+            c.min_speed_mps,
+            c.max_speed_mps,
+        );
+        let speed1 = speed_command + (speed0 - speed_command) * factors.speed_decay;
 
-        let bank0 = self.bank_rad;
-        let bank_command = atan_of_small(a_right / STANDARD_GRAVITY_MPS2)
-            .clamp(-self.max_bank_rad, self.max_bank_rad);
-        let (decay, _) = self.decay_bank.factors(dt_s, c.bank_response_time_s);
-        let bank1 = bank_command + (bank0 - bank_command) * decay;
+        let (tan_turn, tan1) = self.lag_bank(a_right * (1.0 / STANDARD_GRAVITY_MPS2), factors);
 
-        let climb_command = (self.climb_rate_mps + a_up * cos_path * c.flight_path_response_time_s)
-            .clamp(-c.max_descent_rate_mps, c.max_climb_rate_mps);
-        let (decay, _) = self
-            .decay_flight_path
-            .factors(dt_s, c.flight_path_response_time_s);
+        let climb_command = within(
+            self.climb_rate_mps + a_up * cos_path * c.flight_path_response_time_s,
+            -c.max_descent_rate_mps,
+            c.max_climb_rate_mps,
+        );
         // Within the limits, which are below the minimum speed: |ḣ| < V.
-        let climb1 = climb_command + (self.climb_rate_mps - climb_command) * decay;
+        let climb1 = climb_command + (self.climb_rate_mps - climb_command) * factors.climb_decay;
 
         // The course turns at the step's mean bank and speed, by a rotation
-        // of its unit vector (normalised, so rounding does not drift).
-        let turn_rad = STANDARD_GRAVITY_MPS2 * tan_of_small(0.5 * (bank0 + bank1))
-            / (0.5 * (speed0 + speed1))
-            * dt_s;
+        // of its unit vector. The rotation also brings the vector's length
+        // back to 1, by one Newton step of `1/√n` about 1 (exact to
+        // rounding, and computed from the start, off the step's chain).
+        let turn_rad =
+            (2.0 * STANDARD_GRAVITY_MPS2 * dt_s) * tan_turn.0 / ((speed0 + speed1) * tan_turn.1);
+        let rescale = 1.5 - 0.5 * (cos_course * cos_course + sin_course * sin_course);
+        let (cos0, sin0) = (cos_course * rescale, sin_course * rescale);
         let (sin_turn, cos_turn) = sin_cos_of_small(turn_rad);
-        let cos1 = cos_course * cos_turn - sin_course * sin_turn;
-        let sin1 = sin_course * cos_turn + cos_course * sin_turn;
-        let norm = (cos1 * cos1 + sin1 * sin1).sqrt();
-        let (cos1, sin1) = (cos1 / norm, sin1 / norm);
+        let cos1 = cos0 * cos_turn - sin0 * sin_turn;
+        let sin1 = sin0 * cos_turn + cos0 * sin_turn;
         let horizontal1 = (speed1 * speed1 - climb1 * climb1).sqrt();
         let air1 = Vector3::new(horizontal1 * cos1, horizontal1 * sin1, -climb1);
         self.position_ned_m += ((self.air_velocity_ned_mps + air1) * 0.5 + wind_ned_mps) * dt_s;
         self.airspeed_mps = speed1;
-        self.bank_rad = bank1;
+        self.tan_bank = tan1;
         self.climb_rate_mps = climb1;
+        self.horizontal_airspeed_mps = horizontal1;
         self.course = (cos1, sin1);
-        let flown = (air1 - self.air_velocity_ned_mps) / dt_s;
+        let flown = (air1 - self.air_velocity_ned_mps) * factors.inverse_dt;
         self.air_velocity_ned_mps = air1;
         flown
+    }
+
+    /// The bank's first-order response to the command `tan φ_c =
+    /// tan_command` (limited to `±tan(max_bank)`) over `dt_s`, in tangents
+    /// (module docs): the step's mean bank `φ̄ = φ₀ + r Δ / 2`, as the
+    /// numerator and denominator of `tan φ̄` (so that the turn divides
+    /// once), and `tan φ₁` of its end `φ₁ = φ₀ + r Δ`, with `Δ = φ_c − φ₀`
+    /// and `r = 1 − e^(−dt/τ)`.
+    #[inline(always)]
+    fn lag_bank(&self, tan_command: f64, factors: &StepFactors) -> ((f64, f64), f64) {
+        let command = within(tan_command, -self.max_tan_bank, self.max_tan_bank);
+        let t0 = self.tan_bank;
+        // tan Δ = (tan φ_c − tan φ₀) / (1 + tan φ_c tan φ₀), for |Δ| < 90°;
+        // e = tan x, x = r Δ / 2.
+        let numerator = command - t0;
+        let denominator = 1.0 + command * t0;
+        let e = if numerator.abs() <= SERIES_LIMIT * denominator {
+            factors.tan_of_share(numerator / denominator)
+        } else {
+            let delta_rad = if denominator > 0.0 {
+                (numerator / denominator).atan()
+            } else {
+                command.atan() - t0.atan()
+            };
+            (factors.half_rise * delta_rad).tan()
+        };
+        // tan(φ₀ + x) = (tan φ₀ + tan x) / (1 − tan φ₀ tan x), and the end's
+        // tan 2x = 2 tan x / (1 − tan² x).
+        let one_minus_e2 = 1.0 - e * e;
+        let tan1 = (t0 * one_minus_e2 + 2.0 * e) / (one_minus_e2 - 2.0 * t0 * e);
+        ((t0 + e, 1.0 - t0 * e), tan1)
     }
 
     /// Course through the air, rad from north towards east, in [−π, π].
@@ -330,6 +458,19 @@ impl FixedWing {
             self.position_ned_m,
             self.air_velocity_ned_mps + wind_ned_mps,
         )
+    }
+}
+
+/// `x` limited to `[low, high]` (`low ≤ high`, both finite; a NaN `x`
+/// stays NaN, as with `clamp`), without `clamp`'s check of the bounds.
+#[inline(always)]
+fn within(x: f64, low: f64, high: f64) -> f64 {
+    if x < low {
+        low
+    } else if x > high {
+        high
+    } else {
+        x
     }
 }
 
@@ -355,26 +496,98 @@ mod tests {
         FixedWing::try_new(FixedWingConfig::default(), &state, &Vector3::zeros()).unwrap()
     }
 
-    /// The small-angle shortcuts give libm's values bit for bit, on every
-    /// scale below the threshold and just above it (where they call libm).
+    /// The series are libm's values to within 2 ulp wherever they are used
+    /// (on every scale up to the limit), and libm's own beyond it.
     #[test]
-    fn small_angle_shortcuts_are_libm_bit_for_bit() {
-        let mut x = SMALL_ANGLE_RAD * 4.0;
+    fn series_are_libm_to_two_ulp() {
+        let within = |series: f64, libm: f64, what: &str, x: f64| {
+            let ulp = libm.abs().max(f64::MIN_POSITIVE) * f64::EPSILON;
+            assert!(
+                (series - libm).abs() <= 2.0 * ulp,
+                "{what}({x:e}): {series:e} vs {libm:e}"
+            );
+        };
+        let lags = [(1.0 / 75.0, 0.5), (0.5, 0.5), (0.01, 0.05), (1e-4, 3.0)].map(|(dt, tau)| {
+            let config = FixedWingConfig {
+                bank_response_time_s: tau,
+                ..Default::default()
+            };
+            let mut lag = StepFactors::new();
+            lag.update(dt, &config);
+            lag
+        });
+        let mut x = SERIES_LIMIT;
         while x > 1e-300 {
-            for v in [x, -x, x.next_down(), -x.next_down()] {
-                assert_eq!(atan_of_small(v).to_bits(), v.atan().to_bits(), "{v:e}");
-                assert_eq!(tan_of_small(v).to_bits(), v.tan().to_bits(), "{v:e}");
+            for v in [x, -x, x * 0.999_999_7, -x * 0.700_000_3] {
                 let (s, c) = sin_cos_of_small(v);
-                let (s0, c0) = v.sin_cos();
-                assert_eq!(
-                    (s.to_bits(), c.to_bits()),
-                    (s0.to_bits(), c0.to_bits()),
-                    "{v:e}"
-                );
+                within(s, v.sin(), "sin", v);
+                within(c, v.cos(), "cos", v);
+                for lag in &lags {
+                    let exact = (lag.half_rise * v.atan()).tan();
+                    within(lag.tan_of_share(v), exact, "tan(k atan)", v);
+                }
             }
-            x *= 0.9;
+            x *= 0.97;
         }
-        assert_eq!(SMALL_ANGLE_RAD, 2f64.powi(-27));
+        for v in [SERIES_LIMIT.next_up(), 0.3, -1.2, 2.5] {
+            assert_eq!(sin_cos_of_small(v), v.sin_cos());
+        }
+        // A new step length recomputes the series.
+        let mut lag = lags[0];
+        lag.update(0.5, &FixedWingConfig::default());
+        assert_eq!(lag, lags[1]);
+    }
+
+    /// The model of the module docs evaluated as it reads, with libm
+    /// throughout: the bank angle lagged, its tangent taken.
+    struct Reference {
+        position_ned_m: Point3<f64>,
+        speed_mps: f64,
+        course_rad: f64,
+        climb_rate_mps: f64,
+        bank_rad: f64,
+        air_velocity_ned_mps: Vector3<f64>,
+    }
+
+    impl Reference {
+        fn step(&mut self, c: &FixedWingConfig, a: &Vector3<f64>, wind: &Vector3<f64>, dt: f64) {
+            let g = STANDARD_GRAVITY_MPS2;
+            let (sin_course, cos_course) = self.course_rad.sin_cos();
+            let sin_path = self.climb_rate_mps / self.speed_mps;
+            let cos_path = (1.0 - sin_path * sin_path).sqrt();
+            let along = Vector3::new(cos_path * cos_course, cos_path * sin_course, -sin_path);
+            let right = Vector3::new(-sin_course, cos_course, 0.0);
+            let up = Vector3::new(-sin_path * cos_course, -sin_path * sin_course, -cos_path);
+            let (mut a_along, mut a_right, mut a_up) = (a.dot(&along), a.dot(&right), a.dot(&up));
+            let max_lateral = c.max_lateral_acceleration_mps2();
+            if a_right.abs() > max_lateral {
+                let scale = max_lateral / a_right.abs();
+                (a_along, a_right, a_up) = (a_along * scale, a_right * scale, a_up * scale);
+            }
+            let lag = |from: f64, to: f64, tau: f64| to + (from - to) * (-dt / tau).exp();
+            let speed_command = (self.speed_mps + a_along * c.speed_response_time_s)
+                .clamp(c.min_speed_mps, c.max_speed_mps);
+            let speed1 = lag(self.speed_mps, speed_command, c.speed_response_time_s);
+            let max_bank = c.max_bank_deg.to_radians();
+            let bank_command = (a_right / g).atan().clamp(-max_bank, max_bank);
+            let bank1 = lag(self.bank_rad, bank_command, c.bank_response_time_s);
+            let climb_command = (self.climb_rate_mps
+                + a_up * cos_path * c.flight_path_response_time_s)
+                .clamp(-c.max_descent_rate_mps, c.max_climb_rate_mps);
+            let climb1 = lag(
+                self.climb_rate_mps,
+                climb_command,
+                c.flight_path_response_time_s,
+            );
+            self.course_rad +=
+                g * (0.5 * (self.bank_rad + bank1)).tan() / (0.5 * (self.speed_mps + speed1)) * dt;
+            let horizontal1 = (speed1 * speed1 - climb1 * climb1).sqrt();
+            let (sin1, cos1) = self.course_rad.sin_cos();
+            let air1 = Vector3::new(horizontal1 * cos1, horizontal1 * sin1, -climb1);
+            self.position_ned_m += ((self.air_velocity_ned_mps + air1) * 0.5 + wind) * dt;
+            (self.speed_mps, self.bank_rad, self.climb_rate_mps) = (speed1, bank1, climb1);
+            self.air_velocity_ned_mps = air1;
+        }
     }
 
     /// A held lateral command gives the coordinated turn of its bank: the
@@ -390,7 +603,7 @@ mod tests {
             let right = Vector3::new(-v.course.1, v.course.0, 0.0);
             v.step(&(right * a), &still, 0.01);
         }
-        assert!((v.bank_rad - bank).abs() < 1e-9);
+        assert!((v.bank_rad() - bank).abs() < 1e-9);
         let radius = 22.0 * 22.0 / a;
         let period = std::f64::consts::TAU * radius / 22.0;
         let start = v.ownship(&still).position_ned_m;
@@ -496,6 +709,45 @@ mod tests {
     }
 
     proptest! {
+        /// The step is the model of the module docs: within rounding of the
+        /// reference evaluated with libm throughout, over turns, climbs,
+        /// bank reversals and saturated commands, in a wind.
+        #[test]
+        fn steps_are_the_model_evaluated_with_libm(
+            heading in -3.2f64..3.2,
+            speed in 12.0f64..28.0,
+            commands in proptest::collection::vec(
+                (-40f64..40.0, -40f64..40.0, -10f64..10.0, 1usize..40), 1..12),
+            dt in prop_oneof![Just(1.0 / 75.0), 0.002f64..0.2],
+        ) {
+            let c = FixedWingConfig::default();
+            let wind = Vector3::new(3.0, -2.0, 0.5);
+            let ground = Vector3::new(speed * heading.cos(), speed * heading.sin(), 0.0) + wind;
+            let start = OwnshipState::new(Point3::new(10.0, -20.0, -100.0), ground);
+            let mut v = FixedWing::try_new(c, &start, &wind).unwrap();
+            let mut reference = Reference {
+                position_ned_m: start.position_ned_m,
+                speed_mps: v.airspeed_mps,
+                course_rad: v.course_rad(),
+                climb_rate_mps: 0.0,
+                bank_rad: 0.0,
+                air_velocity_ned_mps: ground - wind,
+            };
+            for (x, y, z, steps) in commands {
+                let a = Vector3::new(x, y, z);
+                for _ in 0..steps {
+                    v.step(&a, &wind, dt);
+                    reference.step(&c, &a, &wind, dt);
+                }
+                let s = v.ownship(&wind);
+                let gap = (s.position_ned_m - reference.position_ned_m).norm();
+                prop_assert!(gap < 1e-9 * (1.0 + reference.position_ned_m.coords.norm()), "{gap:e} m");
+                let gap = (s.velocity_ned_mps - wind - reference.air_velocity_ned_mps).norm();
+                prop_assert!(gap < 1e-9, "{gap:e} m/s");
+                prop_assert!((v.bank_rad() - reference.bank_rad).abs() < 1e-10);
+            }
+        }
+
         /// Whatever the commands: the bank, airspeed and climb rate stay in
         /// their limits, and the acceleration flown normal to the path in
         /// the horizontal plane (the turn) within `g tan(max_bank)`.
@@ -519,7 +771,7 @@ mod tests {
                 v.step(&Vector3::new(x, y, z), &still, dt);
                 let s = v.ownship(&still);
                 prop_assert!(s.is_finite());
-                prop_assert!(v.bank_rad.abs() <= c.max_bank_deg.to_radians() * (1.0 + tolerance));
+                prop_assert!(v.bank_rad().abs() <= c.max_bank_deg.to_radians() * (1.0 + tolerance));
                 prop_assert!(v.airspeed_mps >= c.min_speed_mps * (1.0 - tolerance));
                 prop_assert!(v.airspeed_mps <= c.max_speed_mps * (1.0 + tolerance));
                 prop_assert!(-s.velocity_ned_mps.z <= c.max_climb_rate_mps * (1.0 + tolerance));
