@@ -550,7 +550,11 @@ fn the_companion_talks_over_a_serial_port() {
         None,
     );
     let heartbeat = MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: (4 << 16) | (4 << 24),
+        custom_mode: wellclear_mavlink::modes::custom_mode(
+            AutopilotKind::Px4,
+            VehicleModel::Multirotor,
+            FlightMode::Mission,
+        ),
         mavtype: MavType::MAV_TYPE_QUADROTOR,
         autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
         base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED

@@ -150,7 +150,7 @@ impl StepFactors {
         }
         let u8 = (u2 * u2) * (u2 * u2);
         let low = cubic(u2, [a[0], a[1], a[2], a[3]]);
-        let high = cubic(u2, [a[4], a[5], a[6], 0.0]);
+        let high = (a[4] + a[5] * u2) + (u2 * u2) * a[6];
         u * (low + u8 * high)
     }
 }
@@ -373,7 +373,7 @@ impl FixedWing {
             (a_along, a_right, a_up) = (a_along * scale, a_right * scale, a_up * scale);
         }
 
-        self.factors.update(dt_s, &self.config);
+        self.factors.update(dt_s, c);
         let factors = &self.factors;
         let speed_command = within(
             speed0 + a_along * c.speed_response_time_s,
