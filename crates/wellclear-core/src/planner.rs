@@ -521,12 +521,22 @@ impl SequentialPlanner {
             (
                 Ok(plan),
                 Some(Leg {
-                    frame: Some(frame), ..
+                    frame: Some(frame),
+                    destination_ned_m,
+                    ..
                 }),
             ) => Ok(Plan {
                 acceleration_ned_mps2: frame.ned_from_mission_vector(&plan.acceleration_ned_mps2),
                 target: plan.target,
-                waypoint: frame.waypoint_in_ned(&plan.waypoint),
+                // The destination itself is known in NED: exactly, and
+                // without the two rotations back of most steps.
+                waypoint: if plan.target == Target::Destination
+                    && plan.waypoint == Waypoint::fixed(destination_in_mission_m)
+                {
+                    Waypoint::fixed(*destination_ned_m)
+                } else {
+                    frame.waypoint_in_ned(&plan.waypoint)
+                },
                 time_to_go_s: plan.time_to_go_s,
             }),
             (plan, _) => plan,
@@ -1770,8 +1780,8 @@ mod tests {
 
     /// The leg's step is its frame's step turned back, bit for bit: the
     /// rotations written out give what rotating the frame's plan with
-    /// nalgebra gives, both when flying to the destination and when
-    /// avoiding.
+    /// nalgebra gives, both when flying to the destination (whose waypoint
+    /// is the NED destination itself) and when avoiding.
     #[test]
     fn a_leg_plan_is_its_frames_plan_turned_back_bit_for_bit() {
         let options = PlannerOptions {
@@ -1816,10 +1826,22 @@ mod tests {
                 .unwrap();
             assert_eq!(plan.target, expected.target);
             assert_eq!(plan.time_to_go_s.to_bits(), expected.time_to_go_s.to_bits());
-            let waypoint = Waypoint {
-                position_ned_m: r.inverse_transform_point(&expected.waypoint.position_ned_m),
-                velocity_ned_mps: r.inverse_transform_vector(&expected.waypoint.velocity_ned_mps),
+            // The destination's waypoint is the NED destination itself, not
+            // its mission-frame copy turned back (which differs by rounding).
+            let waypoint = if expected.target == Target::Destination {
+                Waypoint::fixed(destination)
+            } else {
+                Waypoint {
+                    position_ned_m: r.inverse_transform_point(&expected.waypoint.position_ned_m),
+                    velocity_ned_mps: r
+                        .inverse_transform_vector(&expected.waypoint.velocity_ned_mps),
+                }
             };
+            let turned_back = r.inverse_transform_point(&(r * destination));
+            assert_ne!(
+                turned_back, destination,
+                "the test's destination is one rounding moves"
+            );
             let acceleration = r.inverse_transform_vector(&expected.acceleration_ned_mps2);
             assert_eq!(
                 bits(&plan.waypoint, &plan.acceleration_ned_mps2),

@@ -91,6 +91,11 @@ pub struct Simulation<'a> {
     /// The planner's frame, unless it is NED itself.
     mission: Option<MissionFrame>,
     own: OwnshipState,
+    /// `own`'s and the destination's positions along the planner's x
+    /// (module docs), m: the arrival test's, kept so that each step
+    /// computes only the next position's (the leg frame's dot product).
+    own_along_m: f64,
+    destination_along_m: f64,
     step: u64,
     time_s: f64,
     truth: Vec<Point3<f64>>,
@@ -140,6 +145,7 @@ impl<'a> Simulation<'a> {
         let count = scenario.obstacles.len();
         let wind =
             (!scenario.wind.is_still()).then(|| Wind::new(scenario.wind, scenario.sensing.seed));
+        let own = vehicle.ownship(&wind.as_ref().map_or(STILL_AIR, Wind::now_ned_mps));
         Ok(Self {
             scenario,
             warnings,
@@ -147,7 +153,12 @@ impl<'a> Simulation<'a> {
             perception,
             dt: 1.0 / scenario.simulation.rate_hz,
             max_time_s: scenario.max_time_s(),
-            own: vehicle.ownship(&wind.as_ref().map_or(STILL_AIR, Wind::now_ned_mps)),
+            own_along_m: along_planner_x(mission.as_ref(), &own.position_ned_m),
+            destination_along_m: along_planner_x(
+                mission.as_ref(),
+                &scenario.destination.position_ned_m,
+            ),
+            own,
             vehicle,
             wind,
             mission,
@@ -280,6 +291,7 @@ impl<'a> Simulation<'a> {
             });
         }
         self.own = ownship;
+        self.own_along_m = along_planner_x(self.mission.as_ref(), &ownship.position_ned_m);
         Ok(())
     }
 
@@ -362,21 +374,9 @@ impl<'a> Simulation<'a> {
         let u = plan.acceleration_ned_mps2;
         let (next, exact) = fly(self, &u).map_err(Into::into)?;
         self.step += 1;
-        // Positions along the planner's x (rotated about the origin, so in
-        // the world frame the NED x itself).
         let mission = self.mission.as_ref();
-        let (own_m, next_m, destination_m) = match mission {
-            None => (
-                self.own.position_ned_m.x,
-                next.position_ned_m.x,
-                destination.x,
-            ),
-            Some(frame) => (
-                frame.along_leg(&self.own.position_ned_m.coords),
-                frame.along_leg(&next.position_ned_m.coords),
-                frame.along_leg(&destination.coords),
-            ),
-        };
+        let (own_m, destination_m) = (self.own_along_m, self.destination_along_m);
+        let next_m = along_planner_x(mission, &next.position_ned_m);
         if next_m >= destination_m {
             let own = &self.own;
             let (tau, crossing) = if exact {
@@ -401,6 +401,7 @@ impl<'a> Simulation<'a> {
             return Ok(StepOutcome::Arrived);
         }
         self.own = next;
+        self.own_along_m = next_m;
         self.time_s = self.step as f64 * self.dt;
         Ok(StepOutcome::Continue)
     }
@@ -430,6 +431,8 @@ impl<'a> Simulation<'a> {
             wind: self.wind.clone(),
             mission: self.mission,
             own: self.own,
+            own_along_m: self.own_along_m,
+            destination_along_m: self.destination_along_m,
             step: self.step,
             time_s: self.time_s,
             truth: self.truth.clone(),
@@ -501,5 +504,15 @@ impl<'a> Simulation<'a> {
             self.dt,
             self.perception.stats(),
         )
+    }
+}
+
+/// A position along the planner's x (rotated about the origin, so in the
+/// world frame the NED x itself), m.
+#[inline(always)]
+fn along_planner_x(mission: Option<&MissionFrame>, position_ned_m: &Point3<f64>) -> f64 {
+    match mission {
+        None => position_ned_m.x,
+        Some(frame) => frame.along_leg(&position_ned_m.coords),
     }
 }

@@ -111,6 +111,36 @@ fn the_run_starts_where_the_flight_is() {
     assert!(late.contains("before the first step"), "{late}");
 }
 
+/// The arrival inside a step is found from where the run started, even
+/// when that is not the scenario's start: a start 0.1 m short of the
+/// destination, at 10 m/s, arrives 0.01 s in (not a step's fraction
+/// measured from the scenario's start, 800 m back).
+#[test]
+fn an_arrival_is_timed_from_the_state_the_run_started_from() {
+    let mut scenario = head_on();
+    scenario.obstacles.clear();
+    let mut simulation = Simulation::try_new(&scenario).unwrap();
+    let start = OwnshipState::new(Point3::new(799.9, 0.0, 0.0), Vector3::new(10.0, 0.0, 0.0));
+    simulation.start_from(start).unwrap();
+    let vehicle = Vehicle::try_new(&scenario.vehicle, &start, &Vector3::zeros()).unwrap();
+    let mut flight = OwnVehicle {
+        vehicle,
+        steps: 0,
+        intruder_seen_at_start_m: None,
+    };
+    let outcome = simulation
+        .step_flown_by(&mut NullObserver, &mut flight)
+        .unwrap();
+    assert_eq!(outcome, StepOutcome::Arrived);
+    let summary = simulation.summary();
+    assert!(
+        (summary.flight_time_s - 0.01).abs() < 1e-6,
+        "{}",
+        summary.flight_time_s
+    );
+    assert!(summary.reached_destination);
+}
+
 /// A flight that fails at its third step, or reports a NaN there.
 struct Failing {
     steps: usize,
