@@ -576,6 +576,50 @@ fn fixed_wing_repositions_to_the_aiming_point() {
     }
 }
 
+/// Regression: a fixed-wing handed back while loitering at its aiming
+/// point (PX4's Hold sweeps every heading), between two critical arcs of
+/// the loiter, was taken over again 0.7 s later. The mission is handed back
+/// only when no level heading at the cruise speed is critical, not only
+/// the mission's own.
+#[test]
+fn the_mission_is_handed_back_only_when_no_heading_is_critical() {
+    let mut h = Harness::new(
+        CompanionOptions::default(),
+        AutopilotKind::Px4,
+        VehicleModel::FixedWing,
+    );
+    h.intruders.push(Intruder {
+        icao: 0x00CAFE,
+        position: Point3::new(-900.0, 0.0, -50.0),
+        velocity: Vector3::zeros(),
+    });
+    h.run_until(6.0);
+    assert_eq!(h.companion.status().takeovers, 0);
+    let track = h.companion.sensing.obstacles[0].position_ned_m;
+    let destination = h.destination;
+    // Flying north to the destination, `behind_m` ahead of the track.
+    let ahead_of_track = |behind_m: f64| {
+        OwnshipState::new(
+            track + Vector3::new(behind_m, 0.0, 0.0),
+            Vector3::new(20.0, 0.0, 0.0),
+        )
+    };
+    // 1 km on (outside the track's avoided ellipsoid, 862 m across the
+    // horizontal), the mission's own path is free: the track is behind.
+    // Turned about, the ownship would reach the ellipsoid within t_safe.
+    let own = ahead_of_track(1000.0);
+    assert!(
+        !h.companion
+            .critical_flying(&own, &own.velocity_ned_mps, &destination)
+    );
+    assert!(!h.companion.mission_path_clear(&own, &destination));
+    // 5 km on, no heading is critical.
+    assert!(
+        h.companion
+            .mission_path_clear(&ahead_of_track(5000.0), &destination)
+    );
+}
+
 #[test]
 fn advise_only_reports_and_never_commands() {
     let options = CompanionOptions {

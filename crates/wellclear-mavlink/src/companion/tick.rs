@@ -29,6 +29,10 @@ const FALLBACK_MIN_SPEED_MPS: f64 = 1.0;
 /// before the companion hands the vehicle back, s.
 pub(super) const RESUME_LOOKAHEAD_S: f64 = 120.0;
 
+/// How many level headings, evenly spaced, the hand-back probes at the
+/// cruise speed besides the mission's own velocity.
+pub(super) const RESUME_HEADINGS: u32 = 8;
+
 /// `HEARTBEAT` of an onboard controller.
 fn heartbeat() -> MavMessage {
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
@@ -161,13 +165,18 @@ impl Companion {
 
     /// Whether the path the autopilot's mission would fly from here — a
     /// straight line to the destination at the leg's cruise speed — is
-    /// free: no track critical to the planner for an ownship flying it, and
+    /// free: no track critical to the planner for an ownship flying it, nor
+    /// flying any of [`RESUME_HEADINGS`] level headings at that speed, and
     /// every track, flying on at its velocity, out of the ASTM F3442 volume
     /// for [`RESUME_LOOKAHEAD_S`]. Handing back on the planner's "no
     /// threat" alone handed a crossing encounter back into its conflict:
     /// the planner's way back keeps clear, the mission's straight line need
     /// not.
-    fn mission_path_clear(&mut self, own: &OwnshipState, destination_ned_m: &Point3<f64>) -> bool {
+    pub(super) fn mission_path_clear(
+        &mut self,
+        own: &OwnshipState,
+        destination_ned_m: &Point3<f64>,
+    ) -> bool {
         let to = destination_ned_m - own.position_ned_m;
         let distance_m = to.norm();
         let speed_mps = self
@@ -179,19 +188,26 @@ impl Companion {
         } else {
             Vector3::zeros()
         };
-        let on_mission = OwnshipState::new(own.position_ned_m, velocity_ned_mps);
-        self.resume_probe.forget_obstacles();
-        let critical =
-            match self
-                .resume_probe
-                .plan(&on_mission, destination_ned_m, &self.sensing.obstacles)
-            {
-                Ok(plan) => matches!(plan.target, Target::Obstacle { .. }),
-                // No answer is no licence to hand back.
-                Err(_) => true,
-            };
-        if critical {
+        if self.critical_flying(own, &velocity_ned_mps, destination_ned_m) {
             return false;
+        }
+        // Nor for any heading at the cruise speed: until the autopilot has
+        // switched, a fixed-wing loitering at the aiming point (PX4's Hold)
+        // sweeps through every heading, and its turn back to the mission
+        // can pass through any. Handed back between two critical arcs of
+        // its loiter, it was taken over again 0.7 s later (regression).
+        let speed_mps = if speed_mps.is_finite() {
+            speed_mps
+        } else {
+            0.0
+        };
+        for i in 0..RESUME_HEADINGS {
+            let heading_rad = std::f64::consts::TAU * f64::from(i) / f64::from(RESUME_HEADINGS);
+            let (sin, cos) = heading_rad.sin_cos();
+            let velocity = Vector3::new(speed_mps * cos, speed_mps * sin, 0.0);
+            if self.critical_flying(own, &velocity, destination_ned_m) {
+                return false;
+            }
         }
         let volume = Standard::AstmF3442.volume();
         self.sensing.obstacles.iter().all(|obstacle| {
@@ -207,6 +223,26 @@ impl Companion {
                 Ok(None)
             )
         })
+    }
+
+    /// Whether a track is critical to the resume probe (the planner) for an
+    /// ownship where `own` is, flying `velocity_ned_mps`. No answer is no
+    /// licence to hand back: critical.
+    pub(super) fn critical_flying(
+        &mut self,
+        own: &OwnshipState,
+        velocity_ned_mps: &Vector3<f64>,
+        destination_ned_m: &Point3<f64>,
+    ) -> bool {
+        let flying = OwnshipState::new(own.position_ned_m, *velocity_ned_mps);
+        self.resume_probe.forget_obstacles();
+        match self
+            .resume_probe
+            .plan(&flying, destination_ned_m, &self.sensing.obstacles)
+        {
+            Ok(plan) => matches!(plan.target, Target::Obstacle { .. }),
+            Err(_) => true,
+        }
     }
 
     /// The threats of this tick (into the log's snapshot) and the least
