@@ -153,10 +153,10 @@ impl<'a> Simulation<'a> {
             perception,
             dt: 1.0 / scenario.simulation.rate_hz,
             max_time_s: scenario.max_time_s(),
-            own_along_m: along_planner_x(mission.as_ref(), &own.position_ned_m),
-            destination_along_m: along_planner_x(
+            own_along_m: planner_x(mission.as_ref(), &own.position_ned_m.coords),
+            destination_along_m: planner_x(
                 mission.as_ref(),
-                &scenario.destination.position_ned_m,
+                &scenario.destination.position_ned_m.coords,
             ),
             own,
             vehicle,
@@ -291,7 +291,7 @@ impl<'a> Simulation<'a> {
             });
         }
         self.own = ownship;
-        self.own_along_m = along_planner_x(self.mission.as_ref(), &ownship.position_ned_m);
+        self.own_along_m = planner_x(self.mission.as_ref(), &ownship.position_ned_m.coords);
         Ok(())
     }
 
@@ -376,7 +376,7 @@ impl<'a> Simulation<'a> {
         self.step += 1;
         let mission = self.mission.as_ref();
         let (own_m, destination_m) = (self.own_along_m, self.destination_along_m);
-        let next_m = along_planner_x(mission, &next.position_ned_m);
+        let next_m = planner_x(mission, &next.position_ned_m.coords);
         if next_m >= destination_m {
             let own = &self.own;
             let (tau, crossing) = if exact {
@@ -504,15 +504,5 @@ impl<'a> Simulation<'a> {
             self.dt,
             self.perception.stats(),
         )
-    }
-}
-
-/// A position along the planner's x (rotated about the origin, so in the
-/// world frame the NED x itself), m.
-#[inline(always)]
-fn along_planner_x(mission: Option<&MissionFrame>, position_ned_m: &Point3<f64>) -> f64 {
-    match mission {
-        None => position_ned_m.x,
-        Some(frame) => frame.along_leg(&position_ned_m.coords),
     }
 }
