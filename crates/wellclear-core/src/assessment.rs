@@ -705,6 +705,50 @@ fn decide_in_metric(
     aiming_threat(ownship, obstacle, &geometry, time_to_go_s, options)
 }
 
+/// How far beyond the avoided volume [`is_out_of_reach`] asks the relative
+/// path to stay: its squared normalized distance above `1 + 1e-6`, far
+/// beyond the rounding of the tests it answers for (whose relative state
+/// is rotated into the planner's frame, where this one's is not).
+const OUT_OF_REACH_MARGIN: f64 = 1e-6;
+
+/// Whether an obstacle can be left out of a step's assessment: the
+/// straight relative path `p_rel − v_rel s`, over `0 ≤ s ≤ horizon_s`,
+/// stays outside the avoided volume (of diagonal metric `metric`, 1/m², on
+/// the planner's axes), so no test of the nominal assessment
+/// ([`assess_nominal`], uncertainty mode `none`) finds it critical with a
+/// horizon up to `horizon_s`: not the paper's (its closest
+/// approach lies on the path), not the entry time's, not the maneuver's
+/// safe time (shorter), and the ownship is not inside. Two cheap tests,
+/// each enough: the path keeps clear of the volume's height (`vertical`:
+/// the planner's z of `p_rel` and of `v_rel`, m and m/s), or of its
+/// bounding sphere (the lengths of `p_rel` and `v_rel`, which any frame
+/// gives). A non-finite or overflowing state is never left out (the
+/// assessment reports it).
+///
+/// ```text
+/// |z(s)| ≥ |z| − s |v_z|  and  ‖p_rel − v_rel s‖ ≥ ‖p_rel‖ − s ‖v_rel‖
+/// ```
+#[inline(always)]
+pub(crate) fn is_out_of_reach(
+    metric: &Vector3<f64>,
+    horizon_s: f64,
+    relative_position_m: &Vector3<f64>,
+    closing_velocity_mps: &Vector3<f64>,
+    vertical: (f64, f64),
+) -> bool {
+    let p2 = relative_position_m.norm_squared();
+    let v2 = closing_velocity_mps.norm_squared();
+    if !(p2 + v2).is_finite() {
+        return false;
+    }
+    let beyond = |clearance: f64, metric: f64| {
+        clearance > 0.0 && metric * clearance * clearance > 1.0 + OUT_OF_REACH_MARGIN
+    };
+    let (z_m, closing_z_mps) = vertical;
+    beyond(z_m.abs() - horizon_s * closing_z_mps.abs(), metric.z)
+        || beyond(p2.sqrt() - horizon_s * v2.sqrt(), metric.min())
+}
+
 /// Whether `obstacle`, avoided at the previous step and no longer
 /// critical, still blocks the way back under
 /// [`Switching::Hysteresis`](crate::planner::Switching::Hysteresis): for

@@ -186,6 +186,13 @@ impl MissionFrame {
         m[0] * v.x + m[3] * v.y + m[6] * v.z
     }
 
+    /// A NED vector's mission z, without rotating the rest.
+    #[inline]
+    pub fn vertical_of(&self, vector_ned: &Vector3<f64>) -> f64 {
+        let (m, v) = (self.mission_from_ned.matrix().as_slice(), vector_ned);
+        m[2] * v.x + m[5] * v.y + m[8] * v.z
+    }
+
     /// A NED vector in the mission frame.
     #[inline]
     pub fn mission_from_ned_vector(&self, vector_ned: &Vector3<f64>) -> Vector3<f64> {

@@ -14,7 +14,7 @@ use nalgebra::{Point3, Vector3};
 
 use crate::assessment::{
     AssessmentError, AssessmentOptions, Obstacle, ObstacleId, Threat, ThreatKind, assess_nominal,
-    blocks_return,
+    blocks_return, is_out_of_reach, relative_state,
 };
 use crate::frame::{FrameError, GuidanceFrame, MissionFrame};
 use crate::guidance::{
@@ -497,17 +497,43 @@ impl SequentialPlanner {
             return self.plan_in_frame(ownship, destination_ned_m, obstacles);
         };
         let with_covariance = self.options.assessment.uncertainty.mode != UncertaintyMode::None;
+        // An obstacle out of reach is not rotated, nor assessed: no test
+        // could find it critical ([`is_out_of_reach`]), and while nothing
+        // is latched or held, and the steering is the paper's, the planner
+        // reads an obstacle only through those tests (the others read it
+        // otherwise: the turned velocity's return, a latch found by its
+        // identifier, the covariance).
+        let (options, metric_scale) = (&self.options, self.metric_scale);
+        let may_leave_out = options.steering == Steering::Waypoint
+            && !with_covariance
+            && self.latch.is_none()
+            && self.held.is_none();
         // Written over the last step's copies: building them afresh copied
         // every covariance each step. A new obstacle's copy starts as the
         // obstacle itself (its covariance kept when it is not rotated).
         let in_mission = &mut self.obstacles_in_mission;
-        if in_mission.len() < obstacles.len() {
-            in_mission.extend_from_slice(&obstacles[in_mission.len()..]);
+        if may_leave_out {
+            let mut kept = 0;
+            for obstacle in obstacles {
+                if is_out_of_reach_in(frame, ownship, obstacle, options, metric_scale) {
+                    continue;
+                }
+                match in_mission.get_mut(kept) {
+                    Some(copy) => frame.update_obstacle_in_mission(obstacle, with_covariance, copy),
+                    None => in_mission.push(frame.obstacle_in_mission(obstacle, with_covariance)),
+                }
+                kept += 1;
+            }
+            in_mission.truncate(kept);
         } else {
-            in_mission.truncate(obstacles.len());
-        }
-        for (obstacle, copy) in obstacles.iter().zip(in_mission.iter_mut()) {
-            frame.update_obstacle_in_mission(obstacle, with_covariance, copy);
+            if in_mission.len() < obstacles.len() {
+                in_mission.extend_from_slice(&obstacles[in_mission.len()..]);
+            } else {
+                in_mission.truncate(obstacles.len());
+            }
+            for (obstacle, copy) in obstacles.iter().zip(in_mission.iter_mut()) {
+                frame.update_obstacle_in_mission(obstacle, with_covariance, copy);
+            }
         }
         let ownship_in_mission = frame.ownship_in_mission(ownship);
         let destination_in_mission_m = *destination_in_mission_m;
@@ -1104,6 +1130,32 @@ impl SequentialPlanner {
         });
         (obstacle.id, threat.kind, threat.waypoint)
     }
+}
+
+/// [`is_out_of_reach`] of `obstacle` for `ownship` on `frame`'s axes,
+/// within `t_safe`, without rotating either: the relative state in NED, its
+/// mission z alone turned.
+#[inline(always)]
+fn is_out_of_reach_in(
+    frame: &MissionFrame,
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    options: &PlannerOptions,
+    metric_scale: f64,
+) -> bool {
+    let assessment = &options.assessment;
+    let (relative_position_m, closing_velocity_mps) = relative_state(ownship, obstacle, assessment);
+    let vertical = (
+        frame.vertical_of(&relative_position_m),
+        frame.vertical_of(&closing_velocity_mps),
+    );
+    is_out_of_reach(
+        &assessment.scaled_metric(&obstacle.safety, metric_scale),
+        assessment.t_safe_s,
+        &relative_position_m,
+        &closing_velocity_mps,
+        vertical,
+    )
 }
 
 #[cfg(test)]
@@ -1854,6 +1906,73 @@ mod tests {
         }
     }
 
+    /// A leg along north-east, climbing 1 in 20, and the F3442-sized
+    /// ellipsoid (610 m across, 76 m high).
+    fn climbing_leg() -> MissionFrame {
+        MissionFrame::try_along_leg(
+            &Point3::new(0.0, 0.0, -100.0),
+            &Point3::new(3000.0, 3000.0, -100.0 - 212.1),
+        )
+        .unwrap()
+    }
+
+    fn reach_case(obstacle_ned_m: [f64; 3], obstacle_mps: [f64; 3]) -> bool {
+        let own = OwnshipState::new(
+            Point3::new(0.0, 0.0, -100.0),
+            Vector3::new(15.0, 15.0, -1.0),
+        );
+        let obstacle = Obstacle::exact(
+            ObstacleId(1),
+            Point3::from(obstacle_ned_m),
+            Vector3::from(obstacle_mps),
+            SafetyEllipsoid::try_new(Vector3::new(609.6, 609.6, 76.2)).unwrap(),
+        );
+        let options = PlannerOptions::default();
+        let scale = options.assessment.metric_scale();
+        is_out_of_reach_in(&climbing_leg(), &own, &obstacle, &options, scale)
+    }
+
+    #[test]
+    fn an_obstacle_is_out_of_reach_beyond_the_horizon_or_the_volume_height() {
+        // Head-on along the leg at 50 m/s: closing at about 71 m/s, so
+        // 60 s of it (4.3 km) and the 616 m sphere, 4.9 km, lie within
+        // 6 km but not 4 km.
+        let head_on = |range_m: f64| {
+            let d = range_m / 2f64.sqrt();
+            reach_case([d, d, -100.0], [-35.36, -35.36, 0.0])
+        };
+        assert!(head_on(6000.0));
+        assert!(!head_on(4000.0));
+        // 400 m above and 1 km ahead: near, but 350 m above on the
+        // climbing leg's axes, which the ownship, climbing with the leg
+        // (0.06 m/s along the leg's z), does not close to the volume's
+        // 77 m in 60 s.
+        assert!(reach_case([707.0, 707.0, -500.0], [0.0, 0.0, 0.0]));
+        // The same 100 m above (50 m on the leg's axes) is not.
+        assert!(!reach_case([707.0, 707.0, -200.0], [0.0, 0.0, 0.0]));
+        // On the volume's top (its inflated half-height above, on a level
+        // leg) is critical, and so not out of reach.
+        let level =
+            MissionFrame::try_along_leg(&Point3::origin(), &Point3::new(0.0, 5000.0, 0.0)).unwrap();
+        let own = OwnshipState::new(Point3::origin(), Vector3::new(0.0, 20.0, 0.0));
+        let options = PlannerOptions::default();
+        let scale = options.assessment.metric_scale();
+        let above = |height_m: f64| {
+            let obstacle = Obstacle::exact(
+                ObstacleId(1),
+                Point3::new(0.0, 0.0, -height_m),
+                Vector3::new(0.0, 20.0, 0.0),
+                SafetyEllipsoid::try_new(Vector3::new(609.6, 609.6, 76.2)).unwrap(),
+            );
+            is_out_of_reach_in(&level, &own, &obstacle, &options, scale)
+        };
+        assert!(!above(76.2 * 1.01));
+        assert!(above(76.2 * 1.0101));
+        // A state that is not finite is left to the assessment to report.
+        assert!(!reach_case([f64::INFINITY, 0.0, -500.0], [0.0, 0.0, 0.0]));
+        assert!(!reach_case([9000.0, 0.0, -100.0], [f64::NAN, 0.0, 0.0]));
+    }
+
     proptest::proptest! {
         /// The leg frame's plan of a geometry rotated about the vertical is
         /// the rotated plan of the geometry flown north.
@@ -2046,6 +2165,81 @@ mod tests {
                     own.position_ned_m + own.velocity_ned_mps,
                     yaw(turn_deg.to_radians()) * own.velocity_ned_mps,
                 );
+            }
+        }
+    }
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(4000))]
+
+        /// What [`is_out_of_reach_in`] leaves out, no test of the
+        /// assessment finds critical, in the leg's frame as the planner
+        /// assesses it: whatever the leg, the states, the volume and the
+        /// options.
+        #[test]
+        fn an_obstacle_out_of_reach_is_never_critical(
+            leg_deg in proptest::array::uniform2(-180.0f64..180.0),
+            climb in -0.3f64..0.3,
+            own_p in proptest::array::uniform3(-2e3f64..2e3),
+            own_v in proptest::array::uniform3(-40.0f64..40.0),
+            offset in proptest::array::uniform3(-8e3f64..8e3),
+            vertical_m in -600.0f64..600.0,
+            obstacle_v in proptest::array::uniform3(-60.0f64..60.0),
+            climb_mps in -8.0f64..8.0,
+            safe in proptest::array::uniform2(30.0f64..800.0),
+            safe_z in 15.0f64..200.0,
+            t_safe_s in 5.0f64..150.0,
+            inflation in 0.0f64..0.3,
+            to_destination_s in 1.0f64..1e4,
+            shape in proptest::sample::select(crate::assessment::AvoidanceShape::ALL.to_vec()),
+            moving_obstacles in proptest::sample::select(
+                crate::assessment::MovingObstacleModel::ALL.to_vec()
+            ),
+            threat_time in proptest::sample::select(ThreatTime::ALL.to_vec()),
+            maneuver in proptest::bool::ANY,
+        ) {
+            let (heading, other) = (leg_deg[0].to_radians(), leg_deg[1].to_radians());
+            let start = Point3::from(own_p);
+            let frame = MissionFrame::try_along_leg(
+                &start,
+                &(start + Vector3::new(heading.cos(), heading.sin(), -climb) * 5000.0),
+            )
+            .unwrap();
+            let own = OwnshipState::new(start, Vector3::new(own_v[0], own_v[1], own_v[2] / 8.0));
+            let position = start
+                + Vector3::new(offset[0], offset[1], vertical_m)
+                + Vector3::new(other.cos(), other.sin(), 0.0) * offset[2].abs();
+            let obstacle = Obstacle::exact(
+                ObstacleId(4),
+                position,
+                Vector3::new(obstacle_v[0], obstacle_v[1], climb_mps),
+                SafetyEllipsoid::try_new(Vector3::new(safe[0], safe[1], safe_z)).unwrap(),
+            );
+            let options = PlannerOptions {
+                assessment: AssessmentOptions {
+                    t_safe_s,
+                    inflation,
+                    shape,
+                    moving_obstacles,
+                    threat_time,
+                    safe_time: if maneuver { crate::assessment::SafeTime::Maneuver } else { crate::assessment::SafeTime::Constant },
+                    lateral_limits: Some(crate::assessment::LateralLimits {
+                        max_acceleration_mps2: 4.0,
+                        response_time_s: 0.5,
+                    }),
+                    ..AssessmentOptions::default()
+                },
+                ..PlannerOptions::default()
+            };
+            let scale = options.assessment.metric_scale();
+            if is_out_of_reach_in(&frame, &own, &obstacle, &options, scale) {
+                let threat = crate::assessment::assess_with_scale(
+                    &frame.ownship_in_mission(&own),
+                    &frame.obstacle_in_mission(&obstacle, false),
+                    to_destination_s,
+                    &options.assessment,
+                    scale,
+                );
+                proptest::prop_assert_eq!(threat, Ok(None));
             }
         }
     }

@@ -3,20 +3,26 @@
 //! cannot be shadowed).
 //!
 //! Until an obstacle is first a threat to the mitigated run's planner
-//! ([`SequentialPlanner::threatened`](wellclear_core::planner::SequentialPlanner::threatened)),
-//! its plans are bit for bit those of no obstacles, so the two runs fly the
-//! same steps: the ownship, its vehicle, the wind, the cost and the
-//! separations are the same. The twin is therefore not flown from the
-//! start but split off the mitigated run at the step of that first threat
-//! (or at its end, when there never is one), and flown on from there
-//! without avoidance. Its results are the ones of flying it alone, bit for
-//! bit (the tests fly both ways), at the cost of only the steps the runs do
-//! not share.
+//! ([`SequentialPlanner::threatened`]), its plans are bit for bit those of
+//! no obstacles, so the two runs fly the same steps: the ownship, its
+//! vehicle, the wind, the cost and the separations are the same. A threat
+//! need not change the plan either: an aiming point the ownship cannot fly
+//! to (traffic from behind, under waypoint steering) leaves it steering to
+//! the destination as before. So from the first threat on, a copy of the
+//! planner without obstacles plans each step beside the mitigated one, and
+//! the twin is split off the mitigated run at the first step whose plan
+//! differs from that copy's in any bit (or at the run's end, when none
+//! does), and flown on from there without avoidance. Its results are the
+//! ones of flying it alone, bit for bit (the tests fly both ways), at the
+//! cost of only the steps the runs do not share, and of an obstacle-free
+//! plan a step between the first threat and the split.
 
 use crate::monitor::WellClearMonitor;
 use crate::run::{RunSummary, SimError};
 use crate::scenario::{Scenario, SimulationConfig};
 use crate::simulation::{Simulation, StepOutcome};
+use nalgebra::Vector3;
+use wellclear_core::planner::{Plan, SequentialPlanner, Target};
 
 /// One run of a pair: its summary and its well-clear monitor.
 #[derive(Clone, Debug)]
@@ -35,8 +41,9 @@ pub struct PairedRuns {
     /// The run without.
     pub unmitigated: MonitoredRun,
     /// The time of the step the unmitigated run was split off at, s: the
-    /// first threat's; without one, the mitigated run's last step (the one
-    /// that arrived, or the first past the maximum time).
+    /// first whose plan differs from the plan without obstacles; without
+    /// one, the mitigated run's last step (the one that arrived, or the
+    /// first past the maximum time).
     pub split_time_s: f64,
 }
 
@@ -53,10 +60,30 @@ pub fn run_paired(mitigated: &Scenario, unmitigated: &Scenario) -> Result<Paired
     let mut simulation = Simulation::try_new(mitigated)?;
     check_pair(mitigated, unmitigated)?;
     let mut monitor = WellClearMonitor::new(mitigated.obstacles.len());
+    let destination_ned_m = mitigated.destination.position_ned_m;
+    // The planner without obstacles, from the first threat on.
+    let mut alone: Option<SequentialPlanner> = None;
     let mut twin = None;
     loop {
-        let outcome = simulation.step_then(&mut monitor, |simulation, monitor| {
-            if twin.is_none() && simulation.planner().threatened() {
+        let outcome = simulation.step_then(&mut monitor, |simulation, plan, monitor| {
+            if twin.is_some() {
+                return;
+            }
+            if alone.is_none() && simulation.planner().threatened() {
+                let mut planner = simulation.planner().clone();
+                planner.forget_obstacles();
+                alone = Some(planner);
+            }
+            let Some(planner) = &mut alone else {
+                return;
+            };
+            // Without obstacles the plan always steers to the destination.
+            // A failure without them splits too: the twin meets it.
+            let shared = plan.target == Target::Destination
+                && planner
+                    .plan(simulation.ownship(), &destination_ned_m, &[])
+                    .is_ok_and(|alone| same_bits(&alone, plan));
+            if !shared {
                 twin = Some(
                     simulation
                         .unmitigated_twin(unmitigated)
@@ -85,6 +112,24 @@ pub fn run_paired(mitigated: &Scenario, unmitigated: &Scenario) -> Result<Paired
         },
         split_time_s,
     })
+}
+
+/// Whether two plans are the same to the bit: `==` would take −0 for 0,
+/// which a vehicle's step need not.
+fn same_bits(a: &Plan, b: &Plan) -> bool {
+    let same = |x: &Vector3<f64>, y: &Vector3<f64>| {
+        x.iter()
+            .zip(y.iter())
+            .all(|(p, q)| p.to_bits() == q.to_bits())
+    };
+    a.target == b.target
+        && a.time_to_go_s.to_bits() == b.time_to_go_s.to_bits()
+        && same(&a.acceleration_ned_mps2, &b.acceleration_ned_mps2)
+        && same(
+            &a.waypoint.position_ned_m.coords,
+            &b.waypoint.position_ned_m.coords,
+        )
+        && same(&a.waypoint.velocity_ned_mps, &b.waypoint.velocity_ned_mps)
 }
 
 /// Whether `unmitigated` is `mitigated` without avoidance. Every field is
@@ -134,5 +179,33 @@ fn check_pair(mitigated: &Scenario, unmitigated: &Scenario) -> Result<(), SimErr
     match differing.iter().find(|(differs, _)| *differs) {
         Some((_, field)) => Err(SimError::NotPaired(field)),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Point3;
+    use wellclear_core::Waypoint;
+
+    #[test]
+    fn plans_are_the_same_only_to_the_bit() {
+        let plan = Plan {
+            acceleration_ned_mps2: Vector3::new(0.0, 0.5, -1.0),
+            target: Target::Destination,
+            waypoint: Waypoint::fixed(Point3::new(4400.0, 0.0, -60.0)),
+            time_to_go_s: 200.0,
+        };
+        assert!(same_bits(&plan, &plan));
+        let mut signed = plan;
+        signed.acceleration_ned_mps2.x = -0.0;
+        assert_eq!(signed, plan);
+        assert!(!same_bits(&signed, &plan));
+        let mut later = plan;
+        later.time_to_go_s = f64::from_bits(200.0_f64.to_bits() + 1);
+        assert!(!same_bits(&later, &plan));
+        let mut moved = plan;
+        moved.waypoint.velocity_ned_mps.z = 1e-300;
+        assert!(!same_bits(&moved, &plan));
     }
 }

@@ -24,7 +24,7 @@ use nalgebra::{Point3, Vector3};
 use wellclear_core::OwnshipState;
 use wellclear_core::assessment::Obstacle;
 use wellclear_core::frame::{MissionFrame, planner_x};
-use wellclear_core::planner::{SequentialPlanner, Target};
+use wellclear_core::planner::{Plan, SequentialPlanner, Target};
 
 use crate::metrics::RunMetrics;
 use crate::perception::Perception;
@@ -214,19 +214,19 @@ impl<'a> Simulation<'a> {
         &mut self,
         observer: &mut O,
     ) -> Result<StepOutcome, SimError> {
-        self.step_then(observer, |_, _| {})
+        self.step_then(observer, |_, _, _| {})
     }
 
-    /// [`Self::step`], calling `planned` once the planner has planned the
-    /// step and before anything else of it happens (the metrics, the
-    /// observer, the flight): the simulation it sees is the one before the
+    /// [`Self::step`], calling `planned` with the step's plan once the
+    /// planner has made it and before anything else of the step happens (the
+    /// metrics, the observer, the flight): the simulation it sees is the one before the
     /// step but for the planner's and the perception's state and the truth
     /// (the obstacles already at this step's time).
     #[inline(always)]
     pub(crate) fn step_then<O: StepObserver + ?Sized>(
         &mut self,
         observer: &mut O,
-        planned: impl FnOnce(&Self, &O),
+        planned: impl FnOnce(&Self, &Plan, &O),
     ) -> Result<StepOutcome, SimError> {
         self.step_flying(observer, planned, |simulation, u| simulation.fly_vehicle(u))
     }
@@ -244,7 +244,7 @@ impl<'a> Simulation<'a> {
     ) -> Result<StepOutcome, SimError> {
         self.step_flying(
             observer,
-            |_, _| {},
+            |_, _, _| {},
             |simulation, acceleration| {
                 let step = FlightStep {
                     time_s: simulation.time_s,
@@ -302,7 +302,7 @@ impl<'a> Simulation<'a> {
     fn step_flying<O: StepObserver + ?Sized, E: Into<SimError>>(
         &mut self,
         observer: &mut O,
-        planned: impl FnOnce(&Self, &O),
+        planned: impl FnOnce(&Self, &Plan, &O),
         fly: impl FnOnce(&mut Self, &Vector3<f64>) -> Result<(OwnshipState, bool), E>,
     ) -> Result<StepOutcome, SimError> {
         if self.done {
@@ -344,7 +344,7 @@ impl<'a> Simulation<'a> {
             .planner
             .plan(&self.own, &destination, seen)
             .map_err(|source| SimError::Plan { time_s, source })?;
-        planned(self, observer);
+        planned(self, &plan, observer);
         self.metrics.record_separation(
             time_s,
             self.mission.as_ref(),
@@ -409,11 +409,12 @@ impl<'a> Simulation<'a> {
     /// This run as it was before its current step, flown from there on
     /// without avoidance under `scenario`: this run's scenario with
     /// `simulation.avoidance = false` (checked by [`crate::paired`], whose
-    /// job this is). Valid only while the planner has not been
-    /// [`SequentialPlanner::threatened`] before this step: its plans so far
-    /// were then the ones of no obstacles, and its state is restored by
-    /// [`SequentialPlanner::forget_obstacles`]. The perception starts
-    /// afresh: a run without avoidance never senses.
+    /// job this is). Valid only while every plan before this step was the
+    /// one of no obstacles, bit for bit (so the flight was), and the
+    /// planner's state is restored by
+    /// [`SequentialPlanner::forget_obstacles`] (what the obstacles made of
+    /// it is all it forgets). The perception starts afresh: a run without
+    /// avoidance never senses.
     pub(crate) fn unmitigated_twin<'b>(
         &self,
         scenario: &'b Scenario,

@@ -1,7 +1,7 @@
 //! The paired runs of `wellclear_sim::paired`: the unmitigated twin, split
-//! off the mitigated run at its first threat, gives bit for bit what flying
-//! it alone gives, whatever the vehicle, wind, frame, steering, switching
-//! and arrival.
+//! off the mitigated run at its first plan that differs from the plan
+//! without obstacles, gives bit for bit what flying it alone gives,
+//! whatever the vehicle, wind, frame, steering, switching and arrival.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use nalgebra::{Point3, Rotation3, Vector3};
@@ -16,8 +16,9 @@ use wellclear_core::vehicle::{VehicleConfig, VehicleModel};
 use wellclear_sim::monitor::WellClearMonitor;
 use wellclear_sim::paired::{MonitoredRun, PairedRuns, run_paired};
 use wellclear_sim::scenario::{DestinationConfig, ObstacleConfig, SensingConfig, SimulationConfig};
+use wellclear_sim::simulation::{Simulation, StepOutcome};
 use wellclear_sim::wind::WindConfig;
-use wellclear_sim::{Scenario, SimError, run};
+use wellclear_sim::{NullObserver, Scenario, SimError, run};
 
 /// What a pair's run must match: the summary and the monitor, to the bit
 /// (`Debug` prints every float in full, and tells -0 from 0).
@@ -176,6 +177,35 @@ fn a_pair_without_a_threat_splits_at_the_end() {
         split_s,
         (pair.mitigated.summary.steps - 1) as f64 * (1.0 / 75.0)
     );
+}
+
+/// Regression test of the split: an intruder overtaking from behind is a
+/// threat whose aiming points lie behind the ownship, which waypoint
+/// steering cannot fly to, so every plan stays the destination's. The
+/// twin was split off at that first threat and flown on for the rest of
+/// the run; it is now the mitigated run itself.
+#[test]
+fn a_threat_that_changes_no_plan_splits_at_the_end() {
+    let case = Case {
+        intruder_ahead_m: -1500.0,
+        intruder_right_m: 100.0,
+        intruder_closing_mps: -40.0,
+        ..Case::head_on(VehicleModel::FixedWing)
+    };
+    let (mitigated, _) = case.pair();
+    let mut simulation = Simulation::try_new(&mitigated).unwrap();
+    let mut threat_s = None;
+    while simulation.step(&mut NullObserver).unwrap() == StepOutcome::Continue {
+        if threat_s.is_none() && simulation.planner().threatened() {
+            threat_s = Some(simulation.time_s());
+        }
+    }
+    let threat_s = threat_s.expect("the overtaking intruder is a threat");
+    let pair = case.check();
+    assert!(!pair.mitigated.summary.maneuvered);
+    let last_s = (pair.mitigated.summary.steps - 1) as f64 * (1.0 / 75.0);
+    assert_eq!(pair.split_time_s, last_s, "threat at {threat_s} s");
+    assert!(threat_s < last_s - 10.0, "threat at {threat_s} s");
 }
 
 #[test]
