@@ -706,9 +706,11 @@ fn decide_in_metric(
 }
 
 /// How far beyond the avoided volume [`is_out_of_reach`] asks the relative
-/// path to stay: its squared normalized distance above `1 + 1e-6`, far
-/// beyond the rounding of the tests it answers for (whose relative state
-/// is rotated into the planner's frame, where this one's is not).
+/// path to stay: its squared normalized distance above `1 + 1e-6 (1 + C₁₁)`
+/// (`C₁₁`, the squared normalized range, bounded above), far beyond the
+/// rounding of the tests it answers for, which grows with `C₁₁` (their
+/// relative state is also rotated into the planner's frame, where this
+/// one's is not).
 const OUT_OF_REACH_MARGIN: f64 = 1e-6;
 
 /// Whether an obstacle can be left out of a step's assessment: the
@@ -738,12 +740,15 @@ pub(crate) fn is_out_of_reach(
 ) -> bool {
     let p2 = relative_position_m.norm_squared();
     let v2 = closing_velocity_mps.norm_squared();
-    if !(p2 + v2).is_finite() {
+    // Bounds of the assessment's C₁₁ and C₂₂: finite, or it reports them.
+    let largest = metric.max();
+    let (c11, c22) = (largest * p2, largest * v2);
+    if !(c11 + c22).is_finite() {
         return false;
     }
-    let beyond = |clearance: f64, metric: f64| {
-        clearance > 0.0 && metric * clearance * clearance > 1.0 + OUT_OF_REACH_MARGIN
-    };
+    let needed = 1.0 + OUT_OF_REACH_MARGIN * (1.0 + c11);
+    let beyond =
+        |clearance: f64, metric: f64| clearance > 0.0 && metric * clearance * clearance > needed;
     let (z_m, closing_z_mps) = vertical;
     beyond(z_m.abs() - horizon_s * closing_z_mps.abs(), metric.z)
         || beyond(p2.sqrt() - horizon_s * v2.sqrt(), metric.min())

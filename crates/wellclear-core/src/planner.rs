@@ -1,7 +1,9 @@
 //! Sequential guidance, SPN and SOR (paper §3.1).
 //!
 //! Each guidance step:
-//! 1. assesses every obstacle ([`assess_obstacle`](crate::assessment::assess_obstacle));
+//! 1. assesses every obstacle ([`assess_obstacle`](crate::assessment::assess_obstacle);
+//!    in the leg's frame, one out of reach of every test is left out
+//!    unassessed, see [`SequentialPlanner::plan`]);
 //! 2. takes the critical one with the least time to go (ties: the first in
 //!    the slice);
 //! 3. steers to its aiming point, or to the destination when none is critical,
@@ -389,9 +391,12 @@ impl SequentialPlanner {
 
     /// Forgets what the obstacles made of the planner: any latched aiming
     /// point, the avoided obstacle, and whether one was a threat. The leg
-    /// and the cruise speed stay. Called in the step of the first threat
-    /// ([`Self::threatened`]), it gives the planner the same steps with no
-    /// obstacles would have: its plans go on as that planner's would.
+    /// and the cruise speed stay. Called in a step before which every plan
+    /// was the one of no obstacles (the step of the first threat,
+    /// [`Self::threatened`], or a later one whose earlier plans were those
+    /// of no obstacles, bit for bit), it gives the planner the same steps
+    /// with no obstacles would have: its plans go on as that planner's
+    /// would.
     pub fn forget_obstacles(&mut self) {
         self.forget();
         self.threatened = false;
@@ -415,7 +420,12 @@ impl SequentialPlanner {
     ///
     /// Under [`GuidanceFrame::Leg`] a destination other than the last one
     /// starts a new leg from where the ownship is (forgetting any latched
-    /// aiming point), and the step works in that leg's frame. Does not
+    /// aiming point), and the step works in that leg's frame. There, while
+    /// the steering is [`Steering::Waypoint`], the uncertainty mode `none`
+    /// and no aiming point is latched or held, an obstacle whose straight
+    /// relative path keeps clear of its avoided volume over `t_safe` is left
+    /// out, neither turned into the frame nor assessed: no test could find
+    /// it critical, and the plan is the same to the bit. Does not
     /// allocate, except that the leg frame's buffer of obstacles grows the
     /// first time it is handed more obstacles than ever before.
     ///
@@ -509,8 +519,9 @@ impl SequentialPlanner {
             && self.latch.is_none()
             && self.held.is_none();
         // Written over the last step's copies: building them afresh copied
-        // every covariance each step. A new obstacle's copy starts as the
-        // obstacle itself (its covariance kept when it is not rotated).
+        // every covariance each step. A new slot's copy starts as the
+        // obstacle itself; without `with_covariance` a slot's covariance is
+        // whatever it last held, never read.
         let in_mission = &mut self.obstacles_in_mission;
         if may_leave_out {
             let mut kept = 0;
@@ -1906,6 +1917,56 @@ mod tests {
         }
     }
 
+    /// Obstacles left out among others: the one kept keeps its identifier,
+    /// its latch and its rank, and the plans are those of the planner
+    /// handed it alone, to the bit, whatever the order.
+    #[test]
+    fn obstacles_left_out_change_no_plan_among_others() {
+        let options = PlannerOptions {
+            frame: GuidanceFrame::Leg,
+            switching: Switching::Latched,
+            ..PlannerOptions::default()
+        };
+        let destination = Point3::new(0.0, 8000.0, 0.0);
+        // Eastbound: a static obstacle 2 km ahead, one 20 km ahead and one
+        // 2 km above, both out of reach throughout.
+        let near = with_id(7, [30.0, 2000.0, 0.0], [300.0, 300.0, 100.0]);
+        let far = with_id(3, [0.0, 20000.0, 0.0], [300.0, 300.0, 100.0]);
+        let above = with_id(5, [0.0, 1500.0, -2000.0], [300.0, 300.0, 100.0]);
+        let start = OwnshipState::new(Point3::origin(), Vector3::new(0.0, 25.0, 0.0));
+        let mut reference = SequentialPlanner::try_new(options).unwrap();
+        reference.plan(&start, &destination, &[]).unwrap();
+        let frame = *reference.mission_frame().unwrap();
+        let scale = options.assessment.metric_scale();
+        let out =
+            |own: &OwnshipState, o: &Obstacle| is_out_of_reach_in(&frame, own, o, &options, scale);
+        let later = OwnshipState::new(Point3::new(0.0, 500.0, 0.0), start.velocity_ned_mps);
+        // The near one too at first (2 km against 1.5 km of the 60 s and
+        // the 303 m sphere), but not from 500 m on.
+        assert!(out(&start, &near) && !out(&later, &near));
+        assert!(out(&later, &far) && out(&later, &above));
+        for obstacles in [[far, near, above], [near, above, far], [above, far, near]] {
+            let mut with_others = SequentialPlanner::try_new(options).unwrap();
+            let mut alone = SequentialPlanner::try_new(options).unwrap();
+            let mut avoided = 0;
+            for step in 0..60 {
+                let own = OwnshipState::new(
+                    Point3::new(0.0, 25.0 * f64::from(step), 0.0),
+                    start.velocity_ned_mps,
+                );
+                let plan = with_others.plan(&own, &destination, &obstacles).unwrap();
+                let expected = alone.plan(&own, &destination, &[near]).unwrap();
+                assert_eq!(format!("{plan:?}"), format!("{expected:?}"), "step {step}");
+                if let Target::Obstacle { id, .. } = plan.target {
+                    assert_eq!(id, ObstacleId(7));
+                    avoided += 1;
+                }
+            }
+            // Critical within 60 s from 500 m on, then latched.
+            assert!(avoided > 30, "{avoided}");
+        }
+    }
+
     /// A leg along north-east, climbing 1 in 20, and the F3442-sized
     /// ellipsoid (610 m across, 76 m high).
     fn climbing_leg() -> MissionFrame {
@@ -1967,7 +2028,24 @@ mod tests {
             is_out_of_reach_in(&level, &own, &obstacle, &options, scale)
         };
         assert!(!above(76.2 * 1.01));
+        // Within the margin (10⁻⁸ of the height, against about 10⁻⁶): kept.
+        assert!(!above(76.2 * 1.01 * (1.0 + 1e-8)));
         assert!(above(76.2 * 1.0101));
+        // Just inside the top the assessment finds it critical (an escape).
+        let on_top = Obstacle::exact(
+            ObstacleId(1),
+            Point3::new(0.0, 0.0, -76.2 * 1.01 * (1.0 - 1e-7)),
+            Vector3::new(0.0, 20.0, 0.0),
+            SafetyEllipsoid::try_new(Vector3::new(609.6, 609.6, 76.2)).unwrap(),
+        );
+        let threat = crate::assessment::assess_with_scale(
+            &level.ownship_in_mission(&own),
+            &level.obstacle_in_mission(&on_top, false),
+            250.0,
+            &options.assessment,
+            scale,
+        );
+        assert!(matches!(threat, Ok(Some(_))), "{threat:?}");
         // A state that is not finite is left to the assessment to report.
         assert!(!reach_case([f64::INFINITY, 0.0, -500.0], [0.0, 0.0, 0.0]));
         assert!(!reach_case([9000.0, 0.0, -100.0], [f64::NAN, 0.0, 0.0]));

@@ -53,7 +53,7 @@ pub fn run_encounter(
         (outcome, shadow.outcome())
     } else {
         // A vehicle with limits, or a wind: the unmitigated run is flown,
-        // from the first threat to the mitigated run on.
+        // from the mitigated run's first plan that obstacles changed on.
         let unmitigated = config.scenario(encounter, None)?;
         let pair = run_paired(&first, &unmitigated).map_err(|source| McError::Sim {
             index: encounter.index,

@@ -163,7 +163,8 @@ mod tests {
     }
 
     /// A vehicle with limits, or a wind, flies the unmitigated run (split
-    /// off the mitigated one at its first threat, `wellclear_sim::paired`):
+    /// off the mitigated one at its first plan that obstacles changed,
+    /// `wellclear_sim::paired`):
     /// both runs are the runs flown alone.
     #[test]
     fn limited_vehicles_and_wind_fly_the_unmitigated_run() {

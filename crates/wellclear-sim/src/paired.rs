@@ -207,5 +207,14 @@ mod tests {
         let mut moved = plan;
         moved.waypoint.velocity_ned_mps.z = 1e-300;
         assert!(!same_bits(&moved, &plan));
+        let mut elsewhere = plan;
+        elsewhere.waypoint.position_ned_m.y = -0.0;
+        assert!(!same_bits(&elsewhere, &plan));
+        let mut avoiding = plan;
+        avoiding.target = Target::Obstacle {
+            id: wellclear_core::assessment::ObstacleId(3),
+            kind: wellclear_core::assessment::ThreatKind::HeadOn,
+        };
+        assert!(!same_bits(&avoiding, &plan));
     }
 }

@@ -179,33 +179,74 @@ fn a_pair_without_a_threat_splits_at_the_end() {
     );
 }
 
-/// Regression test of the split: an intruder overtaking from behind is a
-/// threat whose aiming points lie behind the ownship, which waypoint
-/// steering cannot fly to, so every plan stays the destination's. The
-/// twin was split off at that first threat and flown on for the rest of
-/// the run; it is now the mitigated run itself.
-#[test]
-fn a_threat_that_changes_no_plan_splits_at_the_end() {
-    let case = Case {
-        intruder_ahead_m: -1500.0,
-        intruder_right_m: 100.0,
-        intruder_closing_mps: -40.0,
-        ..Case::head_on(VehicleModel::FixedWing)
-    };
-    let (mitigated, _) = case.pair();
-    let mut simulation = Simulation::try_new(&mitigated).unwrap();
+/// The first time the planner of `scenario`, flown alone, is threatened.
+fn first_threat_s(scenario: &Scenario) -> Option<f64> {
+    let mut simulation = Simulation::try_new(scenario).unwrap();
     let mut threat_s = None;
     while simulation.step(&mut NullObserver).unwrap() == StepOutcome::Continue {
         if threat_s.is_none() && simulation.planner().threatened() {
             threat_s = Some(simulation.time_s());
         }
     }
-    let threat_s = threat_s.expect("the overtaking intruder is a threat");
-    let pair = case.check();
-    assert!(!pair.mitigated.summary.maneuvered);
-    let last_s = (pair.mitigated.summary.steps - 1) as f64 * (1.0 / 75.0);
-    assert_eq!(pair.split_time_s, last_s, "threat at {threat_s} s");
-    assert!(threat_s < last_s - 10.0, "threat at {threat_s} s");
+    threat_s
+}
+
+/// An intruder overtaking from behind: a threat whose aiming points lie
+/// behind the ownship, which waypoint steering cannot fly to.
+fn overtaking(heading_deg: f64) -> Case {
+    Case {
+        heading_deg,
+        intruder_ahead_m: -1500.0,
+        intruder_right_m: 100.0,
+        intruder_closing_mps: -40.0,
+        ..Case::head_on(VehicleModel::FixedWing)
+    }
+}
+
+/// Regression test of the split: the overtaking intruder's threat changes
+/// no plan, every one stays the destination's. The twin was split off at
+/// that first threat and flown on for the rest of the run; it is now the
+/// mitigated run itself, in the world frame and in a leg's.
+#[test]
+fn a_threat_that_changes_no_plan_splits_at_the_end() {
+    for heading_deg in [0.0, 40.0] {
+        let case = overtaking(heading_deg);
+        let threat_s = first_threat_s(&case.pair().0).expect("the overtaker is a threat");
+        let pair = case.check();
+        assert!(!pair.mitigated.summary.maneuvered);
+        let last_s = (pair.mitigated.summary.steps - 1) as f64 * (1.0 / 75.0);
+        assert_eq!(pair.split_time_s, last_s, "threat at {threat_s} s");
+        assert!(threat_s < last_s - 10.0, "threat at {threat_s} s");
+    }
+}
+
+/// A threat that changes no plan (the overtaker), then one that does (a
+/// head-on intruder met later): the twin is split at the second, after
+/// steps shared under the first, and both runs are their runs alone.
+#[test]
+fn a_pair_splits_at_the_first_changed_plan_after_a_threat_that_changed_none() {
+    let (mut mitigated, mut unmitigated) = overtaking(40.0).pair();
+    let leg = Rotation3::from_axis_angle(&Vector3::z_axis(), 40f64.to_radians()) * Vector3::x();
+    let head_on = ObstacleConfig::constant_velocity(
+        "head-on",
+        Point3::from(leg * 5500.0 + Vector3::new(0.0, 0.0, -20.0)),
+        -leg * 30.0,
+        SafetyEllipsoid::try_new(Vector3::new(600.0, 600.0, 250.0)).unwrap(),
+    );
+    for scenario in [&mut mitigated, &mut unmitigated] {
+        scenario.obstacles.push(head_on.clone());
+    }
+    let threat_s = first_threat_s(&mitigated).unwrap();
+    let pair = run_paired(&mitigated, &unmitigated).unwrap();
+    assert_eq!(fingerprint(&pair.mitigated), flown_alone(&mitigated));
+    assert_eq!(fingerprint(&pair.unmitigated), flown_alone(&unmitigated));
+    let first_maneuver_s = pair.mitigated.summary.first_maneuver_time_s.unwrap();
+    assert_eq!(pair.split_time_s, first_maneuver_s);
+    assert!(
+        threat_s + 5.0 < pair.split_time_s,
+        "threat at {threat_s} s, split at {} s",
+        pair.split_time_s
+    );
 }
 
 #[test]
