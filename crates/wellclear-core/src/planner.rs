@@ -506,46 +506,14 @@ impl SequentialPlanner {
         else {
             return self.plan_in_frame(ownship, destination_ned_m, obstacles);
         };
-        let with_covariance = self.options.assessment.uncertainty.mode != UncertaintyMode::None;
-        // An obstacle out of reach is not rotated, nor assessed: no test
-        // could find it critical ([`is_out_of_reach`]), and while nothing
-        // is latched or held, and the steering is the paper's, the planner
-        // reads an obstacle only through those tests (the others read it
-        // otherwise: the turned velocity's return, a latch found by its
-        // identifier, the covariance).
-        let (options, metric_scale) = (&self.options, self.metric_scale);
-        let may_leave_out = options.steering == Steering::Waypoint
-            && !with_covariance
-            && self.latch.is_none()
-            && self.held.is_none();
-        // Written over the last step's copies: building them afresh copied
-        // every covariance each step. A new slot's copy starts as the
-        // obstacle itself; without `with_covariance` a slot's covariance is
-        // whatever it last held, never read.
-        let in_mission = &mut self.obstacles_in_mission;
-        if may_leave_out {
-            let mut kept = 0;
-            for obstacle in obstacles {
-                if is_out_of_reach_in(frame, ownship, obstacle, options, metric_scale) {
-                    continue;
-                }
-                match in_mission.get_mut(kept) {
-                    Some(copy) => frame.update_obstacle_in_mission(obstacle, with_covariance, copy),
-                    None => in_mission.push(frame.obstacle_in_mission(obstacle, with_covariance)),
-                }
-                kept += 1;
-            }
-            in_mission.truncate(kept);
-        } else {
-            if in_mission.len() < obstacles.len() {
-                in_mission.extend_from_slice(&obstacles[in_mission.len()..]);
-            } else {
-                in_mission.truncate(obstacles.len());
-            }
-            for (obstacle, copy) in obstacles.iter().zip(in_mission.iter_mut()) {
-                frame.update_obstacle_in_mission(obstacle, with_covariance, copy);
-            }
-        }
+        rotate_obstacles_in(
+            frame,
+            ownship,
+            obstacles,
+            (&self.options, self.metric_scale),
+            self.latch.is_none() && self.held.is_none(),
+            &mut self.obstacles_in_mission,
+        );
         let ownship_in_mission = frame.ownship_in_mission(ownship);
         let destination_in_mission_m = *destination_in_mission_m;
         let in_mission = std::mem::take(&mut self.obstacles_in_mission);
@@ -1140,6 +1108,54 @@ impl SequentialPlanner {
             offset_from_obstacle_m: threat.waypoint.position_ned_m - obstacle.position_ned_m,
         });
         (obstacle.id, threat.kind, threat.waypoint)
+    }
+}
+
+/// Writes `obstacles` into `frame`'s axes for [`SequentialPlanner::plan_along_leg`],
+/// over `in_mission`'s copies of the last step (building them afresh copied
+/// every covariance each step). A new slot's copy starts as the obstacle
+/// itself; without the covariance's uncertainty mode a slot's covariance is
+/// whatever it last held, never read.
+///
+/// An obstacle out of reach is not rotated, nor kept: no test could find
+/// it critical ([`is_out_of_reach`]), and while nothing is latched or held
+/// (`nothing_held`) and the steering is the paper's, the planner reads an
+/// obstacle only through those tests (the others read it otherwise: the
+/// turned velocity's return, a latch found by its identifier, the
+/// covariance).
+#[inline(always)]
+fn rotate_obstacles_in(
+    frame: &MissionFrame,
+    ownship: &OwnshipState,
+    obstacles: &[Obstacle],
+    (options, metric_scale): (&PlannerOptions, f64),
+    nothing_held: bool,
+    in_mission: &mut Vec<Obstacle>,
+) {
+    let with_covariance = options.assessment.uncertainty.mode != UncertaintyMode::None;
+    let may_leave_out = options.steering == Steering::Waypoint && !with_covariance && nothing_held;
+    if may_leave_out {
+        let mut kept = 0;
+        for obstacle in obstacles {
+            if is_out_of_reach_in(frame, ownship, obstacle, options, metric_scale) {
+                continue;
+            }
+            match in_mission.get_mut(kept) {
+                Some(copy) => frame.update_obstacle_in_mission(obstacle, with_covariance, copy),
+                None => in_mission.push(frame.obstacle_in_mission(obstacle, with_covariance)),
+            }
+            kept += 1;
+        }
+        in_mission.truncate(kept);
+    } else {
+        if in_mission.len() < obstacles.len() {
+            in_mission.extend_from_slice(&obstacles[in_mission.len()..]);
+        } else {
+            in_mission.truncate(obstacles.len());
+        }
+        for (obstacle, copy) in obstacles.iter().zip(in_mission.iter_mut()) {
+            frame.update_obstacle_in_mission(obstacle, with_covariance, copy);
+        }
     }
 }
 

@@ -472,6 +472,42 @@ pub(crate) fn assess_uncertain(
         );
     }
 
+    let nominal = RelativeGeometry {
+        metric: nominal_metric,
+        relative_position_m: p,
+        closing_velocity_mps: v_rel,
+        c,
+    };
+    assess_by_probability(
+        ownship,
+        obstacle,
+        &nominal,
+        enlarged_metric,
+        &covariance,
+        time_to_go_destination_s,
+        options,
+    )
+}
+
+/// The [`UncertaintyMode::Probability`] decision of [`assess_uncertain`]:
+/// `nominal` is the relative geometry in the paper's metric, `enlarged_metric`
+/// the metric of the volume enlarged by the position's spread at the
+/// closest approach, whose aiming point or escape is steered to.
+fn assess_by_probability(
+    ownship: &OwnshipState,
+    obstacle: &Obstacle,
+    nominal: &RelativeGeometry,
+    enlarged_metric: Vector3<f64>,
+    covariance: &Matrix6<f64>,
+    time_to_go_destination_s: f64,
+    options: &AssessmentOptions,
+) -> Result<Option<Threat>, AssessmentError> {
+    let (p, v_rel, c) = (
+        nominal.relative_position_m,
+        nominal.closing_velocity_mps,
+        nominal.c,
+    );
+    let nominal_metric = nominal.metric;
     let enlarged_geometry = RelativeGeometry {
         metric: enlarged_metric,
         relative_position_m: p,
@@ -498,7 +534,7 @@ pub(crate) fn assess_uncertain(
         return Ok(None);
     }
     let horizon_s = options.t_safe_s.min(time_to_go_destination_s);
-    let entry = entry_probability(&nominal_metric, &p, &(-v_rel), &covariance, horizon_s)?;
+    let entry = entry_probability(&nominal_metric, &p, &(-v_rel), covariance, horizon_s)?;
     let critical = if entry.miss_squared_std > 0.0 {
         entry.probability > options.uncertainty.probability_threshold
     } else {

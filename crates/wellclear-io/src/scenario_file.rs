@@ -986,27 +986,74 @@ impl ScenarioFile {
         self,
         origin: &str,
     ) -> Result<(Scenario, Vec<ScenarioWarning>), InputError> {
-        let law = match (self.guidance.law, self.guidance.m, self.guidance.n) {
-            (LawKey::Law(law), None, None) => law,
-            (LawKey::OptimalWithWeightKeys, Some(m), Some(n)) => GuidanceLaw::Optimal(
+        let planner = self.planner_options(origin)?;
+        let protected_m = self.protected_safe_distance_m(origin)?;
+        let sim_defaults = SimulationConfig::default();
+        let (tables, sensing) = self.sensing(origin)?;
+        let vehicle = self.vehicle_config(origin)?;
+        let mut obstacles = Vec::with_capacity(self.obstacles.len());
+        for (i, o) in self.obstacles.into_iter().enumerate() {
+            obstacles.push(o.into_config(i, protected_m, origin)?);
+        }
+        let scenario = Scenario {
+            name: self.name,
+            description: self.description,
+            planner,
+            simulation: SimulationConfig {
+                rate_hz: self.simulation.rate_hz.unwrap_or(sim_defaults.rate_hz),
+                max_time_s: self.simulation.max_time_s,
+                avoidance: self.simulation.avoidance.unwrap_or(sim_defaults.avoidance),
+            },
+            sensing,
+            ownship: OwnshipState::new(
+                Point3::from(self.ownship.position_m),
+                Vector3::from(self.ownship.velocity_mps),
+            ),
+            vehicle,
+            wind: self.wind,
+            destination: DestinationConfig {
+                position_ned_m: Point3::from(self.destination.position_m),
+                arrival_tolerance_m: self
+                    .destination
+                    .tolerance_m
+                    .unwrap_or(DestinationConfig::DEFAULT_ARRIVAL_TOLERANCE_M),
+            },
+            obstacles,
+        };
+        if scenario.name.trim().is_empty() {
+            return Err(field_error(origin, "name", "must not be empty"));
+        }
+        let warnings = scenario
+            .validate()
+            .map_err(|e| field_error(origin, toml_key(e.field, tables), e.reason))?;
+        Ok((scenario, warnings))
+    }
+
+    /// The guidance law of `[guidance]`: `law`, with `m` and `n` only for
+    /// the bare `optimal`.
+    fn guidance_law(&self, origin: &str) -> Result<GuidanceLaw, InputError> {
+        match (self.guidance.law, self.guidance.m, self.guidance.n) {
+            (LawKey::Law(law), None, None) => Ok(law),
+            (LawKey::OptimalWithWeightKeys, Some(m), Some(n)) => Ok(GuidanceLaw::Optimal(
                 TerminalWeights::try_new(m, n)
                     .map_err(|e| field_error(origin, "guidance", e.to_string()))?,
-            ),
-            (LawKey::OptimalWithWeightKeys, _, _) => {
-                return Err(field_error(
-                    origin,
-                    "guidance",
-                    "law = \"optimal\" needs both m and n",
-                ));
-            }
-            (_, _, _) => {
-                return Err(field_error(
-                    origin,
-                    "guidance.m",
-                    "m and n only apply to law = \"optimal\"",
-                ));
-            }
-        };
+            )),
+            (LawKey::OptimalWithWeightKeys, _, _) => Err(field_error(
+                origin,
+                "guidance",
+                "law = \"optimal\" needs both m and n",
+            )),
+            (_, _, _) => Err(field_error(
+                origin,
+                "guidance.m",
+                "m and n only apply to law = \"optimal\"",
+            )),
+        }
+    }
+
+    /// The assessment of `[avoidance]`, defaults for the keys not set, its
+    /// uncertainty checked.
+    fn assessment_options(&self, origin: &str) -> Result<AssessmentOptions, InputError> {
         let defaults = AssessmentOptions::default();
         let avoidance = &self.avoidance;
         let assessment = AssessmentOptions {
@@ -1048,7 +1095,16 @@ impl ScenarioFile {
             };
             field_error(origin, key, e.to_string())
         })?;
-        let planner = PlannerOptions {
+        Ok(assessment)
+    }
+
+    /// The planner of `[guidance]` and `[avoidance]`; the vehicle's limits
+    /// are left to the simulator.
+    fn planner_options(&self, origin: &str) -> Result<PlannerOptions, InputError> {
+        let law = self.guidance_law(origin)?;
+        let assessment = self.assessment_options(origin)?;
+        let avoidance = &self.avoidance;
+        Ok(PlannerOptions {
             law,
             guidance: GuidanceOptions {
                 min_time_to_go_s: self
@@ -1066,80 +1122,20 @@ impl ScenarioFile {
             vertical_rate_limits: None,
             avoidance_speed: avoidance.avoidance_speed.unwrap_or_default(),
             speed_limits: None,
-        };
-        let protected_m = self.protected_safe_distance_m(origin)?;
-        let sim_defaults = SimulationConfig::default();
-        let (tables, sensing) = self.sensing(origin)?;
-        let vehicle = match &self.vehicle {
-            None => VehicleConfig::DoubleIntegrator,
-            Some(section) => section
-                .config()
-                .map_err(|(key, reason)| field_error(origin, format!("vehicle.{key}"), reason))?,
-        };
-        let mut obstacles = Vec::with_capacity(self.obstacles.len());
-        for (i, o) in self.obstacles.into_iter().enumerate() {
-            let key = || toml_key(ScenarioField::ObstacleSafeDistance(i), SensorTables::Paper);
-            let Some(safe_distance_m) = o.safe_distance_m.or(protected_m) else {
-                return Err(field_error(
-                    origin,
-                    key(),
-                    "missing: give the safe distances, or set avoidance.protect",
-                ));
-            };
-            // The simulator's rule first: it says why a value is out of
-            // range, where the ellipsoid would only fail to build.
-            if let Some(problem) = safe_distance_problem(safe_distance_m) {
-                return Err(field_error(origin, key(), problem));
-            }
-            let safety = SafetyEllipsoid::try_new(Vector3::from(safe_distance_m))
-                .map_err(|e| field_error(origin, key(), e.to_string()))?;
-            let mut obstacle = ObstacleConfig::constant_velocity(
-                o.id.unwrap_or_else(|| format!("obstacle-{}", i + 1)),
-                Point3::from(o.position_m),
-                Vector3::from(o.velocity_mps.unwrap_or([0.0; 3])),
-                safety,
-            );
-            obstacle.wingspan_m = o.wingspan_m.unwrap_or(obstacle.wingspan_m);
-            obstacle.adsb_equipped = o.adsb_equipped.unwrap_or(obstacle.adsb_equipped);
-            obstacle.known = o.known.unwrap_or(obstacle.known);
-            obstacles.push(obstacle);
-        }
-        let scenario = Scenario {
-            name: self.name,
-            description: self.description,
-            planner,
-            simulation: SimulationConfig {
-                rate_hz: self.simulation.rate_hz.unwrap_or(sim_defaults.rate_hz),
-                max_time_s: self.simulation.max_time_s,
-                avoidance: self.simulation.avoidance.unwrap_or(sim_defaults.avoidance),
-            },
-            sensing,
-            ownship: OwnshipState::new(
-                Point3::from(self.ownship.position_m),
-                Vector3::from(self.ownship.velocity_mps),
-            ),
-            vehicle,
-            wind: self.wind,
-            destination: DestinationConfig {
-                position_ned_m: Point3::from(self.destination.position_m),
-                arrival_tolerance_m: self
-                    .destination
-                    .tolerance_m
-                    .unwrap_or(DestinationConfig::DEFAULT_ARRIVAL_TOLERANCE_M),
-            },
-            obstacles,
-        };
-        if scenario.name.trim().is_empty() {
-            return Err(field_error(origin, "name", "must not be empty"));
-        }
-        let warnings = scenario
-            .validate()
-            .map_err(|e| field_error(origin, toml_key(e.field, tables), e.reason))?;
-        Ok((scenario, warnings))
+        })
     }
 
-    /// The sensing: `[sensor]` (the paper's sensor) or `[[sensors]]` (then
-    /// `[sensor]` holds only the seed), the tracker and the seed.
+    /// The vehicle of `[vehicle]`; a file without one flies the double
+    /// integrator.
+    fn vehicle_config(&self, origin: &str) -> Result<VehicleConfig, InputError> {
+        match &self.vehicle {
+            None => Ok(VehicleConfig::DoubleIntegrator),
+            Some(section) => section
+                .config()
+                .map_err(|(key, reason)| field_error(origin, format!("vehicle.{key}"), reason)),
+        }
+    }
+
     /// The safe distances of `[avoidance] protect`, when set.
     fn protected_safe_distance_m(&self, origin: &str) -> Result<Option<[f64; 3]>, InputError> {
         let avoidance = &self.avoidance;
@@ -1168,6 +1164,8 @@ impl ScenarioFile {
             })
     }
 
+    /// The sensing: `[sensor]` (the paper's sensor) or `[[sensors]]` (then
+    /// `[sensor]` holds only the seed), the tracker and the seed.
     fn sensing(&self, origin: &str) -> Result<(SensorTables, SensingConfig), InputError> {
         let seed = self.sensor.seed.unwrap_or(SensingConfig::default().seed);
         let Some(tables) = &self.sensors else {
@@ -1195,6 +1193,48 @@ impl ScenarioFile {
                     .map_or_else(TrackerConfig::default, TrackerSection::config),
             },
         ))
+    }
+}
+
+impl ObstacleSection {
+    /// The obstacle of the `index`-th (0-based) `[[obstacle]]`, its safe
+    /// distances those of `[avoidance] protect` when it gives none.
+    fn into_config(
+        self,
+        index: usize,
+        protected_m: Option<[f64; 3]>,
+        origin: &str,
+    ) -> Result<ObstacleConfig, InputError> {
+        let key = || {
+            toml_key(
+                ScenarioField::ObstacleSafeDistance(index),
+                SensorTables::Paper,
+            )
+        };
+        let Some(safe_distance_m) = self.safe_distance_m.or(protected_m) else {
+            return Err(field_error(
+                origin,
+                key(),
+                "missing: give the safe distances, or set avoidance.protect",
+            ));
+        };
+        // The simulator's rule first: it says why a value is out of
+        // range, where the ellipsoid would only fail to build.
+        if let Some(problem) = safe_distance_problem(safe_distance_m) {
+            return Err(field_error(origin, key(), problem));
+        }
+        let safety = SafetyEllipsoid::try_new(Vector3::from(safe_distance_m))
+            .map_err(|e| field_error(origin, key(), e.to_string()))?;
+        let mut obstacle = ObstacleConfig::constant_velocity(
+            self.id.unwrap_or_else(|| format!("obstacle-{}", index + 1)),
+            Point3::from(self.position_m),
+            Vector3::from(self.velocity_mps.unwrap_or([0.0; 3])),
+            safety,
+        );
+        obstacle.wingspan_m = self.wingspan_m.unwrap_or(obstacle.wingspan_m);
+        obstacle.adsb_equipped = self.adsb_equipped.unwrap_or(obstacle.adsb_equipped);
+        obstacle.known = self.known.unwrap_or(obstacle.known);
+        Ok(obstacle)
     }
 }
 
@@ -1294,11 +1334,22 @@ fn comment_line(out: &mut String, key: &str, value: &str, note: &str) {
 /// assert!(text.lines().all(|l| l.is_empty() || l.starts_with('#')));
 /// ```
 pub fn sensing_comment(scenario: &Scenario) -> String {
-    let sensing = &scenario.sensing;
-    let paper = sensing.as_paper().is_some();
     let mut out = String::from(
         "\n# Sensing, vehicle, wind and uncertainty as the simulator reads this\n# file, defaults included (the README's \"Scenario format\" lists every\n# key).\n",
     );
+    comment_sensing(&mut out, &scenario.sensing);
+    comment_vehicle(&mut out, &scenario.vehicle);
+    comment_wind(&mut out, &scenario.wind);
+    comment_uncertainty(&mut out, &scenario.planner.assessment.uncertainty);
+    comment_obstacles(&mut out, &scenario.obstacles);
+    out
+}
+
+/// The `[sensor]`, `[[sensors]]` and `[tracker]` part of
+/// [`sensing_comment`]: the paper's sensor is shown as the `[[sensors]]`
+/// table that replaces it, without a tracker it does not use.
+fn comment_sensing(out: &mut String, sensing: &SensingConfig) {
+    let paper = sensing.as_paper().is_some();
     if paper {
         out.push_str(
             "# The [sensor] table above is the paper's sensor; [[sensors]] tables\n# (kind \"position\", \"adsb\", \"camera\" or \"radar\") and a [tracker]\n# replace it:\n",
@@ -1306,7 +1357,7 @@ pub fn sensing_comment(scenario: &Scenario) -> String {
     } else {
         out.push_str("# [sensor]\n");
         comment_line(
-            &mut out,
+            out,
             "seed",
             &sensing.seed.to_string(),
             "the seed of every sensor",
@@ -1319,28 +1370,35 @@ pub fn sensing_comment(scenario: &Scenario) -> String {
         } else {
             ""
         };
-        comment_line(&mut out, "kind", &format!("\"{}\"", sensor.kind()), note);
+        comment_line(out, "kind", &format!("\"{}\"", sensor.kind()), note);
         for (key, value) in sensor_settings(sensor) {
-            comment_line(&mut out, key, &value.to_string(), "");
+            comment_line(out, key, &value.to_string(), "");
         }
     }
     if !paper {
         out.push_str("# [tracker]\n");
         for (key, value) in tracker_settings(&sensing.tracker) {
-            comment_line(&mut out, key, &value, "");
+            comment_line(out, key, &value, "");
         }
     }
+}
+
+/// The `[vehicle]` part of [`sensing_comment`].
+fn comment_vehicle(out: &mut String, vehicle: &VehicleConfig) {
     out.push_str("# [vehicle]\n");
     comment_line(
-        &mut out,
+        out,
         "model",
-        &format!("\"{}\"", scenario.vehicle.model()),
+        &format!("\"{}\"", vehicle.model()),
         "\"double-integrator\", \"multirotor\" or \"fixed-wing\"",
     );
-    for (key, value) in vehicle_settings(&scenario.vehicle) {
-        comment_line(&mut out, key, &value, "");
+    for (key, value) in vehicle_settings(vehicle) {
+        comment_line(out, key, &value, "");
     }
-    let wind = &scenario.wind;
+}
+
+/// The `[wind]` part of [`sensing_comment`].
+fn comment_wind(out: &mut String, wind: &WindConfig) {
     out.push_str("# [wind]\n");
     let [n, e, d] = [
         wind.mean_ned_mps.x,
@@ -1349,65 +1407,62 @@ pub fn sensing_comment(scenario: &Scenario) -> String {
     ]
     .map(toml_number);
     comment_line(
-        &mut out,
+        out,
         "velocity_mps",
         &format!("[{n}, {e}, {d}]"),
         "the mean wind, NED",
     );
     comment_line(
-        &mut out,
+        out,
         "gust_sigma_mps",
         &toml_number(wind.gust_sigma_mps),
         "0: no gusts",
     );
-    comment_line(
-        &mut out,
-        "gust_length_m",
-        &toml_number(wind.gust_length_m),
-        "",
-    );
-    let uncertainty = &scenario.planner.assessment.uncertainty;
+    comment_line(out, "gust_length_m", &toml_number(wind.gust_length_m), "");
+}
+
+/// The `[avoidance]` uncertainty keys of [`sensing_comment`].
+fn comment_uncertainty(out: &mut String, uncertainty: &UncertaintyOptions) {
     out.push_str("# [avoidance]\n");
     comment_line(
-        &mut out,
+        out,
         "uncertainty",
         &format!("\"{}\"", uncertainty.mode),
         "\"none\", \"inflate\" or \"probability\"",
     );
     comment_line(
-        &mut out,
+        out,
         "confidence_sigmas",
         &toml_number(uncertainty.confidence_sigmas),
         "enlarge by this many sigmas",
     );
     comment_line(
-        &mut out,
+        out,
         "probability_threshold",
         &toml_number(uncertainty.probability_threshold),
         "act above this entry probability",
     );
-    for obstacle in &scenario.obstacles {
+}
+
+/// The `[[obstacle]]` sensing keys of [`sensing_comment`], each table
+/// labelled with its obstacle's id.
+fn comment_obstacles(out: &mut String, obstacles: &[ObstacleConfig]) {
+    for obstacle in obstacles {
         out.push_str(&format!("{:<31} # {}\n", "# [[obstacle]]", obstacle.id));
+        comment_line(out, "wingspan_m", &toml_number(obstacle.wingspan_m), "");
         comment_line(
-            &mut out,
-            "wingspan_m",
-            &toml_number(obstacle.wingspan_m),
-            "",
-        );
-        comment_line(
-            &mut out,
+            out,
             "adsb_equipped",
             &obstacle.adsb_equipped.to_string(),
             "",
         );
         comment_line(
-            &mut out,
+            out,
             "known",
             &obstacle.known.to_string(),
             "true: a map obstacle, seen exactly",
         );
     }
-    out
 }
 
 /// Parses and validates scenario text after applying `--set`-style

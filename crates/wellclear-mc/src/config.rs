@@ -434,6 +434,28 @@ impl McConfig {
             MIN_BOOTSTRAP_RESAMPLES,
             MAX_BOOTSTRAP_RESAMPLES,
         )?;
+        self.validate_volumes()?;
+        self.validate_sensing()?;
+        check_value(
+            "rate_hz",
+            self.rate_hz,
+            Some(MIN_RATE_HZ),
+            MAX_RATE_HZ,
+            " Hz",
+        )?;
+        self.validate_encounters()?;
+        self.heading
+            .validate()
+            .map_err(|reason| config_error("heading", reason))?;
+        self.track_bounds
+            .validate()
+            .map_err(|e| config_error(&format!("track_bounds.{}", e.field), e.reason))?;
+        self.validate_probe_scenario()
+    }
+
+    /// The shapes flown, each once, and the intruder's safe distances, set
+    /// one way only.
+    fn validate_volumes(&self) -> Result<(), McError> {
         if self.shapes.is_empty() {
             return Err(config_error("shapes", "needs at least one shape"));
         }
@@ -452,6 +474,12 @@ impl McConfig {
             ));
         }
         self.intruder_safety()?;
+        Ok(())
+    }
+
+    /// The sensors, and what they see the intruders by: the ADS-B
+    /// equipage and the wingspan.
+    fn validate_sensing(&self) -> Result<(), McError> {
         if let Some(index) = self
             .sensors
             .iter()
@@ -474,22 +502,12 @@ impl McConfig {
             Some(wellclear_sim::validation::MIN_WINGSPAN_M),
             wellclear_sim::validation::MAX_WINGSPAN_M,
             " m",
-        )?;
-        check_value(
-            "rate_hz",
-            self.rate_hz,
-            Some(MIN_RATE_HZ),
-            MAX_RATE_HZ,
-            " Hz",
-        )?;
-        self.validate_encounters()?;
-        self.heading
-            .validate()
-            .map_err(|reason| config_error("heading", reason))?;
-        self.track_bounds
-            .validate()
-            .map_err(|e| config_error(&format!("track_bounds.{}", e.field), e.reason))?;
-        // The remaining values are checked by building one scenario.
+        )
+    }
+
+    /// The remaining values, checked by building one scenario: the
+    /// simulator's errors then name this configuration's keys.
+    fn validate_probe_scenario(&self) -> Result<(), McError> {
         let probe = Encounter {
             index: 0,
             model: SourceName::Geometric,
@@ -507,7 +525,8 @@ impl McConfig {
                 velocity_ned_mps: [0.0; 3],
             },
         };
-        let scenario = self.scenario(&probe, Some(self.shapes[0]))?;
+        let shape = self.shapes.first().copied();
+        let scenario = self.scenario(&probe, shape)?;
         scenario
             .validate()
             .map_err(|e| config_error(&config_key(e.field), e.reason))?;

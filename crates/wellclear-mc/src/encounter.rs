@@ -25,7 +25,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use wellclear_sim::scenario::{ObstacleMotion, PathError, SampledPath};
 
-use crate::model::{EncounterModel, ModelKind, TrackBounds, TrackRejected};
+use crate::model::{EncounterModel, ModelKind, ModelTrack, TrackBounds, TrackRejected};
 use crate::source::SourceName;
 use crate::{derive_seed, uniform};
 
@@ -329,7 +329,8 @@ pub struct Encounter {
     /// Sampled time of closest approach, s.
     pub cpa_time_s: f64,
     /// Sampled horizontal miss distance, m, signed: positive = the intruder
-    /// passes on the left of the horizontal relative velocity.
+    /// passes to the right of the horizontal relative velocity (its velocity
+    /// relative to the ownship), seen from above.
     pub hmd_m: f64,
     /// Sampled vertical miss distance, m (positive = intruder below).
     pub vmd_m: f64,
@@ -395,89 +396,14 @@ pub fn generate_encounter(
     index: u64,
 ) -> Result<Encounter, EncounterError> {
     let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(master_seed, index, 0));
-    let cpa_time_s = sample_range(&mut rng, geometry.cpa_time_s);
-    let side = if uniform(&mut rng) < 0.5 { 1.0 } else { -1.0 };
-    let hmd_m = side * sample_range(&mut rng, geometry.hmd_m);
-    let vmd_m = sample_range(&mut rng, geometry.vmd_m);
-    let approach_deg = sample_range(&mut rng, geometry.approach_deg);
-    let approach = approach_deg.to_radians();
-    let own_velocity = Vector2::new(mission.speed_mps, 0.0);
-    let target = |intruder_velocity: &Vector3<f64>| {
-        let relative = Vector2::new(intruder_velocity.x, intruder_velocity.y) - own_velocity;
-        let left = if relative.norm() > 1e-9 {
-            Vector2::new(-relative.y, relative.x).normalize()
-        } else {
-            Vector2::new(0.0, 1.0)
-        };
-        let own = mission.position_at(cpa_time_s);
-        Point3::new(
-            own.x + hmd_m * left.x,
-            own.y + hmd_m * left.y,
-            own.z + vmd_m,
-        )
-    };
-    let mut rejected_tracks = 0;
-    let (intruder, velocity_at_cpa) = match source {
+    let cpa = ClosestApproach::sample(&mut rng, geometry);
+    let (intruder, velocity_at_cpa, rejected_tracks) = match source {
         IntruderSource::Geometric(g) => {
-            let speed = sample_range(&mut rng, g.speed_mps);
-            let climb = sample_range(&mut rng, g.vertical_rate_mps);
-            let velocity = Vector3::new(speed * approach.cos(), speed * approach.sin(), -climb);
-            let at_cpa = target(&velocity);
-            let start = at_cpa - velocity * cpa_time_s;
-            (
-                Intruder::ConstantVelocity {
-                    position_ned_m: start.coords.into(),
-                    velocity_ned_mps: velocity.into(),
-                },
-                velocity,
-            )
+            let (intruder, velocity) = geometric_intruder(g, &cpa, mission, &mut rng);
+            (intruder, velocity, 0)
         }
         IntruderSource::Model(_, model, rejection) => {
-            // Enough samples for the run and its margin.
-            let duration = (mission.mission_time_s * 2.0 + 20.0).ceil() as usize;
-            let track = match rejection {
-                None => model.sample_track(duration, &mut rng),
-                Some(r) => {
-                    // Checked over the flight only: what comes after is never flown.
-                    let checked = mission.flight_time_s().ceil() as usize;
-                    let accepted = model.sample_bounded_track(
-                        duration,
-                        checked,
-                        &r.bounds,
-                        r.max_attempts,
-                        &mut rng,
-                    )?;
-                    rejected_tracks = accepted.rejected;
-                    accepted.track
-                }
-            };
-            let raw = SampledPath::try_new(1.0, track.positions_ned_m, track.velocities_ned_mps)?;
-            let (_, raw_velocity) = raw.state_at(cpa_time_s);
-            let rotation = Rotation3::from_axis_angle(
-                &Vector3::z_axis(),
-                approach - raw_velocity.y.atan2(raw_velocity.x),
-            );
-            let positions: Vec<Point3<f64>> =
-                raw.positions_ned_m().iter().map(|p| rotation * p).collect();
-            let velocities: Vec<Vector3<f64>> = raw
-                .velocities_ned_mps()
-                .iter()
-                .map(|v| rotation * v)
-                .collect();
-            let rotated_at_cpa = rotation * raw.state_at(cpa_time_s).0;
-            let velocity = rotation * raw_velocity;
-            let shift = target(&velocity) - rotated_at_cpa;
-            (
-                Intruder::Sampled {
-                    time_step_s: 1.0,
-                    positions_ned_m: positions
-                        .iter()
-                        .map(|p| (p + shift).coords.into())
-                        .collect(),
-                    velocities_ned_mps: velocities.iter().map(|v| (*v).into()).collect(),
-                },
-                velocity,
-            )
+            model_intruder(model, rejection.as_ref(), &cpa, mission, &mut rng)?
         }
     };
     Ok(Encounter {
@@ -485,15 +411,158 @@ pub fn generate_encounter(
         model: source.name(),
         mission: *mission,
         heading_deg: 0.0,
-        cpa_time_s,
-        hmd_m,
-        vmd_m,
-        approach_deg,
+        cpa_time_s: cpa.cpa_time_s,
+        hmd_m: cpa.hmd_m,
+        vmd_m: cpa.vmd_m,
+        approach_deg: cpa.approach_deg,
         intruder_speed_mps: Vector2::new(velocity_at_cpa.x, velocity_at_cpa.y).norm(),
         sensor_seed: derive_seed(master_seed, index, 1),
         rejected_tracks,
         intruder,
     })
+}
+
+/// The sampled closest approach of an encounter: the first draws of its
+/// stream, whatever the source.
+struct ClosestApproach {
+    /// Time of closest approach, s.
+    cpa_time_s: f64,
+    /// Horizontal miss distance, m, signed (positive = to the right of the
+    /// relative velocity, as [`Encounter::hmd_m`]).
+    hmd_m: f64,
+    /// Vertical miss distance, m (positive = intruder below).
+    vmd_m: f64,
+    /// Approach angle, degrees.
+    approach_deg: f64,
+}
+
+impl ClosestApproach {
+    /// Draws the geometry in the order every encounter set was drawn in:
+    /// time, side, horizontal miss, vertical miss, angle.
+    fn sample(rng: &mut ChaCha8Rng, geometry: &GeometryRanges) -> Self {
+        let cpa_time_s = sample_range(rng, geometry.cpa_time_s);
+        let side = if uniform(rng) < 0.5 { 1.0 } else { -1.0 };
+        let hmd_m = side * sample_range(rng, geometry.hmd_m);
+        let vmd_m = sample_range(rng, geometry.vmd_m);
+        let approach_deg = sample_range(rng, geometry.approach_deg);
+        Self {
+            cpa_time_s,
+            hmd_m,
+            vmd_m,
+            approach_deg,
+        }
+    }
+
+    /// Where an intruder with `intruder_velocity` at the closest approach
+    /// must then be: the miss perpendicular to the horizontal relative
+    /// velocity makes `cpa_time_s` a stationary point of the horizontal
+    /// distance.
+    fn intruder_position(
+        &self,
+        mission: &Mission,
+        intruder_velocity: &Vector3<f64>,
+    ) -> Point3<f64> {
+        let own_velocity = Vector2::new(mission.speed_mps, 0.0);
+        let relative = Vector2::new(intruder_velocity.x, intruder_velocity.y) - own_velocity;
+        // Turned a quarter clockwise seen from above: to the right.
+        let right = if relative.norm() > 1e-9 {
+            Vector2::new(-relative.y, relative.x).normalize()
+        } else {
+            Vector2::new(0.0, 1.0)
+        };
+        let own = mission.position_at(self.cpa_time_s);
+        Point3::new(
+            own.x + self.hmd_m * right.x,
+            own.y + self.hmd_m * right.y,
+            own.z + self.vmd_m,
+        )
+    }
+}
+
+/// A constant-velocity intruder through the closest approach, and its
+/// velocity; its speed and climb are drawn after the geometry.
+fn geometric_intruder(
+    g: &GeometricIntruder,
+    cpa: &ClosestApproach,
+    mission: &Mission,
+    rng: &mut ChaCha8Rng,
+) -> (Intruder, Vector3<f64>) {
+    let approach = cpa.approach_deg.to_radians();
+    let speed = sample_range(rng, g.speed_mps);
+    let climb = sample_range(rng, g.vertical_rate_mps);
+    let velocity = Vector3::new(speed * approach.cos(), speed * approach.sin(), -climb);
+    let at_cpa = cpa.intruder_position(mission, &velocity);
+    let start = at_cpa - velocity * cpa.cpa_time_s;
+    (
+        Intruder::ConstantVelocity {
+            position_ned_m: start.coords.into(),
+            velocity_ned_mps: velocity.into(),
+        },
+        velocity,
+    )
+}
+
+/// A model track turned to the approach angle and shifted through the
+/// closest approach, its velocity there and the tracks rejected before it.
+fn model_intruder(
+    model: &EncounterModel,
+    rejection: Option<&TrackRejection>,
+    cpa: &ClosestApproach,
+    mission: &Mission,
+    rng: &mut ChaCha8Rng,
+) -> Result<(Intruder, Vector3<f64>, u32), EncounterError> {
+    let approach = cpa.approach_deg.to_radians();
+    let cpa_time_s = cpa.cpa_time_s;
+    let (track, rejected_tracks) = draw_model_track(model, rejection, mission, rng)?;
+    let raw = SampledPath::try_new(1.0, track.positions_ned_m, track.velocities_ned_mps)?;
+    let (_, raw_velocity) = raw.state_at(cpa_time_s);
+    let rotation = Rotation3::from_axis_angle(
+        &Vector3::z_axis(),
+        approach - raw_velocity.y.atan2(raw_velocity.x),
+    );
+    let positions: Vec<Point3<f64>> = raw.positions_ned_m().iter().map(|p| rotation * p).collect();
+    let velocities: Vec<Vector3<f64>> = raw
+        .velocities_ned_mps()
+        .iter()
+        .map(|v| rotation * v)
+        .collect();
+    let rotated_at_cpa = rotation * raw.state_at(cpa_time_s).0;
+    let velocity = rotation * raw_velocity;
+    let shift = cpa.intruder_position(mission, &velocity) - rotated_at_cpa;
+    Ok((
+        Intruder::Sampled {
+            time_step_s: 1.0,
+            positions_ned_m: positions
+                .iter()
+                .map(|p| (p + shift).coords.into())
+                .collect(),
+            velocities_ned_mps: velocities.iter().map(|v| (*v).into()).collect(),
+        },
+        velocity,
+        rejected_tracks,
+    ))
+}
+
+/// A model track long enough for the run and its margin, redrawn while it
+/// leaves the bounds when `rejection` is set, and the number redrawn.
+fn draw_model_track(
+    model: &EncounterModel,
+    rejection: Option<&TrackRejection>,
+    mission: &Mission,
+    rng: &mut ChaCha8Rng,
+) -> Result<(ModelTrack, u32), TrackRejected> {
+    // Enough samples for the run and its margin.
+    let duration = (mission.mission_time_s * 2.0 + 20.0).ceil() as usize;
+    match rejection {
+        None => Ok((model.sample_track(duration, rng), 0)),
+        Some(r) => {
+            // Checked over the flight only: what comes after is never flown.
+            let checked = mission.flight_time_s().ceil() as usize;
+            let accepted =
+                model.sample_bounded_track(duration, checked, &r.bounds, r.max_attempts, rng)?;
+            Ok((accepted.track, accepted.rejected))
+        }
+    }
 }
 
 #[cfg(test)]
@@ -524,6 +593,11 @@ mod tests {
         let cos = Vector2::new(offset.x, offset.y).dot(&relative)
             / (relative.norm() * e.hmd_m.abs()).max(1e-9);
         assert!(cos.abs() < 1e-6, "cos {cos}");
+        // The sign is the side: positive to the right of the relative
+        // velocity seen from above (its cross product with the offset points
+        // down, +z in NED).
+        let cross = relative.x * offset.y - relative.y * offset.x;
+        assert!(cross * e.hmd_m >= 0.0, "hmd {} with cross {cross}", e.hmd_m);
         if Vector2::new(v.x, v.y).norm() < 1e-6 {
             // A model intruder that has slowed to a stop has no heading.
             return;

@@ -494,29 +494,7 @@ impl<'a> Sections<'a> {
         let labels = self.labels(&format!("labels_{suffix}"))?;
         let n = labels.len();
         let g_name = format!("G_{suffix}");
-        let g_lines = self.lines(&g_name)?;
-        if g_lines.len() != n {
-            return Err(self.error(&g_name, format!("{} rows for {n} variables", g_lines.len())));
-        }
-        let mut parents = vec![Vec::new(); n];
-        for (i, line) in g_lines.iter().enumerate() {
-            let row = self.numbers(&g_name, line)?;
-            if row.len() != n {
-                return Err(self.error(
-                    &g_name,
-                    format!("row {} has {} entries, expected {n}", i + 1, row.len()),
-                ));
-            }
-            for (j, entry) in row.iter().enumerate() {
-                match *entry {
-                    0.0 => {}
-                    1.0 => parents[j].push(i),
-                    other => {
-                        return Err(self.error(&g_name, format!("entry {other} is not 0 or 1")));
-                    }
-                }
-            }
-        }
+        let parents = self.parents(&g_name, n)?;
         let r_name = format!("r_{suffix}");
         let bins = self.counts_as_usize(&r_name, &self.all_numbers(&r_name)?)?;
         if bins.len() != n {
@@ -526,49 +504,8 @@ impl<'a> Sections<'a> {
             ));
         }
         let n_name = format!("N_{suffix}");
-        let raw = self.all_numbers(&n_name)?;
-        if raw.iter().any(|c| *c < 0.0) {
-            return Err(self.error(&n_name, "negative count"));
-        }
-        let mut counts = vec![Vec::new(); n];
-        let mut offset = 0;
-        for (i, table) in counts.iter_mut().enumerate().skip(tables_from) {
-            let q: usize = parents[i].iter().map(|p| bins[*p]).product();
-            let size = bins[i] * q;
-            let end = offset + size;
-            if end > raw.len() {
-                return Err(self.error(
-                    &n_name,
-                    format!("{} counts, fewer than the tables need", raw.len()),
-                ));
-            }
-            *table = raw[offset..end].to_vec();
-            offset = end;
-        }
-        if offset != raw.len() {
-            return Err(self.error(
-                &n_name,
-                format!("{} counts, the tables need {offset}", raw.len()),
-            ));
-        }
-        // Topological order of the variables with tables (Kahn).
-        let mut order = Vec::new();
-        let mut placed = vec![false; n];
-        for (i, p) in placed.iter_mut().enumerate().take(tables_from) {
-            let _ = i;
-            *p = true;
-        }
-        loop {
-            let next =
-                (tables_from..n).find(|&i| !placed[i] && parents[i].iter().all(|p| placed[*p]));
-            match next {
-                Some(i) => {
-                    placed[i] = true;
-                    order.push(i);
-                }
-                None => break,
-            }
-        }
+        let counts = self.count_tables(&n_name, &parents, &bins, tables_from)?;
+        let order = topological_order(&parents, tables_from);
         if order.len() != n - tables_from {
             return Err(self.error(&g_name, "the graph has a cycle"));
         }
@@ -580,6 +517,96 @@ impl<'a> Sections<'a> {
             order,
         })
     }
+
+    /// The parents of each of `n` variables, from the adjacency matrix of
+    /// section `g_name` (entry `(i, j)` is 1 when `i` is a parent of `j`).
+    fn parents(&self, g_name: &str, n: usize) -> Result<Vec<Vec<usize>>, ModelError> {
+        let g_lines = self.lines(g_name)?;
+        if g_lines.len() != n {
+            return Err(self.error(g_name, format!("{} rows for {n} variables", g_lines.len())));
+        }
+        let mut parents = vec![Vec::new(); n];
+        for (i, line) in g_lines.iter().enumerate() {
+            let row = self.numbers(g_name, line)?;
+            if row.len() != n {
+                return Err(self.error(
+                    g_name,
+                    format!("row {} has {} entries, expected {n}", i + 1, row.len()),
+                ));
+            }
+            for (j, entry) in row.iter().enumerate() {
+                match *entry {
+                    0.0 => {}
+                    1.0 => parents[j].push(i),
+                    other => {
+                        return Err(self.error(g_name, format!("entry {other} is not 0 or 1")));
+                    }
+                }
+            }
+        }
+        Ok(parents)
+    }
+
+    /// The count tables of section `n_name`, one per variable from
+    /// `tables_from` on (the others' stay empty), each sized by the bins of
+    /// the variable and of its parents; the section must hold exactly them.
+    fn count_tables(
+        &self,
+        n_name: &str,
+        parents: &[Vec<usize>],
+        bins: &[usize],
+        tables_from: usize,
+    ) -> Result<Vec<Vec<f64>>, ModelError> {
+        let raw = self.all_numbers(n_name)?;
+        if raw.iter().any(|c| *c < 0.0) {
+            return Err(self.error(n_name, "negative count"));
+        }
+        let mut counts = vec![Vec::new(); parents.len()];
+        let mut offset = 0;
+        for (i, table) in counts.iter_mut().enumerate().skip(tables_from) {
+            let q: usize = parents[i].iter().map(|p| bins[*p]).product();
+            let size = bins[i] * q;
+            let end = offset + size;
+            if end > raw.len() {
+                return Err(self.error(
+                    n_name,
+                    format!("{} counts, fewer than the tables need", raw.len()),
+                ));
+            }
+            *table = raw[offset..end].to_vec();
+            offset = end;
+        }
+        if offset != raw.len() {
+            return Err(self.error(
+                n_name,
+                format!("{} counts, the tables need {offset}", raw.len()),
+            ));
+        }
+        Ok(counts)
+    }
+}
+
+/// Topological order of the variables with tables (Kahn), those before
+/// `tables_from` counting as placed: shorter than them when the graph has
+/// a cycle.
+fn topological_order(parents: &[Vec<usize>], tables_from: usize) -> Vec<usize> {
+    let n = parents.len();
+    let mut order = Vec::new();
+    let mut placed = vec![false; n];
+    for p in placed.iter_mut().take(tables_from) {
+        *p = true;
+    }
+    loop {
+        let next = (tables_from..n).find(|&i| !placed[i] && parents[i].iter().all(|p| placed[*p]));
+        match next {
+            Some(i) => {
+                placed[i] = true;
+                order.push(i);
+            }
+            None => break,
+        }
+    }
+    order
 }
 
 impl EncounterModel {

@@ -193,47 +193,61 @@ pub fn check_cover(parts: &[ShardPart], encounters: u64) -> Result<Vec<usize>, C
         (range.start, range.end)
     });
     let sorted: Vec<&ShardPart> = order.iter().map(|&i| &parts[i]).collect();
-    if let Some(count) = one_split(parts) {
-        for pair in sorted.windows(2) {
-            if pair[0].shard == pair[1].shard {
-                return Err(CoverError::Repeated {
-                    index: pair[0].shard.map_or(0, |s| s.index),
-                    count,
-                    first: pair[0].name.clone(),
-                    second: pair[1].name.clone(),
-                });
-            }
-        }
-        // The gaps between the shards present (sorted, distinct), as
-        // ranges: never a list as long as `count`, which a file gives.
-        let mut gaps: Vec<Range<u64>> = Vec::new();
-        let mut next = 1;
-        for part in &sorted {
-            let index = part.shard.map_or(next, |s| s.index);
-            if index > next {
-                gaps.push(next..index);
-            }
-            next = index + 1;
-        }
-        if next <= count {
-            gaps.push(next..count + 1);
-        }
-        let missing: u64 = gaps.iter().map(|g| g.end - g.start).sum();
-        let listed = gaps.iter().map(span).collect::<Vec<_>>().join(", ");
-        return match missing {
-            0 => Ok(order),
-            1 => Err(CoverError::MissingShards(format!(
-                "shard {listed} of {count} is missing"
-            ))),
-            _ => Err(CoverError::MissingShards(format!(
-                "shards {listed} of {count} are missing"
-            ))),
-        };
+    match one_split(parts) {
+        Some(count) => check_split_cover(&sorted, count)?,
+        None => check_encounter_cover(&sorted, encounters)?,
     }
-    // A mix of splits (or whole runs): compare the encounters held.
+    Ok(order)
+}
+
+/// Checks that `sorted` (in the order of their encounters), shards of one
+/// split of `count`, hold each shard exactly once: what is wrong is named
+/// by shard number.
+fn check_split_cover(sorted: &[&ShardPart], count: u64) -> Result<(), CoverError> {
+    for pair in sorted.windows(2) {
+        if pair[0].shard == pair[1].shard {
+            return Err(CoverError::Repeated {
+                index: pair[0].shard.map_or(0, |s| s.index),
+                count,
+                first: pair[0].name.clone(),
+                second: pair[1].name.clone(),
+            });
+        }
+    }
+    // The gaps between the shards present (sorted, distinct), as
+    // ranges: never a list as long as `count`, which a file gives.
+    let mut gaps: Vec<Range<u64>> = Vec::new();
+    let mut next = 1;
+    for part in sorted {
+        let index = part.shard.map_or(next, |s| s.index);
+        if index > next {
+            gaps.push(next..index);
+        }
+        next = index + 1;
+    }
+    if next <= count {
+        gaps.push(next..count + 1);
+    }
+    let missing: u64 = gaps.iter().map(|g| g.end - g.start).sum();
+    let listed = gaps.iter().map(span).collect::<Vec<_>>().join(", ");
+    match missing {
+        0 => Ok(()),
+        1 => Err(CoverError::MissingShards(format!(
+            "shard {listed} of {count} is missing"
+        ))),
+        _ => Err(CoverError::MissingShards(format!(
+            "shards {listed} of {count} are missing"
+        ))),
+    }
+}
+
+/// Checks that `sorted` (in the order of their encounters), a mix of
+/// splits or whole runs, hold every encounter of a run of `encounters`
+/// exactly once: what is wrong is named by the encounters concerned.
+fn check_encounter_cover(sorted: &[&ShardPart], encounters: u64) -> Result<(), CoverError> {
     let mut covered = 0;
     let mut last: Option<&ShardPart> = None;
-    for &part in &sorted {
+    for &part in sorted {
         let range = part.range(encounters);
         if range.is_empty() {
             continue;
@@ -262,7 +276,7 @@ pub fn check_cover(parts: &[ShardPart], encounters: u64) -> Result<Vec<usize>, C
             total: encounters,
         });
     }
-    Ok(order)
+    Ok(())
 }
 
 /// The shard count when every part is a shard of the same split.

@@ -338,32 +338,19 @@ impl Perception {
         obstacles: &[ObstacleConfig],
         (positions, velocities): (&[Point3<f64>], &[Vector3<f64>]),
     ) {
-        let Mode::Tracked(tracked) = &self.mode else {
+        if !matches!(self.mode, Mode::Tracked(_)) {
             return;
-        };
+        }
         // Each estimate is written field by field into a slot kept from the
         // steps before (the covariance, 288 bytes, copied once, straight
         // from the track): building an `Obstacle` and pushing it copied the
         // covariance three times, 4 % of a camera encounter's instructions.
-        let mut count = 0;
         self.estimate_truth.clear();
         self.views.iter_mut().for_each(|v| *v = None);
-        for (i, o) in obstacles.iter().enumerate().filter(|(_, o)| o.known) {
-            let slot = estimate_slot(&mut self.estimates, count, o.safety);
-            slot.id = ObstacleId(KNOWN_ID_BASE + i as u64);
-            slot.position_ned_m = positions[i];
-            slot.velocity_ned_mps = velocities[i];
-            slot.covariance.fill(0.0);
-            count += 1;
-            self.estimate_truth.push(Some(i));
-            self.views[i] = Some(ObstacleView {
-                track_id: None,
-                position_ned_m: positions[i],
-                velocity_ned_mps: velocities[i],
-                position_sigma_m: 0.0,
-                velocity_sigma_mps: 0.0,
-            });
-        }
+        let mut count = self.known_estimates(obstacles, (positions, velocities));
+        let Mode::Tracked(tracked) = &self.mode else {
+            return;
+        };
         let config = tracked.tracker.config();
         for track in tracked.tracker.tracks() {
             if track.status != TrackStatus::Confirmed {
@@ -415,6 +402,34 @@ impl Perception {
                 self.stats[i].add(time_s, view, (&positions[i], &velocities[i]));
             }
         }
+    }
+
+    /// Writes the estimates of the obstacles the ownship is told of
+    /// (`known`: exact, no track) into the first slots of the estimates and
+    /// their views, and returns how many.
+    fn known_estimates(
+        &mut self,
+        obstacles: &[ObstacleConfig],
+        (positions, velocities): (&[Point3<f64>], &[Vector3<f64>]),
+    ) -> usize {
+        let mut count = 0;
+        for (i, o) in obstacles.iter().enumerate().filter(|(_, o)| o.known) {
+            let slot = estimate_slot(&mut self.estimates, count, o.safety);
+            slot.id = ObstacleId(KNOWN_ID_BASE + i as u64);
+            slot.position_ned_m = positions[i];
+            slot.velocity_ned_mps = velocities[i];
+            slot.covariance.fill(0.0);
+            count += 1;
+            self.estimate_truth.push(Some(i));
+            self.views[i] = Some(ObstacleView {
+                track_id: None,
+                position_ned_m: positions[i],
+                velocity_ned_mps: velocities[i],
+                position_sigma_m: 0.0,
+                velocity_sigma_mps: 0.0,
+            });
+        }
+        count
     }
 }
 

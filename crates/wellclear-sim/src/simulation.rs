@@ -374,6 +374,23 @@ impl<'a> Simulation<'a> {
         let u = plan.acceleration_ned_mps2;
         let (next, exact) = fly(self, &u).map_err(Into::into)?;
         self.step += 1;
+        Ok(self.advance_to(next, exact, &u, time_s, &destination))
+    }
+
+    /// The end of a step flown from `time_s` under the command `u`: `next`
+    /// becomes the ownship's state, unless it crossed the destination's
+    /// plane, whose crossing inside the step is then the arrival (`exact`:
+    /// at constant forward speed, so found exactly; otherwise interpolated
+    /// along the step).
+    #[inline(always)]
+    fn advance_to(
+        &mut self,
+        next: OwnshipState,
+        exact: bool,
+        u: &Vector3<f64>,
+        time_s: f64,
+        destination: &Point3<f64>,
+    ) -> StepOutcome {
         let mission = self.mission.as_ref();
         let (own_m, destination_m) = (self.own_along_m, self.destination_along_m);
         let next_m = planner_x(mission, &next.position_ned_m.coords);
@@ -383,7 +400,7 @@ impl<'a> Simulation<'a> {
                 // Constant forward speed: the crossing inside the step is exact.
                 let forward_mps = planner_x(mission, &own.velocity_ned_mps);
                 let tau = (destination_m - own_m) / forward_mps;
-                (tau, propagate(own, &u, tau).position_ned_m)
+                (tau, propagate(own, u, tau).position_ned_m)
             } else {
                 let fraction = (destination_m - own_m) / (next_m - own_m);
                 let fraction = if fraction.is_finite() {
@@ -396,14 +413,14 @@ impl<'a> Simulation<'a> {
                     own.position_ned_m + (next.position_ned_m - own.position_ned_m) * fraction,
                 )
             };
-            self.metrics.arrival = Some((time_s + tau, (crossing - destination).norm()));
+            self.metrics.arrival = Some((time_s + tau, (crossing - *destination).norm()));
             self.done = true;
-            return Ok(StepOutcome::Arrived);
+            return StepOutcome::Arrived;
         }
         self.own = next;
         self.own_along_m = next_m;
         self.time_s = self.step as f64 * self.dt;
-        Ok(StepOutcome::Continue)
+        StepOutcome::Continue
     }
 
     /// This run as it was before its current step, flown from there on

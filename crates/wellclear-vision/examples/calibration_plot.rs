@@ -159,50 +159,8 @@ where
         .label_style((FONT, 16))
         .draw()
         .map_err(|e| e.to_string())?;
-    let curve = |model: &CameraSensor, b: f64| -> Vec<(f64, f64)> {
-        (0..=340)
-            .map(|k| {
-                let r_km = MAX_RANGE_KM * f64::from(k) / 340.0;
-                (r_km, camera_detection_probability(model, r_km * 1e3, b))
-            })
-            .collect()
-    };
     for &(b, color) in &SPANS {
-        chart
-            .draw_series(LineSeries::new(curve(settings, b), color.stroke_width(2)))
-            .map_err(|e| e.to_string())?;
-        chart
-            .draw_series(DashedLineSeries::new(
-                curve(&fitted, b),
-                6,
-                5,
-                color.stroke_width(2),
-            ))
-            .map_err(|e| e.to_string())?;
-        let cells: Vec<_> = cal.cells.iter().filter(|c| c.wingspan_m == b).collect();
-        chart
-            .draw_series(cells.iter().map(|c| {
-                let p = c.detection_rate;
-                let sigma = (p * (1.0 - p) / c.frames as f64).sqrt();
-                ErrorBar::new_vertical(
-                    c.range_m * 1e-3,
-                    (p - sigma).max(0.0),
-                    p,
-                    (p + sigma).min(1.0),
-                    color.stroke_width(1),
-                    8,
-                )
-            }))
-            .map_err(|e| e.to_string())?;
-        chart
-            .draw_series(
-                cells
-                    .iter()
-                    .map(|c| Circle::new((c.range_m * 1e-3, c.detection_rate), 5, color.filled())),
-            )
-            .map_err(|e| e.to_string())?
-            .label(format!("{b:.0} m span: measured"))
-            .legend(move |(x, y)| Circle::new((x + 12, y), 5, color.filled()));
+        draw_detection_span(&mut chart, cal, settings, &fitted, b, color)?;
     }
     legend_line(
         &mut chart,
@@ -226,6 +184,75 @@ where
         true,
     )?;
     draw_key(&mut chart)
+}
+
+/// One span's detection rates: the model's curves with the default
+/// (solid) and fitted (dashed) settings, and the measured rates with the
+/// binomial 1σ of their cell's frames.
+fn draw_detection_span<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    cal: &Calibration,
+    settings: &CameraSensor,
+    fitted: &CameraSensor,
+    b: f64,
+    color: RGBColor,
+) -> Result<(), Box<dyn Error>>
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    chart
+        .draw_series(LineSeries::new(
+            detection_curve(settings, b),
+            color.stroke_width(2),
+        ))
+        .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(DashedLineSeries::new(
+            detection_curve(fitted, b),
+            6,
+            5,
+            color.stroke_width(2),
+        ))
+        .map_err(|e| e.to_string())?;
+    let cells: Vec<_> = cal.cells.iter().filter(|c| c.wingspan_m == b).collect();
+    chart
+        .draw_series(cells.iter().map(|c| {
+            let p = c.detection_rate;
+            let sigma = (p * (1.0 - p) / c.frames as f64).sqrt();
+            ErrorBar::new_vertical(
+                c.range_m * 1e-3,
+                (p - sigma).max(0.0),
+                p,
+                (p + sigma).min(1.0),
+                color.stroke_width(1),
+                8,
+            )
+        }))
+        .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(
+            cells
+                .iter()
+                .map(|c| Circle::new((c.range_m * 1e-3, c.detection_rate), 5, color.filled())),
+        )
+        .map_err(|e| e.to_string())?
+        .label(format!("{b:.0} m span: measured"))
+        .legend(move |(x, y)| Circle::new((x + 12, y), 5, color.filled()));
+    Ok(())
+}
+
+/// The model's detection probability of span `b` against range, (km,
+/// probability), sampled finely enough to draw as a curve.
+fn detection_curve(model: &CameraSensor, b: f64) -> Vec<(f64, f64)> {
+    (0..=340)
+        .map(|k| {
+            let r_km = MAX_RANGE_KM * f64::from(k) / 340.0;
+            (r_km, camera_detection_probability(model, r_km * 1e3, b))
+        })
+        .collect()
 }
 
 /// The key of a panel, upper right.
@@ -270,6 +297,27 @@ where
         .label_style((FONT, 16))
         .draw()
         .map_err(|e| e.to_string())?;
+    draw_error_levels(&mut chart, cal, settings, floor_mrad)?;
+    for &(b, color) in &SPANS {
+        draw_error_span(&mut chart, cal, b, color, focal_px)?;
+    }
+    draw_key(&mut chart)
+}
+
+/// The error levels of the model: its default and fitted σ, and the
+/// centroid's quantisation floor below which no detector's error falls.
+fn draw_error_levels<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    cal: &Calibration,
+    settings: &CameraSensor,
+    floor_mrad: f64,
+) -> Result<(), Box<dyn Error>>
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
     let level = |mrad: f64| vec![(0.0, mrad), (MAX_RANGE_KM, mrad)];
     chart
         .draw_series(LineSeries::new(
@@ -314,35 +362,51 @@ where
         .legend(move |(x, y)| {
             DashedPathElement::new(vec![(x, y), (x + 24, y)], 2, 4, grey.stroke_width(2))
         });
-    for &(b, color) in &SPANS {
-        let points: Vec<(f64, f64, bool)> = cal
-            .cells
-            .iter()
-            .filter(|c| c.wingspan_m == b)
-            .filter_map(|c| {
-                let rms = c.rms_angular_error_rad?;
-                let small = b / c.range_m * focal_px <= SMALL_TARGET_MAX_PX;
-                Some((c.range_m * 1e-3, rms * 1e3, small))
-            })
-            .collect();
-        chart
-            .draw_series(LineSeries::new(
-                points.iter().map(|&(r, e, _)| (r, e)),
-                color.mix(0.5).stroke_width(1),
-            ))
-            .map_err(|e| e.to_string())?;
-        chart
-            .draw_series(points.iter().map(|&(r, e, small)| {
-                let style = if small {
-                    color.filled()
-                } else {
-                    color.stroke_width(2)
-                };
-                Circle::new((r, e), 5, style)
-            }))
-            .map_err(|e| e.to_string())?
-            .label(format!("{b:.0} m span: measured"))
-            .legend(move |(x, y)| Circle::new((x + 12, y), 5, color.filled()));
-    }
-    draw_key(&mut chart)
+    Ok(())
+}
+
+/// One span's measured RMS angular errors, filled where the target is
+/// small enough to enter the fitted σ, hollow where it is not.
+fn draw_error_span<'a, DB, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    cal: &Calibration,
+    b: f64,
+    color: RGBColor,
+    focal_px: f64,
+) -> Result<(), Box<dyn Error>>
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    let points: Vec<(f64, f64, bool)> = cal
+        .cells
+        .iter()
+        .filter(|c| c.wingspan_m == b)
+        .filter_map(|c| {
+            let rms = c.rms_angular_error_rad?;
+            let small = b / c.range_m * focal_px <= SMALL_TARGET_MAX_PX;
+            Some((c.range_m * 1e-3, rms * 1e3, small))
+        })
+        .collect();
+    chart
+        .draw_series(LineSeries::new(
+            points.iter().map(|&(r, e, _)| (r, e)),
+            color.mix(0.5).stroke_width(1),
+        ))
+        .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(points.iter().map(|&(r, e, small)| {
+            let style = if small {
+                color.filled()
+            } else {
+                color.stroke_width(2)
+            };
+            Circle::new((r, e), 5, style)
+        }))
+        .map_err(|e| e.to_string())?
+        .label(format!("{b:.0} m span: measured"))
+        .legend(move |(x, y)| Circle::new((x + 12, y), 5, color.filled()));
+    Ok(())
 }

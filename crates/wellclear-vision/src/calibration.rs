@@ -230,6 +230,52 @@ pub fn calibrate_with(
     frames_per_range: usize,
     seed: u64,
 ) -> Result<Calibration, VisionError> {
+    check_sweep(ranges_m, wingspans_m, frames_per_range)?;
+    let mut settings = *camera_settings;
+    settings.range_from_size = true;
+    let setup = CellSetup {
+        settings,
+        image_camera,
+        scene,
+        detector,
+        frames_per_range,
+        seed,
+        half_h: FOV_FRACTION * 0.5 * image_camera.horizontal_fov_deg.to_radians(),
+        half_v: FOV_FRACTION * 0.5 * image_camera.vertical_fov_rad(),
+    };
+    let mut cells = Vec::with_capacity(ranges_m.len() * wingspans_m.len());
+    let (mut pooled_sq, mut pooled_n) = (0.0, 0usize);
+    let mut cell_index = 0u64;
+    for &wingspan_m in wingspans_m {
+        for &range_m in ranges_m {
+            let (cell, sq, n_err) = setup.calibrate_cell(wingspan_m, range_m, cell_index)?;
+            // Only small targets enter the pooled σ (see
+            // `SMALL_TARGET_MAX_PX`).
+            if wingspan_m / range_m * image_camera.focal_length_px() <= SMALL_TARGET_MAX_PX {
+                pooled_sq += sq;
+                pooled_n += n_err;
+            }
+            cells.push(cell);
+            cell_index += 1;
+        }
+    }
+    let sigma_rad = (pooled_n > 0).then(|| (pooled_sq / pooled_n as f64).sqrt());
+    Ok(fit_calibration(
+        cells,
+        ranges_m,
+        wingspans_m,
+        frames_per_range,
+        sigma_rad,
+    ))
+}
+
+/// Refuses a sweep without ranges, wingspans or frames, or with a range
+/// or wingspan no frame could be rendered at.
+fn check_sweep(
+    ranges_m: &[f64],
+    wingspans_m: &[f64],
+    frames_per_range: usize,
+) -> Result<(), VisionError> {
     if ranges_m.is_empty() || ranges_m.iter().any(|r| !(r.is_finite() && *r > 1.0)) {
         return Err(invalid(
             "ranges_m",
@@ -245,87 +291,123 @@ pub fn calibrate_with(
     if frames_per_range == 0 {
         return Err(invalid("frames_per_range", "0: must be at least 1"));
     }
-    let mut settings = *camera_settings;
-    settings.range_from_size = true;
-    let half_h = FOV_FRACTION * 0.5 * image_camera.horizontal_fov_deg.to_radians();
-    let half_v = FOV_FRACTION * 0.5 * image_camera.vertical_fov_rad();
-    let mut cells = Vec::with_capacity(ranges_m.len() * wingspans_m.len());
-    let (mut pooled_sq, mut pooled_n) = (0.0, 0usize);
-    let mut cell_index = 0u64;
-    for &wingspan_m in wingspans_m {
-        for &range_m in ranges_m {
-            // Independent, reproducible streams per cell: ChaCha's 64-bit
-            // stream selector instead of neighbouring seeds.
-            let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            rng.set_stream(cell_index);
-            let sky = Sky::new(image_camera, scene, rng.random())?;
-            let mut sensor = ImageCameraSensor::new(settings, *image_camera, sky, 0)?;
-            sensor.detector = *detector;
-            sensor.validate()?;
-            let (mut detected, mut false_alarms) = (0usize, 0usize);
-            let (mut sq, mut n_err) = (0.0, 0usize);
-            let (mut ratio_sum, mut n_ratio) = (0.0, 0usize);
-            for frame in 0..frames_per_range {
-                let heading: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-                let own = OwnshipState::new(
-                    Point3::origin(),
-                    Vector3::new(
-                        OWN_SPEED_MPS * heading.cos(),
-                        OWN_SPEED_MPS * heading.sin(),
-                        0.0,
-                    ),
-                );
-                // Uniform over the image area, approximately: the pinhole's
-                // angles are close to linear in pixels within ±24°.
-                let az_off = rng.random_range(-half_h..=half_h);
-                let el = rng.random_range(-half_v..=half_v);
-                let position = Point3::from(line_of_sight(heading + az_off, el) * range_m);
-                let track: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
-                let gamma = rng.random_range(-MAX_FLIGHT_PATH_RAD..=MAX_FLIGHT_PATH_RAD);
-                let velocity = Vector3::new(
-                    TARGET_SPEED_MPS * gamma.cos() * track.cos(),
-                    TARGET_SPEED_MPS * gamma.cos() * track.sin(),
-                    -TARGET_SPEED_MPS * gamma.sin(),
-                );
-                let target = target_at(position, velocity, wingspan_m);
-                let obs = sensor.observe(frame as f64, &own, &[target], &mut rng)?;
-                false_alarms += obs
-                    .measurements
-                    .iter()
-                    .filter(|m| m.truth_index.is_none())
-                    .count();
-                let (truth_az, truth_el) = azimuth_elevation(&position.coords);
-                if let Some(((e_h, e_v), ratio)) =
-                    nearest_hit(&obs.measurements, truth_az, truth_el, range_m)
-                {
-                    detected += 1;
-                    sq += e_h * e_h + e_v * e_v;
-                    n_err += 2;
-                    if let Some(ratio) = ratio {
-                        ratio_sum += ratio;
-                        n_ratio += 1;
-                    }
+    Ok(())
+}
+
+/// What every cell of one calibration shares.
+struct CellSetup<'a> {
+    /// The camera model's settings, reading the range from size.
+    settings: CameraSensor,
+    image_camera: &'a ImageCamera,
+    scene: &'a SceneOptions,
+    detector: &'a DetectorOptions,
+    frames_per_range: usize,
+    seed: u64,
+    /// Half the horizontal and vertical angles the target's direction is
+    /// drawn within, rad.
+    half_h: f64,
+    half_v: f64,
+}
+
+impl CellSetup<'_> {
+    /// The results of the cell `cell_index` (its own sky and stream), and
+    /// its sum of squared angular errors and their number, which the
+    /// pooled σ adds up.
+    fn calibrate_cell(
+        &self,
+        wingspan_m: f64,
+        range_m: f64,
+        cell_index: u64,
+    ) -> Result<(CalibrationCell, f64, usize), VisionError> {
+        // Independent, reproducible streams per cell: ChaCha's 64-bit
+        // stream selector instead of neighbouring seeds.
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(cell_index);
+        let sky = Sky::new(self.image_camera, self.scene, rng.random())?;
+        let mut sensor = ImageCameraSensor::new(self.settings, *self.image_camera, sky, 0)?;
+        sensor.detector = *self.detector;
+        sensor.validate()?;
+        let (mut detected, mut false_alarms) = (0usize, 0usize);
+        let (mut sq, mut n_err) = (0.0, 0usize);
+        let (mut ratio_sum, mut n_ratio) = (0.0, 0usize);
+        for frame in 0..self.frames_per_range {
+            let (own, position, velocity) = self.draw_frame(&mut rng, range_m);
+            let target = target_at(position, velocity, wingspan_m);
+            let obs = sensor.observe(frame as f64, &own, &[target], &mut rng)?;
+            false_alarms += obs
+                .measurements
+                .iter()
+                .filter(|m| m.truth_index.is_none())
+                .count();
+            let (truth_az, truth_el) = azimuth_elevation(&position.coords);
+            if let Some(((e_h, e_v), ratio)) =
+                nearest_hit(&obs.measurements, truth_az, truth_el, range_m)
+            {
+                detected += 1;
+                sq += e_h * e_h + e_v * e_v;
+                n_err += 2;
+                if let Some(ratio) = ratio {
+                    ratio_sum += ratio;
+                    n_ratio += 1;
                 }
             }
-            // Only small targets enter the pooled σ (see
-            // `SMALL_TARGET_MAX_PX`).
-            if wingspan_m / range_m * image_camera.focal_length_px() <= SMALL_TARGET_MAX_PX {
-                pooled_sq += sq;
-                pooled_n += n_err;
-            }
-            cells.push(CalibrationCell {
-                wingspan_m,
-                range_m,
-                frames: frames_per_range,
-                detected_frames: detected,
-                detection_rate: detected as f64 / frames_per_range as f64,
-                rms_angular_error_rad: (n_err > 0).then(|| (sq / n_err as f64).sqrt()),
-                mean_range_ratio: (n_ratio > 0).then(|| ratio_sum / n_ratio as f64),
-                false_alarms,
-            });
-            cell_index += 1;
         }
+        let cell = CalibrationCell {
+            wingspan_m,
+            range_m,
+            frames: self.frames_per_range,
+            detected_frames: detected,
+            detection_rate: detected as f64 / self.frames_per_range as f64,
+            rms_angular_error_rad: (n_err > 0).then(|| (sq / n_err as f64).sqrt()),
+            mean_range_ratio: (n_ratio > 0).then(|| ratio_sum / n_ratio as f64),
+            false_alarms,
+        };
+        Ok((cell, sq, n_err))
     }
+
+    /// The random geometry of one frame at `range_m`: the ownship, and the
+    /// target's position and velocity (drawn in this order: the ownship's
+    /// heading, the target's direction, its track and flight-path angle).
+    fn draw_frame(
+        &self,
+        rng: &mut ChaCha8Rng,
+        range_m: f64,
+    ) -> (OwnshipState, Point3<f64>, Vector3<f64>) {
+        let (half_h, half_v) = (self.half_h, self.half_v);
+        let heading: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        let own = OwnshipState::new(
+            Point3::origin(),
+            Vector3::new(
+                OWN_SPEED_MPS * heading.cos(),
+                OWN_SPEED_MPS * heading.sin(),
+                0.0,
+            ),
+        );
+        // Uniform over the image area, approximately: the pinhole's
+        // angles are close to linear in pixels within ±24°.
+        let az_off = rng.random_range(-half_h..=half_h);
+        let el = rng.random_range(-half_v..=half_v);
+        let position = Point3::from(line_of_sight(heading + az_off, el) * range_m);
+        let track: f64 = rng.random_range(-std::f64::consts::PI..std::f64::consts::PI);
+        let gamma = rng.random_range(-MAX_FLIGHT_PATH_RAD..=MAX_FLIGHT_PATH_RAD);
+        let velocity = Vector3::new(
+            TARGET_SPEED_MPS * gamma.cos() * track.cos(),
+            TARGET_SPEED_MPS * gamma.cos() * track.sin(),
+            -TARGET_SPEED_MPS * gamma.sin(),
+        );
+        (own, position, velocity)
+    }
+}
+
+/// The calibration of `cells`: the model fitted to all of them and to each
+/// wingspan's, and the false-alarm rate.
+fn fit_calibration(
+    cells: Vec<CalibrationCell>,
+    ranges_m: &[f64],
+    wingspans_m: &[f64],
+    frames_per_range: usize,
+    sigma_rad: Option<f64>,
+) -> Calibration {
     let total_frames = (cells.len() * frames_per_range) as f64;
     let false_alarms_per_frame =
         cells.iter().map(|c| c.false_alarms as f64).sum::<f64>() / total_frames;
@@ -350,15 +432,15 @@ pub fn calibrate_with(
             (b, fit(&own, search).0)
         })
         .collect();
-    Ok(Calibration {
+    Calibration {
         false_alarms_per_frame,
         half_detection_range_m,
         max_detection_probability,
         fit_rms_residual: (sse / cells.len() as f64).sqrt(),
         half_detection_range_by_wingspan_m,
-        sigma_rad: (pooled_n > 0).then(|| (pooled_sq / pooled_n as f64).sqrt()),
+        sigma_rad,
         cells,
-    })
+    }
 }
 
 /// For a given r₅₀: the least-squares `p_max` (clamped to [0, 1]) and the

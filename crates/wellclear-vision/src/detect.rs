@@ -300,6 +300,53 @@ impl Blob {
         }
     }
 
+    /// Adds the pixel `(x, y)` of top-hat response `t` to the moments, the
+    /// area, peak and box, and the projections on `dirs`.
+    fn add(&mut self, x: u32, y: u32, t: u8, dirs: &[(f64, f64); 8]) {
+        let (u, v) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+        let w = f64::from(t);
+        self.weight += w;
+        self.sum_u += w * u;
+        self.sum_v += w * v;
+        let (du, dv) = (u - self.origin.0, v - self.origin.1);
+        self.sum_du += w * du;
+        self.sum_dv += w * dv;
+        self.sum_uu += w * du * du;
+        self.sum_vv += w * dv * dv;
+        self.sum_uv += w * du * dv;
+        self.area += 1;
+        self.peak = self.peak.max(t);
+        self.bbox = (
+            self.bbox.0.min(x),
+            self.bbox.1.min(y),
+            self.bbox.2.max(x),
+            self.bbox.3.max(y),
+        );
+        for (p, &(c, s)) in self.projections.iter_mut().zip(dirs) {
+            let q = u * c + v * s;
+            *p = (p.0.min(q), p.1.max(q));
+        }
+    }
+
+    /// The detection of this blob, its extent the larger of its Feret
+    /// diameter over `dirs` and its extended length.
+    fn detection(&self, dirs: &[(f64, f64); 8]) -> Detection {
+        let feret_px = self
+            .projections
+            .iter()
+            .zip(dirs)
+            // A pixel's own width along the direction.
+            .map(|(p, &(c, s))| p.1 - p.0 + c.abs() + s.abs())
+            .fold(0.0, f64::max);
+        Detection {
+            centroid_px: self.centroid(),
+            extent_px: feret_px.max(self.extended_px),
+            area_px: self.area,
+            peak_contrast: f64::from(self.peak),
+            bbox_px: self.bbox,
+        }
+    }
+
     /// The centroid, (u, v) px.
     fn centroid(&self) -> (f64, f64) {
         (self.sum_u / self.weight, self.sum_v / self.weight)
@@ -345,6 +392,17 @@ impl Extension<'_> {
         let middle = pixel(u, v)?;
         let side = |n: f64| pixel(u - n * axis.1, v + n * axis.0).unwrap_or(0.0);
         Some(middle + side(-1.0) + side(1.0))
+    }
+
+    /// The longest length of `blob` (made of `pixels`) along its principal
+    /// axes and the image's row and column through its centroid, px.
+    fn longest_length(&self, pixels: &[(u32, u32)], blob: &Blob) -> f64 {
+        let centre = blob.centroid();
+        let (major, minor) = blob.principal_axes();
+        [major, minor, (1.0, 0.0), (0.0, 1.0)]
+            .into_iter()
+            .map(|axis| self.length(pixels, centre, axis))
+            .fold(0.0, f64::max)
     }
 
     /// The length of `pixels` along `axis` (through `centre`) once each end
@@ -399,6 +457,52 @@ pub fn detect_with_statistics(
 ) -> Result<(Vec<Detection>, FrameStatistics), VisionError> {
     options.validate()?;
     let top_hat = black_top_hat(image, options.structuring_radius_px);
+    let statistics = frame_statistics(&top_hat, options);
+    let seed = statistics.seed_threshold_grey;
+    // `threshold` keeps values strictly above its level: a pixel grows a
+    // blob when T > ceil(grow) − 1, i.e. T ≥ grow.
+    let grow_level = statistics.grow_threshold_grey.ceil().clamp(1.0, 255.0) as u8 - 1;
+    let dirs = directions();
+    let extension = options.extension_k.map(|k| Extension {
+        top_hat: &top_hat,
+        mean_grey: statistics.mean_grey,
+        threshold_grey: k * 3f64.sqrt() * statistics.sigma_grey,
+    });
+    let mut claimed: HashSet<(u32, u32)> = HashSet::new();
+    let mut blobs: Vec<Blob> = Vec::new();
+    for &(_, sx, sy) in &strongest_seeds(&top_hat, seed) {
+        if blobs.len() >= options.max_detections {
+            break;
+        }
+        if claimed.contains(&(sx, sy)) {
+            continue;
+        }
+        let pixels = seed_blob_pixels(&top_hat, grow_level, (sx, sy));
+        let mut blob = Blob::new((f64::from(sx) + 0.5, f64::from(sy) + 0.5));
+        for &(x, y) in &pixels {
+            claimed.insert((x, y));
+            blob.add(x, y, top_hat.get_pixel(x, y)[0], &dirs);
+        }
+        if let Some(extension) = &extension
+            && blob.weight > 0.0
+        {
+            blob.extended_px = extension.longest_length(&pixels, &blob);
+        }
+        blobs.push(blob);
+    }
+    let mut detections: Vec<Detection> = blobs
+        .iter()
+        .filter(|b| b.area > 0 && f64::from(b.peak) >= seed && b.weight > 0.0)
+        .map(|b| b.detection(&dirs))
+        .collect();
+    detections.sort_by(|a, b| b.peak_contrast.total_cmp(&a.peak_contrast));
+    detections.truncate(options.max_detections);
+    Ok((detections, statistics))
+}
+
+/// The threshold stage of one frame: the σ-clipped statistics of its
+/// top-hat image and the seed and growth thresholds they set.
+fn frame_statistics(top_hat: &GrayImage, options: &DetectorOptions) -> FrameStatistics {
     let mut histogram = [0u64; 256];
     for &t in top_hat.iter() {
         if let Some(h) = histogram.get_mut(usize::from(t)) {
@@ -408,130 +512,60 @@ pub fn detect_with_statistics(
     let (mean, sigma) = clipped_statistics(&histogram);
     let seed = mean + (options.threshold_k * sigma).max(options.min_threshold_grey);
     let grow = mean + (options.hysteresis_k * sigma).max(options.min_threshold_grey);
-    let statistics = FrameStatistics {
+    FrameStatistics {
         mean_grey: mean,
         sigma_grey: sigma,
         seed_threshold_grey: seed,
         grow_threshold_grey: grow,
-    };
-    // `threshold` keeps values strictly above its level: a pixel grows a
-    // blob when T > ceil(grow) − 1, i.e. T ≥ grow.
-    let grow_level = grow.ceil().clamp(1.0, 255.0) as u8 - 1;
-    let (width, height) = image.dimensions();
-    // Seeds, strongest first. Labelling only windows around them (instead
-    // of the whole frame, whose hysteresis mask holds hundreds of noise
-    // pixels) keeps a frame's cost at the top-hat's.
+    }
+}
+
+/// The seeds (pixels of `top_hat` at or above `seed`), strongest first,
+/// ties in reading order. Labelling only windows around them (instead of
+/// the whole frame, whose hysteresis mask holds hundreds of noise pixels)
+/// keeps a frame's cost at the top-hat's.
+fn strongest_seeds(top_hat: &GrayImage, seed: f64) -> Vec<(u8, u32, u32)> {
     let mut seeds: Vec<(u8, u32, u32)> = top_hat
         .enumerate_pixels()
         .filter(|(_, _, t)| f64::from(t[0]) >= seed)
         .map(|(x, y, t)| (t[0], x, y))
         .collect();
     seeds.sort_by(|a, b| b.0.cmp(&a.0).then((a.2, a.1).cmp(&(b.2, b.1))));
-    let dirs = directions();
-    let extension = options.extension_k.map(|k| Extension {
-        top_hat: &top_hat,
-        mean_grey: mean,
-        threshold_grey: k * 3f64.sqrt() * sigma,
-    });
-    let mut claimed: HashSet<(u32, u32)> = HashSet::new();
-    let mut blobs: Vec<Blob> = Vec::new();
-    for &(_, sx, sy) in &seeds {
-        if blobs.len() >= options.max_detections {
-            break;
+    seeds
+}
+
+/// The pixels of the blob grown from the seed `(sx, sy)`: 8-connected,
+/// above `grow_level`, labelled in a window about the seed that doubles
+/// while the blob touches an edge of it inside the frame.
+fn seed_blob_pixels(top_hat: &GrayImage, grow_level: u8, (sx, sy): (u32, u32)) -> Vec<(u32, u32)> {
+    let (width, height) = top_hat.dimensions();
+    let mut half = INITIAL_WINDOW_HALF_PX;
+    loop {
+        let (x0, y0) = (sx.saturating_sub(half), sy.saturating_sub(half));
+        let (x1, y1) = ((sx + half).min(width - 1), (sy + half).min(height - 1));
+        let window = crop_imm(top_hat, x0, y0, x1 - x0 + 1, y1 - y0 + 1).to_image();
+        let mask = threshold(&window, grow_level, ThresholdType::Binary);
+        let labels = connected_components(&mask, Connectivity::Eight, Luma([0u8]));
+        let seed_label = labels.get_pixel(sx - x0, sy - y0)[0];
+        let pixels: Vec<(u32, u32)> = labels
+            .enumerate_pixels()
+            .filter(|(_, _, l)| l[0] == seed_label)
+            .map(|(x, y, _)| (x + x0, y + y0))
+            .collect();
+        // A blob touching a window edge that is not the frame's may
+        // continue beyond it: label a larger window.
+        let clipped = pixels.iter().any(|&(x, y)| {
+            (x == x0 && x0 > 0)
+                || (y == y0 && y0 > 0)
+                || (x == x1 && x1 < width - 1)
+                || (y == y1 && y1 < height - 1)
+        });
+        let whole = x0 == 0 && y0 == 0 && x1 == width - 1 && y1 == height - 1;
+        if !clipped || whole {
+            return pixels;
         }
-        if claimed.contains(&(sx, sy)) {
-            continue;
-        }
-        let mut half = INITIAL_WINDOW_HALF_PX;
-        let pixels = loop {
-            let (x0, y0) = (sx.saturating_sub(half), sy.saturating_sub(half));
-            let (x1, y1) = ((sx + half).min(width - 1), (sy + half).min(height - 1));
-            let window = crop_imm(&top_hat, x0, y0, x1 - x0 + 1, y1 - y0 + 1).to_image();
-            let mask = threshold(&window, grow_level, ThresholdType::Binary);
-            let labels = connected_components(&mask, Connectivity::Eight, Luma([0u8]));
-            let seed_label = labels.get_pixel(sx - x0, sy - y0)[0];
-            let pixels: Vec<(u32, u32)> = labels
-                .enumerate_pixels()
-                .filter(|(_, _, l)| l[0] == seed_label)
-                .map(|(x, y, _)| (x + x0, y + y0))
-                .collect();
-            // A blob touching a window edge that is not the frame's may
-            // continue beyond it: label a larger window.
-            let clipped = pixels.iter().any(|&(x, y)| {
-                (x == x0 && x0 > 0)
-                    || (y == y0 && y0 > 0)
-                    || (x == x1 && x1 < width - 1)
-                    || (y == y1 && y1 < height - 1)
-            });
-            let whole = x0 == 0 && y0 == 0 && x1 == width - 1 && y1 == height - 1;
-            if !clipped || whole {
-                break pixels;
-            }
-            half = half.saturating_mul(2);
-        };
-        let mut blob = Blob::new((f64::from(sx) + 0.5, f64::from(sy) + 0.5));
-        for &(x, y) in &pixels {
-            claimed.insert((x, y));
-            let t = top_hat.get_pixel(x, y)[0];
-            let (u, v) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
-            let w = f64::from(t);
-            blob.weight += w;
-            blob.sum_u += w * u;
-            blob.sum_v += w * v;
-            let (du, dv) = (u - blob.origin.0, v - blob.origin.1);
-            blob.sum_du += w * du;
-            blob.sum_dv += w * dv;
-            blob.sum_uu += w * du * du;
-            blob.sum_vv += w * dv * dv;
-            blob.sum_uv += w * du * dv;
-            blob.area += 1;
-            blob.peak = blob.peak.max(t);
-            blob.bbox = (
-                blob.bbox.0.min(x),
-                blob.bbox.1.min(y),
-                blob.bbox.2.max(x),
-                blob.bbox.3.max(y),
-            );
-            for (p, &(c, s)) in blob.projections.iter_mut().zip(&dirs) {
-                let q = u * c + v * s;
-                *p = (p.0.min(q), p.1.max(q));
-            }
-        }
-        if let Some(extension) = &extension
-            && blob.weight > 0.0
-        {
-            let centre = blob.centroid();
-            let (major, minor) = blob.principal_axes();
-            blob.extended_px = [major, minor, (1.0, 0.0), (0.0, 1.0)]
-                .into_iter()
-                .map(|axis| extension.length(&pixels, centre, axis))
-                .fold(0.0, f64::max);
-        }
-        blobs.push(blob);
+        half = half.saturating_mul(2);
     }
-    let mut detections: Vec<Detection> = blobs
-        .iter()
-        .filter(|b| b.area > 0 && f64::from(b.peak) >= seed && b.weight > 0.0)
-        .map(|b| {
-            let feret_px = b
-                .projections
-                .iter()
-                .zip(&dirs)
-                // A pixel's own width along the direction.
-                .map(|(p, &(c, s))| p.1 - p.0 + c.abs() + s.abs())
-                .fold(0.0, f64::max);
-            Detection {
-                centroid_px: b.centroid(),
-                extent_px: feret_px.max(b.extended_px),
-                area_px: b.area,
-                peak_contrast: f64::from(b.peak),
-                bbox_px: b.bbox,
-            }
-        })
-        .collect();
-    detections.sort_by(|a, b| b.peak_contrast.total_cmp(&a.peak_contrast));
-    detections.truncate(options.max_detections);
-    Ok((detections, statistics))
 }
 
 /// Finds small dark targets in `image`, strongest first (see the module

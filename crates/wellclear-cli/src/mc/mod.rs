@@ -341,7 +341,17 @@ fn mc_error(error: McError) -> anyhow::Error {
 /// overridden by the options. With `--replay` the set gives the number of
 /// encounters and their model, so a file that sets either is refused.
 fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
-    let mut config = match &args.config {
+    let mut config = base_config(args)?;
+    apply_encounter_options(args, &mut config);
+    apply_flight_options(args, &mut config)?;
+    apply_avoidance_options(args, &mut config)?;
+    Ok(config)
+}
+
+/// The `--config` file's configuration, or the defaults: what the options
+/// override.
+fn base_config(args: &McArgs) -> anyhow::Result<McConfig> {
+    Ok(match &args.config {
         Some(path) => {
             let file = load_mc_config_file(path)?;
             if args.replay.is_some()
@@ -358,7 +368,12 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
             file.config
         }
         None => McConfig::default(),
-    };
+    })
+}
+
+/// The options of what is flown against what: the encounters, the
+/// guidance, the volumes and the sensing.
+fn apply_encounter_options(args: &McArgs, config: &mut McConfig) {
     if let Some(n) = args.encounters {
         config.encounters = n;
     }
@@ -388,6 +403,10 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     if let Some(mode) = args.uncertainty {
         config.uncertainty.mode = mode;
     }
+}
+
+/// The options of the ownship's flight: vehicle, heading, speed and wind.
+fn apply_flight_options(args: &McArgs, config: &mut McConfig) -> anyhow::Result<()> {
     // A file's settings of the same model are kept; another model comes
     // with its defaults.
     if let Some(model) = args.vehicle
@@ -407,6 +426,12 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
     if let Some(sigma) = args.gust_sigma_mps {
         config.wind.gust_sigma_mps = sigma;
     }
+    Ok(())
+}
+
+/// The options of how the planner avoids: the protected volume, steering,
+/// timing, switching and arrival.
+fn apply_avoidance_options(args: &McArgs, config: &mut McConfig) -> anyhow::Result<()> {
     if let Some(standard) = args.protect {
         config.protect = Some(standard);
     }
@@ -445,7 +470,7 @@ fn configure(args: &McArgs) -> anyhow::Result<McConfig> {
         };
         config.safe_distance_m = [x, y, z];
     }
-    Ok(config)
+    Ok(())
 }
 
 /// The `--shard` of a run of `encounters`: at most one shard per encounter,

@@ -452,8 +452,52 @@ impl<const D: usize> Linear<D> {
                     self.h[(r, c)] == one && (r == c || self.r[(r, c)] == 0.0)
                 }))
         );
-        let h = &self.h;
         let p = &*covariance;
+        let (hp, s) = self.projected_covariance::<IDENTITY>(p);
+        // Kᵀ = S⁻¹ H P, then K (6 × D).
+        let Some(gain_t) = solve_spd(&symmetrise(&s), &hp) else {
+            return false;
+        };
+        let mut gain = [[0.0f64; D]; 6];
+        for (i, row) in gain.iter_mut().enumerate() {
+            for (r, entry) in row.iter_mut().enumerate() {
+                *entry = gain_t[r][i];
+            }
+        }
+        let mut x = *state;
+        for (i, row) in gain.iter().enumerate() {
+            for r in 0..D {
+                x[i] += row[r] * self.innovation[r];
+            }
+        }
+        let updated = self.joseph_covariance::<IDENTITY>(p, &hp, &gain, &gain_t);
+        if !(x.iter().all(|v| v.is_finite()) && is_positive_definite(&updated)) {
+            return false;
+        }
+        if let Some((v, y)) = also {
+            for (i, row) in gain.iter().enumerate() {
+                for r in 0..D {
+                    v[i] -= row[r] * y[r];
+                }
+            }
+        }
+        *state = x;
+        *covariance = updated;
+        true
+    }
+
+    /// `H P` (D × 6) and the innovation's covariance `S = (H P) Hᵀ + R`
+    /// (not yet symmetrised) of [`Self::update_of_position_in_place_and`].
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops over the matrices read like the formulas"
+    )]
+    #[inline(always)]
+    fn projected_covariance<const IDENTITY: bool>(
+        &self,
+        p: &Matrix6<f64>,
+    ) -> ([[f64; 6]; D], SMatrix<f64, D, D>) {
+        let h = &self.h;
         // H P (D × 6).
         let mut hp = [[0.0f64; 6]; D];
         for (r, row) in hp.iter_mut().enumerate() {
@@ -483,22 +527,25 @@ impl<const D: usize> Linear<D> {
                 };
             }
         }
-        // Kᵀ = S⁻¹ H P, then K (6 × D).
-        let Some(gain_t) = solve_spd(&symmetrise(&s), &hp) else {
-            return false;
-        };
-        let mut gain = [[0.0f64; D]; 6];
-        for (i, row) in gain.iter_mut().enumerate() {
-            for (r, entry) in row.iter_mut().enumerate() {
-                *entry = gain_t[r][i];
-            }
-        }
-        let mut x = *state;
-        for (i, row) in gain.iter().enumerate() {
-            for r in 0..D {
-                x[i] += row[r] * self.innovation[r];
-            }
-        }
+        (hp, s)
+    }
+
+    /// The Joseph form `P' = (I − K H) P (I − K H)ᵀ + K R Kᵀ`, symmetrised,
+    /// of [`Self::update_of_position_in_place_and`], from `H P` and the
+    /// gain `K` (and its transpose).
+    #[allow(
+        clippy::needless_range_loop,
+        reason = "index loops over the matrices read like the formulas"
+    )]
+    #[inline(always)]
+    fn joseph_covariance<const IDENTITY: bool>(
+        &self,
+        p: &Matrix6<f64>,
+        hp: &[[f64; 6]; D],
+        gain: &[[f64; D]; 6],
+        gain_t: &[[f64; 6]; D],
+    ) -> Matrix6<f64> {
+        let h = &self.h;
         // A = P − K H P; M = K R − A Hᵀ; P' = A + M Kᵀ (see `update`).
         // Every loop over `j` runs along rows in memory (SIMD), each entry
         // summing its terms in the order of `r` as the formulas do.
@@ -542,19 +589,7 @@ impl<const D: usize> Linear<D> {
                 updated[(i, j)] = (joseph[i][j] + joseph[j][i]) * 0.5;
             }
         }
-        if !(x.iter().all(|v| v.is_finite()) && is_positive_definite(&updated)) {
-            return false;
-        }
-        if let Some((v, y)) = also {
-            for (i, row) in gain.iter().enumerate() {
-                for r in 0..D {
-                    v[i] -= row[r] * y[r];
-                }
-            }
-        }
-        *state = x;
-        *covariance = updated;
-        true
+        updated
     }
 }
 
