@@ -492,7 +492,9 @@ pub(crate) fn assess_uncertain(
 /// The [`UncertaintyMode::Probability`] decision of [`assess_uncertain`]:
 /// `nominal` is the relative geometry in the paper's metric, `enlarged_metric`
 /// the metric of the volume enlarged by the position's spread at the
-/// closest approach, whose aiming point or escape is steered to.
+/// closest approach, whose aiming point or escape is steered to. Inlined
+/// into its one caller, as it was part of it.
+#[inline(always)]
 fn assess_by_probability(
     ownship: &OwnshipState,
     obstacle: &Obstacle,

@@ -407,6 +407,7 @@ impl Perception {
     /// Writes the estimates of the obstacles the ownship is told of
     /// (`known`: exact, no track) into the first slots of the estimates and
     /// their views, and returns how many.
+    #[inline(always)]
     fn known_estimates(
         &mut self,
         obstacles: &[ObstacleConfig],
