@@ -511,7 +511,7 @@ impl SequentialPlanner {
             ownship,
             obstacles,
             (&self.options, self.metric_scale),
-            self.latch.is_none() && self.held.is_none(),
+            || self.latch.is_none() && self.held.is_none(),
             &mut self.obstacles_in_mission,
         );
         let ownship_in_mission = frame.ownship_in_mission(ownship);
@@ -1119,7 +1119,7 @@ impl SequentialPlanner {
 ///
 /// An obstacle out of reach is not rotated, nor kept: no test could find
 /// it critical ([`is_out_of_reach`]), and while nothing is latched or held
-/// (`nothing_held`) and the steering is the paper's, the planner reads an
+/// (`nothing_held()`) and the steering is the paper's, the planner reads an
 /// obstacle only through those tests (the others read it otherwise: the
 /// turned velocity's return, a latch found by its identifier, the
 /// covariance).
@@ -1129,11 +1129,13 @@ fn rotate_obstacles_in(
     ownship: &OwnshipState,
     obstacles: &[Obstacle],
     (options, metric_scale): (&PlannerOptions, f64),
-    nothing_held: bool,
+    nothing_held: impl FnOnce() -> bool,
     in_mission: &mut Vec<Obstacle>,
 ) {
     let with_covariance = options.assessment.uncertainty.mode != UncertaintyMode::None;
-    let may_leave_out = options.steering == Steering::Waypoint && !with_covariance && nothing_held;
+    // Asked last, as the cheaper tests rule most steps out first.
+    let may_leave_out =
+        options.steering == Steering::Waypoint && !with_covariance && nothing_held();
     if may_leave_out {
         let mut kept = 0;
         for obstacle in obstacles {
