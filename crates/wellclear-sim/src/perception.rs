@@ -338,19 +338,24 @@ impl Perception {
         obstacles: &[ObstacleConfig],
         (positions, velocities): (&[Point3<f64>], &[Vector3<f64>]),
     ) {
-        if !matches!(self.mode, Mode::Tracked(_)) {
+        let Mode::Tracked(tracked) = &self.mode else {
             return;
-        }
+        };
         // Each estimate is written field by field into a slot kept from the
         // steps before (the covariance, 288 bytes, copied once, straight
         // from the track): building an `Obstacle` and pushing it copied the
         // covariance three times, 4 % of a camera encounter's instructions.
         self.estimate_truth.clear();
         self.views.iter_mut().for_each(|v| *v = None);
-        let mut count = self.known_estimates(obstacles, (positions, velocities));
-        let Mode::Tracked(tracked) = &self.mode else {
-            return;
-        };
+        let mut count = write_known_estimates(
+            (
+                &mut self.estimates,
+                &mut self.estimate_truth,
+                &mut self.views,
+            ),
+            obstacles,
+            (positions, velocities),
+        );
         let config = tracked.tracker.config();
         for track in tracked.tracker.tracks() {
             if track.status != TrackStatus::Confirmed {
@@ -403,35 +408,39 @@ impl Perception {
             }
         }
     }
+}
 
-    /// Writes the estimates of the obstacles the ownship is told of
-    /// (`known`: exact, no track) into the first slots of the estimates and
-    /// their views, and returns how many.
-    #[inline(always)]
-    fn known_estimates(
-        &mut self,
-        obstacles: &[ObstacleConfig],
-        (positions, velocities): (&[Point3<f64>], &[Vector3<f64>]),
-    ) -> usize {
-        let mut count = 0;
-        for (i, o) in obstacles.iter().enumerate().filter(|(_, o)| o.known) {
-            let slot = estimate_slot(&mut self.estimates, count, o.safety);
-            slot.id = ObstacleId(KNOWN_ID_BASE + i as u64);
-            slot.position_ned_m = positions[i];
-            slot.velocity_ned_mps = velocities[i];
-            slot.covariance.fill(0.0);
-            count += 1;
-            self.estimate_truth.push(Some(i));
-            self.views[i] = Some(ObstacleView {
-                track_id: None,
-                position_ned_m: positions[i],
-                velocity_ned_mps: velocities[i],
-                position_sigma_m: 0.0,
-                velocity_sigma_mps: 0.0,
-            });
-        }
-        count
+/// Writes the estimates of the obstacles the ownship is told of (`known`:
+/// exact, no track) into the first slots of `estimates`, with their truth
+/// indices and views, and returns how many.
+#[inline(always)]
+fn write_known_estimates(
+    (estimates, estimate_truth, views): (
+        &mut Vec<Obstacle>,
+        &mut Vec<Option<usize>>,
+        &mut [Option<ObstacleView>],
+    ),
+    obstacles: &[ObstacleConfig],
+    (positions, velocities): (&[Point3<f64>], &[Vector3<f64>]),
+) -> usize {
+    let mut count = 0;
+    for (i, o) in obstacles.iter().enumerate().filter(|(_, o)| o.known) {
+        let slot = estimate_slot(estimates, count, o.safety);
+        slot.id = ObstacleId(KNOWN_ID_BASE + i as u64);
+        slot.position_ned_m = positions[i];
+        slot.velocity_ned_mps = velocities[i];
+        slot.covariance.fill(0.0);
+        count += 1;
+        estimate_truth.push(Some(i));
+        views[i] = Some(ObstacleView {
+            track_id: None,
+            position_ned_m: positions[i],
+            velocity_ned_mps: velocities[i],
+            position_sigma_m: 0.0,
+            velocity_sigma_mps: 0.0,
+        });
     }
+    count
 }
 
 /// The estimate at index `k` of `estimates`, which holds at least `k`, with

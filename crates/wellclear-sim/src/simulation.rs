@@ -374,7 +374,7 @@ impl<'a> Simulation<'a> {
         let u = plan.acceleration_ned_mps2;
         let (next, exact) = fly(self, &u).map_err(Into::into)?;
         self.step += 1;
-        Ok(self.advance_to(next, exact, &u, time_s, &destination))
+        Ok(self.advance_to(next, exact, &u, time_s))
     }
 
     /// The end of a step flown from `time_s` under the command `u`: `next`
@@ -389,7 +389,6 @@ impl<'a> Simulation<'a> {
         exact: bool,
         u: &Vector3<f64>,
         time_s: f64,
-        destination: &Point3<f64>,
     ) -> StepOutcome {
         let mission = self.mission.as_ref();
         let (own_m, destination_m) = (self.own_along_m, self.destination_along_m);
@@ -413,7 +412,8 @@ impl<'a> Simulation<'a> {
                     own.position_ned_m + (next.position_ned_m - own.position_ned_m) * fraction,
                 )
             };
-            self.metrics.arrival = Some((time_s + tau, (crossing - *destination).norm()));
+            let destination = self.scenario.destination.position_ned_m;
+            self.metrics.arrival = Some((time_s + tau, (crossing - destination).norm()));
             self.done = true;
             return StepOutcome::Arrived;
         }
