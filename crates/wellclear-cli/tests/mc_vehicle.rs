@@ -101,8 +101,36 @@ fn headings_are_drawn_fixed_and_replayed() {
     assert_eq!(out.status.code(), Some(2));
 }
 
-/// A mission speed outside the vehicle's envelope, a bad heading, wind or
-/// vehicle setting: exit 2 and one line naming the key.
+/// `--rate-hz` sets the guidance and integration rate: summary.json says
+/// so, the numbers are those of a `--config` file's `rate_hz` (which the
+/// flag overrides), and they are not the paper's 75 Hz ones.
+#[test]
+fn the_step_rate_is_set_on_the_command_line() {
+    const FIXED_WING: [&str; 6] = [
+        "--encounters",
+        "4",
+        "--vehicle",
+        "fixed-wing",
+        "--speed-mps",
+        "22",
+    ];
+    let paper = mc(&FIXED_WING);
+    assert_eq!(paper["config"]["rate_hz"], 75.0);
+    let flag = mc(&[&FIXED_WING[..], &["--rate-hz", "37.5"]].concat());
+    assert_eq!(flag["config"]["rate_hz"], 37.5);
+    assert_ne!(flag["configurations"], paper["configurations"]);
+    let dir = scratch("mc-rate");
+    let config = dir.join("mc.toml");
+    std::fs::write(&config, "rate_hz = 37.5\n").unwrap();
+    let config = config.to_str().unwrap();
+    let file = mc(&[&FIXED_WING[..], &["--config", config]].concat());
+    assert_eq!(file["configurations"], flag["configurations"]);
+    let overridden = mc(&[&FIXED_WING[..], &["--config", config, "--rate-hz", "75"]].concat());
+    assert_eq!(overridden["configurations"], paper["configurations"]);
+}
+
+/// A mission speed outside the vehicle's envelope, a bad heading, wind,
+/// vehicle setting or step rate: exit 2 and one line naming the key.
 #[test]
 fn bad_vehicle_wind_and_heading_values_are_one_line() {
     let dir = scratch("mc-vehicle-bad");
@@ -113,7 +141,10 @@ fn bad_vehicle_wind_and_heading_values_are_one_line() {
     )
     .unwrap();
     let config = config.to_str().unwrap();
-    let cases: [(&[&str], &str); 6] = [
+    let cases: [(&[&str], &str); 9] = [
+        (&["--rate-hz", "5"], "rate_hz"),
+        (&["--rate-hz", "nan"], "rate_hz"),
+        (&["--rate-hz", "1e4"], "rate_hz"),
         (&["--vehicle", "fixed-wing"], "mission.speed_mps"),
         (&["--vehicle", "multirotor"], "mission.speed_mps"),
         (&["--heading", "400"], "--heading"),

@@ -2,7 +2,8 @@
 //! unmitigated and one mitigated run of 200 s at 75 Hz with one intruder),
 //! geometric and fixed-wing model with the double integrator, and the
 //! fixed-wing model with the fixed-wing vehicle (both runs flown, issue 9
-//! §6); a batch of each vehicle on 1 and 2 threads.
+//! §6), at 75 Hz and at half that (`--rate-hz 37.5`, README: the Monte
+//! Carlo's step rate); a batch of each vehicle on 1 and 2 threads.
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use std::hint::black_box;
@@ -44,6 +45,13 @@ fn bench_encounter(c: &mut Criterion) {
             config(SourceName::Model(ModelKind::Fwse)),
         ),
         ("fwse-fixed-wing".to_owned(), fixed_wing_config()),
+        (
+            "fwse-fixed-wing-37.5hz".to_owned(),
+            McConfig {
+                rate_hz: 37.5,
+                ..fixed_wing_config()
+            },
+        ),
     ];
     for (name, config) in cases {
         let source = config.source().unwrap();

@@ -76,6 +76,16 @@ pub struct McArgs {
     guidance: Option<GuidanceLaw>,
     #[arg(
         long,
+        value_name = "HZ",
+        allow_negative_numbers = true,
+        help = with_default(
+            "Guidance and integration rate, in [10, 1000] Hz; the volumes are monitored at it too (the paper's 75 Hz; README, Performance: the risk ratios against the rate)",
+            McConfig::default().rate_hz
+        )
+    )]
+    rate_hz: Option<f64>,
+    #[arg(
+        long,
         value_parser = names::named::<AvoidanceShape>(),
         value_delimiter = ',',
         help = with_default(
@@ -385,6 +395,9 @@ fn apply_encounter_options(args: &McArgs, config: &mut McConfig) {
     }
     if let Some(guidance) = args.guidance {
         config.guidance = guidance;
+    }
+    if let Some(rate_hz) = args.rate_hz {
+        config.rate_hz = rate_hz;
     }
     if !args.shape.is_empty() {
         config.shapes = args.shape.clone();
