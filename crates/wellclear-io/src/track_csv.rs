@@ -708,26 +708,7 @@ impl Row<'_> {
             return Err(self.error(RANGE_SCALE_SIGMA, "given without range_m".to_owned()));
         }
         let (default_sigma_rad, default_range_sigma_m, default_scale_sigma) =
-            if kind == SensorKind::Radar {
-                let radar = RadarSensor::default();
-                (
-                    radar.azimuth_sigma_deg.to_radians(),
-                    radar.range_sigma_m,
-                    0.0,
-                )
-            } else {
-                // The camera's range comes from apparent size: its σ grows
-                // with it. The log does not say the target's size: that of
-                // the camera model's reference target.
-                let camera = CameraSensor::default();
-                (
-                    camera.sigma_rad,
-                    range_m.map_or(0.0, |range_m| {
-                        camera_size_range_sigma_m(&camera, range_m, REFERENCE_WINGSPAN_M)
-                    }),
-                    camera_range_bias_sigma(camera.size_prior_sigma),
-                )
-            };
+            default_angle_sigmas(kind, range_m);
         let sigma_rad = self
             .sigma(SIGMA_RAD, MAX_SIGMA_RAD, "rad")?
             .unwrap_or(default_sigma_rad);
@@ -742,6 +723,31 @@ impl Row<'_> {
                 scale_sigma: range_scale_sigma.unwrap_or(default_scale_sigma),
             }),
         }))
+    }
+}
+
+/// The σ of an angles row's columns left empty, by its sensor's defaults:
+/// the angles' (rad), the range's (m) and the range's scale.
+fn default_angle_sigmas(kind: SensorKind, range_m: Option<f64>) -> (f64, f64, f64) {
+    if kind == SensorKind::Radar {
+        let radar = RadarSensor::default();
+        (
+            radar.azimuth_sigma_deg.to_radians(),
+            radar.range_sigma_m,
+            0.0,
+        )
+    } else {
+        // The camera's range comes from apparent size: its σ grows with
+        // it. The log does not say the target's size: that of the camera
+        // model's reference target.
+        let camera = CameraSensor::default();
+        (
+            camera.sigma_rad,
+            range_m.map_or(0.0, |range_m| {
+                camera_size_range_sigma_m(&camera, range_m, REFERENCE_WINGSPAN_M)
+            }),
+            camera_range_bias_sigma(camera.size_prior_sigma),
+        )
     }
 }
 

@@ -6,6 +6,7 @@ use plotters::prelude::*;
 use wellclear_core::Named;
 use wellclear_core::volume::Standard;
 use wellclear_mc::McSummary;
+use wellclear_mc::stats::ConfigurationSummary;
 
 use crate::output::OutputError;
 use crate::plot::{Figure, ensure_font, write_figure};
@@ -129,17 +130,35 @@ fn risk_ratio_target(standard: Standard) -> f64 {
     }
 }
 
+/// The top of the risk-ratio axis: 1, or the highest interval's end.
+fn ratio_axis_top(summary: &McSummary) -> f64 {
+    summary
+        .configurations
+        .iter()
+        .flat_map(|k| k.by_standard.values().iter().filter_map(|r| r.ci95))
+        .fold(1.0f64, |top, [_, hi]| top.max(hi))
+}
+
+/// A configuration's error bars `(x, ratio, low, high)`, one per standard
+/// with a ratio, at the standard's index shifted by `offset`.
+fn ratio_points(k: &ConfigurationSummary, offset: f64) -> Vec<(f64, f64, f64, f64)> {
+    k.by_standard
+        .iter()
+        .filter_map(|(standard, r)| {
+            let ratio = r.ratio?;
+            let [lo, hi] = r.ci95.unwrap_or([ratio, ratio]);
+            Some((standard.index() as f64 + offset, ratio, lo, hi))
+        })
+        .collect()
+}
+
 fn draw_ratios<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     summary: &McSummary,
 ) -> Result<(), String> {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
-    let top = summary
-        .configurations
-        .iter()
-        .flat_map(|k| k.by_standard.values().iter().filter_map(|r| r.ci95))
-        .fold(1.0f64, |top, [_, hi]| top.max(hi));
+    let top = ratio_axis_top(summary);
     // One group of error bars per standard, at x = its index.
     let groups = Standard::ALL.len();
     let n_configs = summary.configurations.len().max(1) as f64;
@@ -171,15 +190,7 @@ fn draw_ratios<DB: DrawingBackend>(
     for (c, k) in summary.configurations.iter().enumerate() {
         let color = COLORS[(c + 1) % COLORS.len()];
         let offset = (c as f64 - (n_configs - 1.0) / 2.0) * 0.2;
-        let points: Vec<(f64, f64, f64, f64)> = k
-            .by_standard
-            .iter()
-            .filter_map(|(standard, r)| {
-                let ratio = r.ratio?;
-                let [lo, hi] = r.ci95.unwrap_or([ratio, ratio]);
-                Some((standard.index() as f64 + offset, ratio, lo, hi))
-            })
-            .collect();
+        let points = ratio_points(k, offset);
         chart
             .draw_series(points.iter().map(|(x, y, lo, hi)| {
                 ErrorBar::new_vertical(*x, *lo, *y, *hi, color.stroke_width(2), 12)
