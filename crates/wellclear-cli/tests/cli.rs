@@ -400,13 +400,29 @@ fn enum_arguments_use_the_library_names() {
 }
 
 /// The Monte Carlo report names the guidance as every other output does
-/// ("guidance spn", not the Rust variant "Spn").
+/// ("guidance spn", not the Rust variant "Spn"), and its rate.
 #[test]
 fn mc_report_names_the_guidance_law() {
     let out = wellclear(&["mc", "--model", "geometric", "--encounters", "4"]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(
-        stdout(&out).contains(", guidance spn, "),
+        stdout(&out).contains(", guidance spn at 75 Hz, "),
+        "{}",
+        stdout(&out)
+    );
+    let args = [
+        "mc",
+        "--model",
+        "geometric",
+        "--encounters",
+        "4",
+        "--rate-hz",
+        "37.5",
+    ];
+    let out = wellclear(&args);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(
+        stdout(&out).contains(", guidance spn at 37.5 Hz, "),
         "{}",
         stdout(&out)
     );

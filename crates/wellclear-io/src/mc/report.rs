@@ -40,11 +40,12 @@ fn push_table_header(out: &mut String, leading: &[&str], summary: &McSummary) {
 pub fn markdown_report(summary: &McSummary) -> String {
     let c = &summary.config;
     let mut out = format!(
-        "Monte Carlo: {} encounters, model {}, seed {}, guidance {}, safe distances {:?} m, sensor {} Hz σ = {} m, {} bootstrap resamples.\n\n",
+        "Monte Carlo: {} encounters, model {}, seed {}, guidance {} at {} Hz, safe distances {:?} m, sensor {} Hz σ = {} m, {} bootstrap resamples.\n\n",
         summary.encounters,
         summary.model,
         summary.seed,
         c.guidance,
+        c.rate_hz,
         c.intruder_safe_distance_m().unwrap_or(c.safe_distance_m),
         c.sensor.rate_hz,
         c.sensor.position_sigma_m,
