@@ -517,7 +517,8 @@ impl SequentialPlanner {
         let ownship_in_mission = frame.ownship_in_mission(ownship);
         let destination_in_mission_m = *destination_in_mission_m;
         let in_mission = std::mem::take(&mut self.obstacles_in_mission);
-        let plan = self.plan_in_frame(&ownship_in_mission, &destination_in_mission_m, &in_mission);
+        let plan =
+            self.plan_in_frame_inlined(&ownship_in_mission, &destination_in_mission_m, &in_mission);
         self.obstacles_in_mission = in_mission;
         // The plan in NED, built field by field in the caller's slot: a `?`
         // and the plan rewritten cost 0.8 % more instructions a fixed-wing
@@ -579,6 +580,19 @@ impl SequentialPlanner {
     /// and this is the world frame's step as the paper's method has it.
     #[inline(never)]
     fn plan_in_frame(
+        &mut self,
+        ownship: &OwnshipState,
+        destination_ned_m: &Point3<f64>,
+        obstacles: &[Obstacle],
+    ) -> Result<Plan, PlanError> {
+        self.plan_in_frame_inlined(ownship, destination_ned_m, obstacles)
+    }
+
+    /// [`Self::plan_in_frame`]'s body, inlined into it and into the leg's
+    /// step ([`Self::plan_along_leg`]), which would otherwise pay a call
+    /// and the plan's return through memory on every step.
+    #[inline(always)]
+    fn plan_in_frame_inlined(
         &mut self,
         ownship: &OwnshipState,
         destination_ned_m: &Point3<f64>,

@@ -74,6 +74,10 @@ impl UnmitigatedShadow {
 }
 
 impl StepObserver for UnmitigatedShadow {
+    // Inlined into the run's loop, as the monitor is: out of line (as LTO
+    // left it once the paired runs' loop also called the step) the double
+    // integrator's encounter flown north took 6 % more instructions.
+    #[inline(always)]
     fn on_step(&mut self, record: &wellclear_sim::StepRecord<'_>) {
         let own = self.along_leg(&record.ownship.position_ned_m.coords);
         let velocity = self.along_leg(&record.ownship.velocity_ned_mps);

@@ -101,6 +101,7 @@ impl StepObserver for NullObserver {
 
 /// An observer lent to a run.
 impl<O: StepObserver + ?Sized> StepObserver for &mut O {
+    #[inline(always)]
     fn on_step(&mut self, record: &StepRecord<'_>) {
         (**self).on_step(record);
     }
@@ -108,6 +109,7 @@ impl<O: StepObserver + ?Sized> StepObserver for &mut O {
 
 /// Two observers fed the same steps.
 impl<A: StepObserver, B: StepObserver> StepObserver for (A, B) {
+    #[inline(always)]
     fn on_step(&mut self, record: &StepRecord<'_>) {
         self.0.on_step(record);
         self.1.on_step(record);

@@ -448,7 +448,9 @@ impl Vehicle {
     /// air velocity over the step divided by `dt_s` for the others. A
     /// non-finite command is flown as no command (zero acceleration, or the
     /// current velocity), so nothing non-finite enters the state.
-    #[inline]
+    // Inlined into the simulator's step, which LTO had left calling it
+    // (0.7 % of a fixed-wing encounter's instructions).
+    #[inline(always)]
     pub fn step(
         &mut self,
         command: &VehicleCommand,
