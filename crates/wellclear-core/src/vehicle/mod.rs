@@ -449,7 +449,8 @@ impl Vehicle {
     /// non-finite command is flown as no command (zero acceleration, or the
     /// current velocity), so nothing non-finite enters the state.
     // Inlined into the simulator's step, which LTO had left calling it
-    // (0.7 % of a fixed-wing encounter's instructions).
+    // (0.8 % of a fixed-wing encounter's instructions, 0.7 % of a
+    // multirotor's).
     #[inline(always)]
     pub fn step(
         &mut self,
